@@ -1,0 +1,48 @@
+# The README's two commands: `make demo` and `make test`. Both set up .venv first and are
+# idempotent: the install step reruns only when pyproject.toml or requirements.lock change.
+SHELL := /bin/bash
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.rs2v-installed
+SYSSTAMP := $(VENV)/.rs2v-system
+PYTEST_ARGS ?= -n 2
+DEMO_DIR ?= demo-output
+
+.PHONY: setup demo test lint bench lock clean
+
+setup: $(STAMP) $(SYSSTAMP)
+
+$(STAMP): pyproject.toml requirements.lock
+	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), f"Python 3.11 is required, found {sys.version.split()[0]} at {sys.executable}"'
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q "pip==26.3"
+	$(PY) -m pip install -q -r requirements.lock
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+$(SYSSTAMP): scripts/system-deps.sh
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	bash scripts/system-deps.sh
+	@touch $(SYSSTAMP)
+
+demo: setup
+	$(VENV)/bin/rs2v demo --out $(DEMO_DIR)
+
+# pytest exits 5 when it collected no test: that is a failure here, not a pass.
+test: setup
+	@set +e; $(PY) -m pytest $(PYTEST_ARGS); rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+lint: setup
+	$(VENV)/bin/ruff check src tests benchmarks
+
+bench: setup
+	@for script in benchmarks/*.py; do echo "== $$script"; $(PY) $$script || exit 1; done
+
+lock:
+	$(PY) -m pip freeze --exclude-editable | grep -v '^roadscene2vec' > requirements.lock.new
+	@{ echo '# Full pinned environment (pip freeze of a working venv). Regenerate with `make lock`.'; cat requirements.lock.new; } > requirements.lock && rm requirements.lock.new
+
+clean:
+	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache .ruff_cache

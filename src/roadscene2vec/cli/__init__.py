@@ -1,0 +1,1 @@
+"""Command-line interface (`rs2v` / `roadscene2vec`): thin wrappers over the library."""

@@ -1,0 +1,46 @@
+"""Entry point of the `rs2v` command. Each sub-command lives in its own module under ``cli/``
+and exposes ``register(app)``; heavy libraries are imported inside the commands, so
+``rs2v --help`` stays fast."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+from roadscene2vec import __version__
+
+app = typer.Typer(
+    name="rs2v",
+    help="roadscene2vec: generate driving clips, extract road scene-graphs, learn and show them.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+#: Modules under roadscene2vec.cli that register commands, in help order.
+COMMAND_MODULES: tuple[str, ...] = (
+    "inspect_cmd",
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"roadscene2vec {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
+) -> None:
+    """roadscene2vec command line."""
+
+
+for _name in COMMAND_MODULES:
+    importlib.import_module(f"roadscene2vec.cli.{_name}").register(app)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

@@ -1,0 +1,1 @@
+"""Clip generation: simulators in, labelled clip folders out."""

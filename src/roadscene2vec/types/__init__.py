@@ -1,0 +1,26 @@
+"""The data model: frozen, validated classes with SI units, numpy and the standard library only."""
+
+from roadscene2vec.types.actor import Actor, Signals
+from roadscene2vec.types.clip import CLIP_ID_PATTERN, DEFAULT_RISKY_THRESHOLD, Clip, Labels
+from roadscene2vec.types.frame import Frame
+from roadscene2vec.types.kinds import ActorKind, LaneMarking, LightState, SignKind
+from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Waypoint
+
+__all__ = [
+    "CLIP_ID_PATTERN",
+    "DEFAULT_RISKY_THRESHOLD",
+    "Actor",
+    "ActorKind",
+    "Clip",
+    "Frame",
+    "Labels",
+    "Lane",
+    "LaneLayout",
+    "LaneMarking",
+    "LightState",
+    "Sign",
+    "SignKind",
+    "Signals",
+    "TrafficLight",
+    "Waypoint",
+]

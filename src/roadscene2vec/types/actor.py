@@ -1,0 +1,123 @@
+"""Road users: the ego and every other actor of a frame.
+
+Coordinate convention (used everywhere inside roadscene2vec): a right-handed world frame with
+``x`` east, ``y`` north and ``z`` up, in metres; headings are counter-clockwise from ``+x`` in
+radians. Sources with other conventions (CARLA's left-handed frame, SUMO's compass angles) are
+converted by their readers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from roadscene2vec.errors import ValidationError
+from roadscene2vec.types import _checks
+from roadscene2vec.types.kinds import ActorKind
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Signals:
+    """Light signals of a vehicle; ``None`` in a field means "not known by the source"."""
+
+    left_blinker: bool | None = None
+    right_blinker: bool | None = None
+    brake: bool | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("left_blinker", "right_blinker", "brake"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, bool):
+                raise ValidationError(f"Signals.{name}: expected a bool or None, found {value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class Actor:
+    """One road user at one instant.
+
+    Attributes:
+        actor_id: Identifier, unique within a frame and stable across the frames of a clip.
+        kind: Kind of road user.
+        position_m: Centre of the bounding box on the ground, ``(x, y, z)`` [m], world frame.
+        heading_rad: Yaw [rad], counter-clockwise from world ``+x``.
+        velocity_mps: Velocity ``(vx, vy, vz)`` [m/s], world frame.
+        size_m: Bounding-box ``(length, width, height)`` [m].
+        acceleration_mps2: Acceleration ``(ax, ay, az)`` [m/s²], world frame; ``None`` if unknown.
+        pitch_rad: Pitch [rad] (0 on flat ground).
+        roll_rad: Roll [rad].
+        angular_velocity_radps: ``(wx, wy, wz)`` [rad/s]; ``None`` if unknown.
+        lane_index: Index of the lane in the frame's lane layout (0 = leftmost lane of the ego's
+            driving direction); ``None`` when the source gives none.
+        lane_id: The source's own lane identifier (OpenDRIVE lane id, SUMO lane index), if any.
+        road_id: The source's own road identifier, if any.
+        signals: Blinker and brake lights, where known.
+        name: Display name given by the source (``"Tesla Model3"``); informative only.
+    """
+
+    actor_id: str
+    kind: ActorKind
+    position_m: Vec3
+    heading_rad: float
+    velocity_mps: Vec3 = (0.0, 0.0, 0.0)
+    size_m: Vec3 = (4.5, 1.8, 1.5)
+    acceleration_mps2: Vec3 | None = None
+    pitch_rad: float = 0.0
+    roll_rad: float = 0.0
+    angular_velocity_radps: Vec3 | None = None
+    lane_index: int | None = None
+    lane_id: int | None = None
+    road_id: int | None = None
+    signals: Signals = field(default_factory=Signals)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        owner = f"Actor({self.actor_id!r})"
+        if not isinstance(self.actor_id, str) or not self.actor_id:
+            raise ValidationError(f"Actor.actor_id: expected a non-empty str, found {self.actor_id!r}")
+        try:
+            kind = ActorKind(self.kind)
+        except ValueError as exc:
+            allowed = ", ".join(k.value for k in ActorKind)
+            raise ValidationError(
+                f"{owner}.kind: expected one of {allowed}, found {self.kind!r}"
+            ) from exc
+        set_ = object.__setattr__
+        set_(self, "kind", kind)
+        set_(self, "position_m", _checks.vector(owner, "position_m", self.position_m, 3))
+        set_(self, "velocity_mps", _checks.vector(owner, "velocity_mps", self.velocity_mps, 3))
+        size = _checks.vector(owner, "size_m", self.size_m, 3)
+        if min(size) <= 0.0:
+            raise ValidationError(f"{owner}.size_m: expected positive sizes, found {size!r}")
+        set_(self, "size_m", size)
+        if self.acceleration_mps2 is not None:
+            set_(
+                self,
+                "acceleration_mps2",
+                _checks.vector(owner, "acceleration_mps2", self.acceleration_mps2, 3),
+            )
+        if self.angular_velocity_radps is not None:
+            set_(
+                self,
+                "angular_velocity_radps",
+                _checks.vector(owner, "angular_velocity_radps", self.angular_velocity_radps, 3),
+            )
+        for name in ("heading_rad", "pitch_rad", "roll_rad"):
+            set_(self, name, _checks.finite(owner, name, getattr(self, name)))
+        for name in ("lane_index", "lane_id", "road_id"):
+            _checks.optional_int(owner, name, getattr(self, name))
+        if not isinstance(self.signals, Signals):
+            raise ValidationError(f"{owner}.signals: expected Signals, found {self.signals!r}")
+        if not isinstance(self.name, str):
+            raise ValidationError(f"{owner}.name: expected a str, found {self.name!r}")
+
+    @property
+    def speed_mps(self) -> float:
+        """Horizontal speed [m/s]."""
+        vx, vy, _ = self.velocity_mps
+        return float((vx * vx + vy * vy) ** 0.5)
+
+    @property
+    def xy_m(self) -> tuple[float, float]:
+        """Ground position ``(x, y)`` [m], world frame."""
+        return self.position_m[0], self.position_m[1]
