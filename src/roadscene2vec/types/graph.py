@@ -123,3 +123,72 @@ class FrameGraph:
         mine = sorted(zip(*self.edge_index.tolist(), self.edge_type.tolist(), strict=True))
         theirs = sorted(zip(*other.edge_index.tolist(), other.edge_type.tolist(), strict=True))
         return mine == theirs
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class GraphBatch:
+    """The graphs of many frames, concatenated (what a vectorised extractor returns at once).
+
+    Frame ``f`` owns nodes ``node_ptr[f]:node_ptr[f+1]`` and edges ``edge_ptr[f]:edge_ptr[f+1]``;
+    ``edge_index`` holds frame-local node rows (as in :class:`FrameGraph`).
+
+    Attributes:
+        frame_index: Source frame numbers, int64 ``[F]``.
+        node_ptr: int64 ``[F + 1]`` offsets into the node arrays.
+        node_ids: Node names, ``[N]`` in total.
+        node_kind: int64 ``[N]``.
+        node_values: Named float32 ``[N]`` columns (all of :data:`NODE_COLUMNS`).
+        edge_ptr: int64 ``[F + 1]`` offsets into the edge arrays.
+        edge_index: int64 ``[2, E]``, frame-local node rows.
+        edge_type: int64 ``[E]``.
+    """
+
+    frame_index: np.ndarray
+    node_ptr: np.ndarray
+    node_ids: tuple[str, ...]
+    node_kind: np.ndarray
+    node_values: Mapping[str, np.ndarray]
+    edge_ptr: np.ndarray
+    edge_index: np.ndarray
+    edge_type: np.ndarray
+
+    @property
+    def num_frames(self) -> int:
+        """Number of frames ``F``."""
+        return int(self.frame_index.shape[0])
+
+    def frame(self, position: int) -> FrameGraph:
+        """The graph of the frame at ``position`` (0-based position in this batch)."""
+        n0, n1 = int(self.node_ptr[position]), int(self.node_ptr[position + 1])
+        e0, e1 = int(self.edge_ptr[position]), int(self.edge_ptr[position + 1])
+        return FrameGraph(
+            frame_index=int(self.frame_index[position]),
+            node_ids=self.node_ids[n0:n1],
+            node_kind=self.node_kind[n0:n1],
+            node_values={k: v[n0:n1] for k, v in self.node_values.items()},
+            edge_index=self.edge_index[:, e0:e1],
+            edge_type=self.edge_type[e0:e1],
+        )
+
+    def to_frame_graphs(self) -> list[FrameGraph]:
+        """Split into one :class:`FrameGraph` per frame."""
+        return [self.frame(i) for i in range(self.num_frames)]
+
+    @staticmethod
+    def from_frame_graphs(graphs: list[FrameGraph]) -> GraphBatch:
+        """Concatenate frame graphs (inverse of :meth:`to_frame_graphs`)."""
+        node_counts = [g.num_nodes for g in graphs]
+        edge_counts = [g.num_edges for g in graphs]
+        return GraphBatch(
+            frame_index=np.asarray([g.frame_index for g in graphs], dtype=np.int64),
+            node_ptr=np.concatenate([[0], np.cumsum(node_counts)]).astype(np.int64),
+            node_ids=tuple(i for g in graphs for i in g.node_ids),
+            node_kind=np.concatenate([g.node_kind for g in graphs] or [np.zeros(0, np.int64)]),
+            node_values={
+                k: np.concatenate([g.node_values[k] for g in graphs] or [np.zeros(0, np.float32)])
+                for k in NODE_COLUMNS
+            },
+            edge_ptr=np.concatenate([[0], np.cumsum(edge_counts)]).astype(np.int64),
+            edge_index=np.concatenate([g.edge_index for g in graphs] or [np.zeros((2, 0), np.int64)], axis=1),
+            edge_type=np.concatenate([g.edge_type for g in graphs] or [np.zeros(0, np.int64)]),
+        )
