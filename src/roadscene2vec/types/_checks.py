@@ -11,7 +11,13 @@ from roadscene2vec.errors import ValidationError
 def vector(owner: str, field: str, value: Sequence[float], length: int) -> tuple[float, ...]:
     """Return ``value`` as a tuple of ``length`` finite floats or raise naming the field."""
     try:
-        items = tuple(float(v) for v in value)
+        raw = tuple(value)
+    except TypeError as exc:
+        raise ValidationError(f"{owner}.{field}: expected {length} numbers, found {value!r}") from exc
+    if isinstance(value, str | bytes) or any(isinstance(v, bool) for v in raw):
+        raise ValidationError(f"{owner}.{field}: expected {length} numbers, found {value!r}")
+    try:
+        items = tuple(float(v) for v in raw)
     except (TypeError, ValueError) as exc:
         raise ValidationError(
             f"{owner}.{field}: expected {length} numbers, found {value!r}"
@@ -26,8 +32,17 @@ def vector(owner: str, field: str, value: Sequence[float], length: int) -> tuple
     return items
 
 
+def text(owner: str, field: str, value: object) -> str:
+    """Return ``value`` unchanged if it is a ``str``, else raise naming the field."""
+    if not isinstance(value, str):
+        raise ValidationError(f"{owner}.{field}: expected a str, found {value!r}")
+    return value
+
+
 def finite(owner: str, field: str, value: float) -> float:
-    """Return ``value`` as a finite float or raise naming the field."""
+    """Return ``value`` as a finite float or raise naming the field (``bool`` is not a number)."""
+    if isinstance(value, bool | str | bytes):
+        raise ValidationError(f"{owner}.{field}: expected a number, found {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError) as exc:

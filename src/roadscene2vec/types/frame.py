@@ -58,6 +58,13 @@ class Frame:
             if actor.actor_id in seen:
                 raise ValidationError(f"{owner}.actors: duplicate actor id {actor.actor_id!r}")
             seen.add(actor.actor_id)
+        for name, ids in (
+            ("lights", [light.light_id for light in self.lights]),
+            ("signs", [sign.sign_id for sign in self.signs]),
+        ):
+            if len(set(ids)) != len(ids):
+                repeated = next(i for i in ids if ids.count(i) > 1)
+                raise ValidationError(f"{owner}.{name}: duplicate id {repeated!r}; expected unique ids")
         if self.lanes is not None and not isinstance(self.lanes, LaneLayout):
             raise ValidationError(f"{owner}.lanes: expected a LaneLayout or None, found {self.lanes!r}")
         _checks.optional_int(owner, "ego_orig_lane_index", self.ego_orig_lane_index)

@@ -56,6 +56,8 @@ class Waypoint:
                 ) from exc
         if not isinstance(self.is_junction, bool):
             raise ValidationError(f"{owner}.is_junction: expected a bool, found {self.is_junction!r}")
+        _checks.text(owner, "lane_type", self.lane_type)
+        _checks.text(owner, "lane_change", self.lane_change)
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,8 +79,14 @@ class Lane:
     def __post_init__(self) -> None:
         if isinstance(self.index, bool) or not isinstance(self.index, int) or self.index < 0:
             raise ValidationError(f"Lane.index: expected an integer >= 0, found {self.index!r}")
-        object.__setattr__(self, "ahead", tuple(self.ahead))
-        object.__setattr__(self, "behind", tuple(self.behind))
+        if not isinstance(self.current, Waypoint):
+            raise ValidationError(f"Lane.current: expected a Waypoint, found {self.current!r}")
+        for name in ("ahead", "behind"):
+            items = tuple(getattr(self, name))
+            for item in items:
+                if not isinstance(item, Waypoint):
+                    raise ValidationError(f"Lane.{name}: expected Waypoint items, found {item!r}")
+            object.__setattr__(self, name, items)
 
     @property
     def width_m(self) -> float:
@@ -102,17 +110,17 @@ class LaneLayout:
         lanes = tuple(self.lanes)
         object.__setattr__(self, "lanes", lanes)
         for position, lane in enumerate(lanes):
+            if not isinstance(lane, Lane):
+                raise ValidationError(f"LaneLayout.lanes: expected Lane items, found {lane!r}")
             if lane.index != position:
                 raise ValidationError(
                     f"LaneLayout.lanes: lane at position {position} has index {lane.index}; "
                     "expected lanes ordered left to right with consecutive indices"
                 )
         _checks.optional_int("LaneLayout", "ego_lane_index", self.ego_lane_index)
-        if self.ego_lane_index is not None and lanes and not 0 <= self.ego_lane_index < len(lanes):
-            raise ValidationError(
-                f"LaneLayout.ego_lane_index: expected 0..{len(lanes) - 1}, "
-                f"found {self.ego_lane_index}"
-            )
+        if self.ego_lane_index is not None and not 0 <= self.ego_lane_index < len(lanes):
+            expected = f"0..{len(lanes) - 1}" if lanes else "None (the layout has no lanes)"
+            raise ValidationError(f"LaneLayout.ego_lane_index: expected {expected}, found {self.ego_lane_index}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,6 +139,7 @@ class TrafficLight:
             raise ValidationError(f"TrafficLight.light_id: expected a non-empty str, found {self.light_id!r}")
         object.__setattr__(self, "position_m", _checks.vector(owner, "position_m", self.position_m, 3))
         object.__setattr__(self, "heading_rad", _checks.finite(owner, "heading_rad", self.heading_rad))
+        _checks.text(owner, "name", self.name)
         try:
             object.__setattr__(self, "state", LightState(self.state))
         except ValueError as exc:
@@ -157,6 +166,7 @@ class Sign:
         object.__setattr__(self, "heading_rad", _checks.finite(owner, "heading_rad", self.heading_rad))
         if self.value is not None:
             object.__setattr__(self, "value", _checks.finite(owner, "value", self.value))
+        _checks.text(owner, "name", self.name)
         try:
             object.__setattr__(self, "kind", SignKind(self.kind))
         except ValueError as exc:

@@ -1,0 +1,118 @@
+"""``rs2v inspect DATASET``: summarise a clip-folder dataset (clips, frames, actors, labels)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``inspect`` command to ``app``."""
+    app.command("inspect")(inspect)
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def _render(summary: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    console = Console()
+    overview = Table(title=escape(f"Dataset {summary['root']}"), show_header=False)
+    overview.add_column("item", style="bold")
+    overview.add_column("value")
+    fpc, dur = summary["frames_per_clip"], summary["duration_s"]
+    labels, coll = summary["labels"], summary["collisions"]
+    rows = [
+        ("clips", str(summary["clips"])),
+        ("frames", str(summary["frames"])),
+        (
+            "frames per clip (min/mean/max)",
+            f"{_fmt(fpc['min'], 0)} / {_fmt(fpc['mean'], 1)} / {_fmt(fpc['max'], 0)}",
+        ),
+        ("duration [s] (min/mean/max)", f"{_fmt(dur['min'])} / {_fmt(dur['mean'])} / {_fmt(dur['max'])}"),
+        (
+            "frame rate [Hz]",
+            ", ".join(f"{r} ({n} clips)" for r, n in summary["frame_rate_hz"].items()) or "-",
+        ),
+        ("layouts", ", ".join(f"{k}: {v}" for k, v in summary["layouts"].items()) or "-"),
+        ("labels", f"risky {labels['risky']}, safe {labels['safe']}, unrated {labels['unrated']}"),
+        ("risky threshold (mean rating >=)", ", ".join(f"{t:g}" for t in labels["risky_thresholds"]) or "-"),
+        ("collisions", f"yes {coll['yes']}, no {coll['no']}, unknown {coll['unknown']}"),
+        ("ignored clips", str(summary["ignored"]["count"])),
+        ("skipped", str(len(summary["skipped"]))),
+    ]
+    for name, value in rows:
+        overview.add_row(escape(name), escape(value))
+    console.print(overview)
+    actors = Table(title="Per frame (ego excluded)")
+    for column in ("kind", "mean", "max"):
+        actors.add_column(column, justify="left" if column == "kind" else "right")
+    for kind, stats in summary["actors_per_frame"].items():
+        actors.add_row(kind, _fmt(stats["mean"]), "-" if stats["max"] is None else str(stats["max"]))
+    for name in ("lights", "signs"):
+        stats = summary[f"{name}_per_frame"]
+        actors.add_row(
+            escape(f"({name})"), _fmt(stats["mean"]), "-" if stats["max"] is None else str(stats["max"])
+        )
+    console.print(actors)
+    if summary["ignored"]["clips"]:
+        console.print(escape("ignored: " + ", ".join(summary["ignored"]["clips"])))
+    if summary["skipped"]:
+        skipped = Table(title="Skipped clips")
+        skipped.add_column("clip")
+        skipped.add_column("reason", overflow="fold")
+        for item in summary["skipped"]:
+            skipped.add_row(escape(item["clip_id"]), escape(item["reason"]))
+        console.print(skipped)
+    for clip_id, notes in summary["notes"].items():
+        for note in notes:
+            console.print(escape(f"note: {clip_id}: {note}"))
+
+
+def inspect(
+    dataset: Annotated[
+        Path, typer.Argument(help="Dataset root: a folder of <integer>_<suffix> clip folders.")
+    ],
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")] = False,
+    on_error: Annotated[
+        str,
+        typer.Option(
+            "--on-error", help="skip: report bad clips and go on; raise: stop at the first bad clip."
+        ),
+    ] = "skip",
+    risky_threshold: Annotated[
+        float | None,
+        typer.Option(
+            "--risky-threshold",
+            help="Mean rating (1-5) from which a clip is risky (default: the threshold stored with the clip, else 3.0).",
+        ),
+    ] = None,
+) -> None:
+    """Summarise a dataset in the original clip-folder layout (either recorder version) or ours."""
+    from roadscene2vec.errors import RoadScene2VecError
+    from roadscene2vec.sources import dataset_summary, load_dataset
+
+    if on_error not in ("skip", "raise"):
+        typer.echo(f"error: --on-error: expected 'skip' or 'raise', found {on_error!r}", err=True)
+        raise typer.Exit(code=2)
+    if not dataset.exists() or not dataset.is_dir():
+        what = "does not exist" if not dataset.exists() else "is not a folder"
+        typer.echo(f"error: dataset folder {dataset} {what}", err=True)
+        raise typer.Exit(code=2)
+    try:
+        load = load_dataset(dataset, on_error=on_error, risky_threshold=risky_threshold, progress=not as_json)
+    except (RoadScene2VecError, OSError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(code=1) from exc
+    summary = dataset_summary(load)
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+    else:
+        _render(summary)

@@ -1,0 +1,1 @@
+"""Image pipeline: detectors, bird's-eye-view projection, calibration, image extraction."""

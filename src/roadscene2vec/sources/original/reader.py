@@ -1,0 +1,190 @@
+"""Read one clip folder of the original layout (either recorder version, or ours) into a :class:`Clip`.
+
+A clip folder ``<integer>`` or ``<integer>_<suffix>`` holds:
+
+* ``scene_raw/``: either **one** ``<first>-<last>.json`` (newer recorder, and our writer) or
+  several ``*.txt`` JSON files with parts of the clip (older recorders, :mod:`.legacy`). Having
+  both kinds, or several ``.json`` files, is ambiguous and an error (the original silently took
+  the first ``.json``);
+* ``raw_images/`` (optional, :mod:`.images`), ``label.txt``, ``ignore.txt``, ``metadata.txt``
+  (optional, :mod:`.labels`), and for our clips ``rs2v/clip.json`` (:mod:`.sidecar`).
+
+Frame timing: ``timestamp_s = (frame - first frame) * frame_period_s`` where the period is
+``rs2v/clip.json``'s ``frame_period_s`` or, for original data, the recorder's 0.05 s (CARLA
+synchronous mode at 20 Hz); stored timestamps win when ``clip.json`` has them.
+
+Labels: ``label.txt`` is the authority (the original annotator updates only that file). When
+``rs2v/clip.json`` holds the same rating count and a mean equal within 1e-9, its full-precision
+mean is used (the text form loses the last bit in ``mean - 3 + 3``); when they disagree the clip
+was re-annotated, ``label.txt`` wins and a note says so. Collision flags come from ``clip.json``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from roadscene2vec.errors import SourceFormatError, ValidationError
+from roadscene2vec.sources.original import _json
+from roadscene2vec.sources.original import labels as label_files
+from roadscene2vec.sources.original._fields import Where
+from roadscene2vec.sources.original.frame_json import decode_frame
+from roadscene2vec.sources.original.images import RAW_IMAGES, list_images
+from roadscene2vec.sources.original.legacy import RawFrames, frames_of_file, merge_frame_files
+from roadscene2vec.sources.original.sidecar import ClipRecord, read_clip_record
+from roadscene2vec.types import CLIP_ID_PATTERN, DEFAULT_RISKY_THRESHOLD, Clip, Labels
+from roadscene2vec.util.atomic import is_temporary
+
+SCENE_RAW = "scene_raw"
+#: Frame period of the original recorder (CARLA synchronous mode, ``fixed_delta_seconds``) [s].
+ORIGINAL_FRAME_PERIOD_S = 0.05
+_MEAN_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class ReadInfo:
+    """How a clip was read.
+
+    Attributes:
+        layout: ``"json"`` (newer recorder), ``"txt"`` (older recorders) or ``"rs2v"`` (ours).
+        notes: Things worth reporting that did not stop the read (images without a frame...).
+    """
+
+    layout: str
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+
+def _frame_files(scene: Path, suffix: str) -> list[Path]:
+    return sorted(
+        p
+        for p in scene.rglob(f"*{suffix}")
+        if p.is_file() and not p.name.startswith(".") and not is_temporary(p)
+    )
+
+
+def load_raw_frames(folder: Path) -> tuple[RawFrames, str]:
+    """Frame number -> (frame dictionary, file) from ``scene_raw/``, and the layout name."""
+    scene = folder / SCENE_RAW
+    if not scene.is_dir():
+        raise SourceFormatError(
+            "missing scene_raw/ folder; expected frame dictionaries (image-only clips cannot be read "
+            "into the clip model)",
+            path=scene,
+        )
+    json_files, txt_files = _frame_files(scene, ".json"), _frame_files(scene, ".txt")
+    if json_files and txt_files:
+        raise SourceFormatError(
+            f"expected either one <first>-<last>.json or *.txt frame files, found both "
+            f"({json_files[0].name}, {txt_files[0].name})",
+            path=scene,
+        )
+    if len(json_files) > 1:
+        names = ", ".join(p.name for p in json_files[:4])
+        raise SourceFormatError(
+            f"expected one <first>-<last>.json, found {len(json_files)}: {names}", path=scene
+        )
+    if json_files:
+        frames, layout, where = frames_of_file(json_files[0]), "json", json_files[0]
+    elif txt_files:
+        frames, layout, where = merge_frame_files(txt_files), "txt", scene
+    else:
+        raise SourceFormatError("expected frame files (*.json or *.txt), found none", path=scene)
+    if not frames:
+        raise SourceFormatError("empty clip: the frame files hold no frames", path=where)
+    return frames, layout
+
+
+def _labels(folder: Path, record: ClipRecord | None, threshold: float, notes: list[str]) -> Labels:
+    path = folder / label_files.LABEL_FILE
+    text = label_files.parse_label_text(_json.read_text(path), path) if path.is_file() else None
+    mean, count = text if text is not None else (None, 0)
+    collision = collision_frame = None
+    if record is not None:
+        collision, collision_frame = record.collision, record.collision_frame
+        same = (
+            text is not None
+            and record.risk_mean is not None
+            and record.risk_count == count
+            and abs(record.risk_mean - text[0]) <= _MEAN_TOLERANCE
+        )
+        if same:
+            mean = record.risk_mean
+        elif (record.risk_mean, record.risk_count) != (mean, count):
+            notes.append(
+                f"label.txt ({mean}, {count}) differs from rs2v/clip.json "
+                f"({record.risk_mean}, {record.risk_count}); using label.txt"
+            )
+    try:
+        return Labels(mean, count, threshold, collision, collision_frame)
+    except ValidationError as exc:
+        raise SourceFormatError(str(exc), path=path if text is not None else folder) from exc
+
+
+def read_clip_with_info(folder: Path, *, risky_threshold: float | None = None) -> tuple[Clip, ReadInfo]:
+    """Like :func:`read_clip`, also returning how the clip was read."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SourceFormatError("expected a clip folder, found no such folder", path=folder)
+    if CLIP_ID_PATTERN.match(folder.name) is None:
+        raise SourceFormatError(
+            f"expected a clip folder named '<integer>' or '<integer>_<suffix>', found {folder.name!r}",
+            path=folder,
+        )
+    record = read_clip_record(folder)
+    raw, layout = load_raw_frames(folder)
+    period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
+    first = min(raw)
+    frames = []
+    for number in sorted(raw):
+        value, source = raw[number]
+        if record is not None and record.timestamps_s is not None:
+            if number not in record.timestamps_s:
+                raise SourceFormatError(
+                    "rs2v/clip.json timestamps_s has no entry for this frame", path=folder, frame=number
+                )
+            stamp = record.timestamps_s[number]
+        else:
+            stamp = (number - first) * period
+        frames.append(decode_frame(Where(source, number), number, value, stamp))
+    notes: list[str] = []
+    threshold = risky_threshold
+    if threshold is None:
+        threshold = record.risky_threshold if record is not None else DEFAULT_RISKY_THRESHOLD
+    labels = _labels(folder, record, threshold, notes)
+    images = list_images(folder / RAW_IMAGES)
+    stray = sorted(set(images) - set(raw))
+    if stray:
+        notes.append(f"{len(stray)} image(s) in raw_images/ have no frame in scene_raw/ (first: {stray[0]})")
+        images = {k: v for k, v in images.items() if k in raw}
+    try:
+        clip = Clip(
+            clip_id=folder.name,
+            frames=tuple(frames),
+            frame_period_s=period,
+            labels=labels,
+            metadata=label_files.read_metadata(folder),
+            ignored=label_files.read_ignore(folder),
+            image_paths=images,
+        )
+    except ValidationError as exc:
+        raise SourceFormatError(str(exc), path=folder) from exc
+    return clip, ReadInfo("rs2v" if record is not None else layout, tuple(notes))
+
+
+def read_clip(folder: Path, *, risky_threshold: float | None = None) -> Clip:
+    """Read one clip folder.
+
+    Args:
+        folder: The clip folder (``<dataset>/<integer>_<suffix>``).
+        risky_threshold: Mean rating (1..5) from which the clip counts as risky. ``None`` keeps
+            the threshold stored by our writer, else the original's 3.0 (a neutral mean is risky).
+
+    Returns:
+        The clip, with frames in frame order and ``image_paths`` from ``raw_images/``.
+
+    Raises:
+        SourceFormatError: Any file of the folder breaks its format; the message names the file,
+            the frame and the key, what was expected and what was found.
+        SchemaVersionError: ``rs2v/clip.json`` was written by a newer roadscene2vec.
+    """
+    return read_clip_with_info(folder, risky_threshold=risky_threshold)[0]
