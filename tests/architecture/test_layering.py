@@ -29,7 +29,7 @@ ALLOWED: dict[str, set[str]] = {
     "models": set(),
     "train": {"models", "tensorize", "store", "extract", "sources", "viz"},
     "viz": {"store", "extract", "render", "tensorize", "types"},
-    "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz"},
+    "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate"},
     "app": {"store", "sources", "viz", "extract", "render"},
     "cli": {"*"},
     "__init__": set(),

@@ -1,0 +1,125 @@
+"""Conversions between extracted clips and Arrow tables (vectorised, numpy + pyarrow)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pyarrow as pa
+
+from roadscene2vec.errors import SceneGraphError
+from roadscene2vec.store.records import ExtractedClip
+from roadscene2vec.store.schema import CLIPS_SCHEMA, EDGES_SCHEMA, FRAMES_SCHEMA, NODES_SCHEMA
+from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
+
+
+def _dictionary(indices: np.ndarray, vocabulary: Sequence[str]) -> pa.DictionaryArray:
+    return pa.DictionaryArray.from_arrays(
+        pa.array(np.asarray(indices, dtype=np.int32), type=pa.int32()), pa.array(list(vocabulary), pa.string())
+    )
+
+
+def check_graphs(clip_id: str, graphs: GraphBatch, num_kinds: int, num_relations: int) -> None:
+    """Structural checks of a GraphBatch (offsets, vocabulary ranges, edge endpoints)."""
+    frames = graphs.num_frames
+    node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
+    where = f"clip {clip_id!r}"
+    if node_ptr.shape != (frames + 1,) or edge_ptr.shape != (frames + 1,):
+        raise SceneGraphError(f"{where}: node_ptr/edge_ptr must have {frames + 1} entries")
+    if node_ptr[0] != 0 or edge_ptr[0] != 0 or np.any(np.diff(node_ptr) < 0) or np.any(np.diff(edge_ptr) < 0):
+        raise SceneGraphError(f"{where}: node_ptr/edge_ptr must start at 0 and not decrease")
+    n, e = int(node_ptr[-1]), int(edge_ptr[-1])
+    if len(graphs.node_ids) != n or graphs.node_kind.shape != (n,) or graphs.edge_type.shape != (e,):
+        raise SceneGraphError(f"{where}: array lengths disagree with node_ptr[-1]={n} / edge_ptr[-1]={e}")
+    if graphs.edge_index.shape != (2, e):
+        raise SceneGraphError(f"{where}: edge_index must be [2, {e}], found {graphs.edge_index.shape}")
+    if n and (graphs.node_kind.min() < 0 or graphs.node_kind.max() >= num_kinds):
+        raise SceneGraphError(f"{where}: node kind index outside the vocabulary of {num_kinds} kinds")
+    if e and (graphs.edge_type.min() < 0 or graphs.edge_type.max() >= num_relations):
+        raise SceneGraphError(f"{where}: relation index outside the vocabulary of {num_relations} relations")
+    if e:
+        counts = np.diff(node_ptr)
+        limit = np.repeat(counts, np.diff(edge_ptr))
+        if graphs.edge_index.min() < 0 or np.any(graphs.edge_index >= limit):
+            raise SceneGraphError(f"{where}: edge endpoint outside its frame's nodes")
+    for name in NODE_COLUMNS:
+        if np.asarray(graphs.node_values[name]).shape != (n,):
+            raise SceneGraphError(f"{where}: node column {name!r} must have {n} values")
+
+
+def build_tables(
+    clips: Sequence[ExtractedClip], node_kinds: Sequence[str], relations: Sequence[str]
+) -> dict[str, pa.Table]:
+    """The four tables of one part.
+
+    Args:
+        clips: Clips in write order.
+        node_kinds: Node vocabulary (``kind_index`` -> name).
+        relations: Relation vocabulary (``relation_index`` -> name).
+
+    Returns:
+        ``{"clips": ..., "frames": ..., "nodes": ..., "edges": ...}``.
+
+    Raises:
+        SceneGraphError: A graph is inconsistent or uses an index outside the vocabularies.
+    """
+    for clip in clips:
+        check_graphs(clip.clip_id, clip.graphs, len(node_kinds), len(relations))
+    clip_ids = [c.clip_id for c in clips]
+    graphs = [c.graphs for c in clips]
+    num_frames = np.asarray([g.num_frames for g in graphs], dtype=np.int64)
+    nodes_per_frame = np.concatenate([np.diff(g.node_ptr) for g in graphs] or [np.zeros(0, np.int64)])
+    edges_per_frame = np.concatenate([np.diff(g.edge_ptr) for g in graphs] or [np.zeros(0, np.int64)])
+    frame_clip = np.repeat(np.arange(len(clips)), num_frames)
+    frame_index = np.concatenate([np.asarray(g.frame_index, np.int64) for g in graphs] or [np.zeros(0, np.int64)])
+
+    clips_table = pa.Table.from_pylist([c.record.to_row() for c in clips], schema=CLIPS_SCHEMA)
+    frames_table = pa.Table.from_arrays(
+        [
+            _dictionary(frame_clip, clip_ids),
+            pa.array(np.concatenate([np.arange(f) for f in num_frames] or [np.zeros(0)]).astype(np.int32)),
+            pa.array(frame_index),
+            pa.array(np.concatenate([c.timestamps_s for c in clips] or [np.zeros(0)]).astype(np.float64)),
+            pa.array(nodes_per_frame.astype(np.int32)),
+            pa.array(edges_per_frame.astype(np.int32)),
+        ],
+        schema=FRAMES_SCHEMA,
+    )
+
+    node_frame = np.repeat(np.arange(frame_index.shape[0]), nodes_per_frame)
+    node_start = np.concatenate([[0], np.cumsum(nodes_per_frame)])[:-1]
+    node_row = np.arange(node_frame.shape[0]) - np.repeat(node_start, nodes_per_frame)
+    node_ids = pa.array([i for g in graphs for i in g.node_ids], pa.string()).dictionary_encode()
+    node_kind = np.concatenate([g.node_kind for g in graphs] or [np.zeros(0, np.int64)])
+    values = [
+        pa.array(np.concatenate([np.asarray(g.node_values[name], np.float32) for g in graphs] or [np.zeros(0, np.float32)]))
+        for name in NODE_COLUMNS
+    ]
+    nodes_table = pa.Table.from_arrays(
+        [
+            _dictionary(frame_clip[node_frame], clip_ids),
+            pa.array(frame_index[node_frame]),
+            pa.array(node_row.astype(np.int32)),
+            node_ids.cast(NODES_SCHEMA.field("node_id").type),
+            _dictionary(node_kind, node_kinds),
+            pa.array(node_kind.astype(np.int32)),
+            *values,
+        ],
+        schema=NODES_SCHEMA,
+    )
+
+    edge_frame = np.repeat(np.arange(frame_index.shape[0]), edges_per_frame)
+    edge_index = np.concatenate([g.edge_index for g in graphs] or [np.zeros((2, 0), np.int64)], axis=1)
+    edge_type = np.concatenate([g.edge_type for g in graphs] or [np.zeros(0, np.int64)])
+    edges_table = pa.Table.from_arrays(
+        [
+            _dictionary(frame_clip[edge_frame], clip_ids),
+            pa.array(frame_index[edge_frame]),
+            pa.array(edge_index[0].astype(np.int32)),
+            pa.array(edge_index[1].astype(np.int32)),
+            _dictionary(edge_type, relations),
+            pa.array(edge_type.astype(np.int32)),
+        ],
+        schema=EDGES_SCHEMA,
+    )
+    return {"clips": clips_table, "frames": frames_table, "nodes": nodes_table, "edges": edges_table}

@@ -1,0 +1,94 @@
+"""The per-clip work of an extraction: read one clip folder, extract its graphs.
+
+Runs in the main process, in worker processes or on Dask workers, so everything here is a
+module-level function of picklable arguments: workers get a folder path (each reads its own
+clip) and return an :class:`ClipOutcome` of numpy arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from roadscene2vec.errors import RoadScene2VecError
+from roadscene2vec.store.records import ExtractedClip, SkipRecord
+from roadscene2vec.store.tables import check_graphs
+
+#: Reason of clips left out because their ``ignore.txt`` is non-zero (the reason's kind is "ignored").
+IGNORED_REASON = "ignored: ignore.txt is non-zero; pass --include-ignored to keep it"
+
+_EXTRACTORS: dict[tuple[Any, str], Any] = {}
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ClipOutcome:
+    """Result of one folder: an extracted clip or a skip record (exactly one is set)."""
+
+    folder: str
+    clip: ExtractedClip | None = None
+    skip: SkipRecord | None = None
+
+
+def default_read_clip(folder: Path) -> Any:
+    """``roadscene2vec.sources.read_clip`` (imported on first use)."""
+    from roadscene2vec.sources import read_clip
+
+    return read_clip(folder)
+
+
+def default_extractor(config: Any) -> Any:
+    """``roadscene2vec.extract.GraphExtractor(config)`` (imported on first use)."""
+    from roadscene2vec.extract import GraphExtractor
+
+    return GraphExtractor(config)
+
+
+def _extractor(factory: Callable[[Any], Any], config: Any) -> Any:
+    key = (factory, str(config.sha256))
+    extractor = _EXTRACTORS.get(key)
+    if extractor is None:
+        extractor = _EXTRACTORS[key] = factory(config)  # one per process and config
+    return extractor
+
+
+def process_folder(
+    folder: str,
+    config: Any,
+    *,
+    include_ignored: bool = False,
+    skip_errors: bool = False,
+    read_clip: Callable[[Path], Any] | None = None,
+    extractor_factory: Callable[[Any], Any] | None = None,
+) -> ClipOutcome:
+    """Read and extract one clip folder.
+
+    Args:
+        folder: Clip folder.
+        config: Extraction config (``extract.ExtractionConfig``).
+        include_ignored: Keep clips flagged in ``ignore.txt`` (the original's CARLA extractor
+            kept them by mistake; by default they are skipped with a reason).
+        skip_errors: Turn data errors (``RoadScene2VecError``, ``OSError``) into a skip record;
+            otherwise they propagate (programming errors always propagate).
+        read_clip: Folder -> ``Clip`` (default: the original-layout reader).
+        extractor_factory: Config -> object with ``extract_clip(clip) -> GraphBatch``.
+
+    Returns:
+        The outcome for ``folder``.
+    """
+    path = Path(folder)
+    try:
+        clip = (read_clip or default_read_clip)(path)
+        if clip.ignored and not include_ignored:
+            return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
+        graphs = _extractor(extractor_factory or default_extractor, config).extract_clip(clip)
+        if graphs.num_frames == 0:
+            reason = f"no frames: the extractor kept none of the clip's {clip.num_frames} frames"
+            return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, reason))
+        check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
+        return ClipOutcome(folder, clip=ExtractedClip.from_clip(clip, graphs, source_path=folder))
+    except (RoadScene2VecError, OSError) as exc:
+        if not skip_errors:
+            raise
+        return ClipOutcome(folder, skip=SkipRecord(path.name, folder, f"{type(exc).__name__}: {exc}"))

@@ -1,0 +1,310 @@
+"""Append clips to a store, one part (one Parquet file per table) per :meth:`StoreWriter.write`.
+
+Commit protocol (a crash at any point leaves every clip either fully in the store or absent):
+
+1. each table of the new part is written atomically under a hidden name
+   (``nodes/_part-000007.parquet``), invisible to pandas/pyarrow/DuckDB folder readers;
+2. ``manifest.json`` listing the part and its clip ids is replaced atomically: the commit point;
+3. the hidden files are renamed to their visible names (``nodes/part-000007.parquet``).
+
+Opening a store for writing recovers: hidden files of committed parts are renamed (step 3 is
+rolled forward), hidden files of uncommitted parts and temporaries are deleted (the interrupted
+write is rolled back), and the committed clip ids are loaded so a resumed extraction skips them.
+A lock file (``.writer.lock``) keeps a second writer out.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pyarrow.parquet as pq
+
+from roadscene2vec.errors import ConfigError, SourceFormatError, ValidationError
+from roadscene2vec.store.feature_spec import FeatureSpec
+from roadscene2vec.store.manifest import (
+    ExtractionInfo,
+    Manifest,
+    PartRecord,
+    manifest_path,
+    read_manifest,
+    utc_now,
+    write_manifest,
+)
+from roadscene2vec.store.records import ExtractedClip, SkipRecord
+from roadscene2vec.store.schema import (
+    META_SCHEMA_VERSION,
+    META_TABLE,
+    SCHEMA_VERSION,
+    TABLES,
+    parse_part_file_name,
+    part_file_name,
+)
+from roadscene2vec.store.tables import build_tables
+from roadscene2vec.util import atomic
+
+LOCK_NAME = ".writer.lock"
+#: zstd level of part files (level 6: ~10% smaller than the default 1, write cost negligible here).
+ZSTD_LEVEL = 6
+
+
+class StoreLockedError(ConfigError):
+    """Another writer holds the store's lock."""
+
+
+def _acquire_lock(root: Path) -> Path:
+    lock = root / LOCK_NAME
+    me = f"{socket.gethostname()} {os.getpid()}"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            owner = lock.read_text(encoding="utf-8", errors="replace").strip()
+            host, _, pid = owner.partition(" ")
+            if host == socket.gethostname() and pid.isdigit() and not _alive(int(pid)):
+                lock.unlink(missing_ok=True)  # left by a writer that died
+                continue
+            raise StoreLockedError(
+                f"{root}: another writer ({owner or 'unknown'}) is writing this store; wait for it, "
+                f"or delete {lock} if that process no longer exists"
+            ) from None
+        with os.fdopen(fd, "w") as handle:
+            handle.write(me)
+        return lock
+    raise StoreLockedError(f"{root}: could not take the writer lock {lock}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class StoreWriter:
+    """Writer of a scene-graph store; use :meth:`open` (and ``with``, or :meth:`close`).
+
+    Attributes:
+        root: Store folder.
+        manifest: The last committed manifest.
+        recovered: Files removed or renamed by crash recovery when opening.
+    """
+
+    def __init__(self, root: Path, manifest: Manifest, lock: Path, recovered: list[str]) -> None:
+        self.root = root
+        self.manifest = manifest
+        self.recovered = recovered
+        self._lock: Path | None = lock
+        self._paths: dict[str, str] = {}
+        self._skipped: dict[str, SkipRecord] = {s.clip_id: s for s in manifest.skipped}
+        self._dirty = False
+        if manifest.parts:
+            table = pq.read_table([self._file("clips", p.part) for p in manifest.parts], columns=["clip_id", "source_path"])
+            self._paths = dict(zip(table["clip_id"].to_pylist(), table["source_path"].to_pylist(), strict=True))
+
+    @classmethod
+    def open(
+        cls,
+        root: str | Path,
+        *,
+        extraction: ExtractionInfo,
+        feature_spec: FeatureSpec,
+        source: Mapping[str, Any] | None = None,
+        overwrite: bool = False,
+    ) -> StoreWriter:
+        """Create a store, or open an existing one to append to (and resume) it.
+
+        Args:
+            root: Store folder (created if missing; must be empty or a store).
+            extraction: Config and vocabularies; an existing store must have the same hash.
+            feature_spec: Default node features; an existing store must have the same spec.
+            source: Source dataset description, added to ``manifest.sources`` if new.
+            overwrite: Delete an existing store at ``root`` first.
+
+        Raises:
+            ConfigError: ``root`` holds a store made with another config/feature spec, or a
+                non-store folder that is not empty.
+            SchemaVersionError: ``root`` holds a store of another schema version.
+        """
+        root = Path(root)
+        if root.exists() and not manifest_path(root).is_file() and any(root.iterdir()):
+            raise ConfigError(f"{root}: exists, is not empty and is not a store; choose another --output")
+        root.mkdir(parents=True, exist_ok=True)
+        lock = _acquire_lock(root)
+        try:
+            if overwrite and manifest_path(root).is_file():
+                for entry in root.iterdir():  # a store: delete it all but our lock
+                    if entry.is_dir():
+                        shutil.rmtree(entry)
+                    elif entry != lock:
+                        entry.unlink()
+            if manifest_path(root).is_file():
+                manifest = read_manifest(root)
+                _check_same_config(root, manifest, extraction, feature_spec)
+            else:
+                manifest = Manifest(extraction=extraction, feature_spec=feature_spec)
+            if source is not None and dict(source) not in [dict(s) for s in manifest.sources]:
+                manifest = manifest.touched(sources=manifest.sources + (dict(source),))
+            for table in TABLES:
+                (root / table).mkdir(exist_ok=True)
+            recovered = _recover(root, manifest)
+            write_manifest(root, manifest)
+        except BaseException:
+            lock.unlink(missing_ok=True)
+            raise
+        return cls(root, manifest, lock, recovered)
+
+    # -- queries ---------------------------------------------------------------------------
+
+    @property
+    def clip_ids(self) -> frozenset[str]:
+        """Ids of the committed clips."""
+        return frozenset(self._paths)
+
+    def has_clip(self, clip_id: str) -> bool:
+        """True when ``clip_id`` is committed."""
+        return clip_id in self._paths
+
+    def source_path(self, clip_id: str) -> str | None:
+        """Source folder of a committed clip (``None`` if not committed)."""
+        return self._paths.get(clip_id)
+
+    # -- writes ----------------------------------------------------------------------------
+
+    def write(self, clips: Sequence[ExtractedClip]) -> PartRecord | None:
+        """Write ``clips`` as one new part and commit it.
+
+        Returns:
+            The committed part, or ``None`` when ``clips`` is empty.
+
+        Raises:
+            ValidationError: A clip id is already in the store or repeated in ``clips``.
+            SceneGraphError: A graph is inconsistent with itself or the vocabularies.
+        """
+        self._check_open()
+        if not clips:
+            return None
+        ids = [c.clip_id for c in clips]
+        repeated = sorted({i for i, n in Counter(ids).items() if n > 1} | {i for i in ids if i in self._paths})
+        if repeated:
+            raise ValidationError(f"{self.root}: clips already in the store or repeated in this write: {repeated[:10]}")
+        info = self.manifest.extraction
+        tables = build_tables(clips, info.node_kinds, info.relations)
+        part = self.manifest.next_part
+        for name in TABLES:
+            meta = {META_SCHEMA_VERSION: str(SCHEMA_VERSION).encode(), META_TABLE: name.encode()}
+            table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
+            with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
+                pq.write_table(table, tmp, compression="zstd", compression_level=ZSTD_LEVEL)
+        record = PartRecord(
+            part=part,
+            clip_ids=tuple(ids),
+            num_frames=tables["frames"].num_rows,
+            num_nodes=tables["nodes"].num_rows,
+            num_edges=tables["edges"].num_rows,
+            written_utc=utc_now(),
+        )
+        for clip_id in ids:
+            self._skipped.pop(clip_id, None)
+        manifest = self.manifest.touched(parts=self.manifest.parts + (record,), skipped=tuple(self._skipped.values()))
+        write_manifest(self.root, manifest)  # commit point
+        self.manifest = manifest
+        self._dirty = False
+        for name in TABLES:
+            os.replace(self._file(name, part, hidden=True), self._file(name, part))
+        self._paths.update((c.clip_id, c.record.source_path) for c in clips)
+        return record
+
+    def record_skipped(self, skips: Iterable[SkipRecord]) -> None:
+        """Note skipped clips; they reach the manifest with the next write or :meth:`flush`."""
+        self._check_open()
+        for skip in skips:
+            if skip.clip_id not in self._paths:
+                self._skipped[skip.clip_id] = skip
+                self._dirty = True
+
+    def flush(self) -> None:
+        """Commit pending skip records (a no-op when nothing is pending)."""
+        self._check_open()
+        if self._dirty:
+            self.manifest = self.manifest.touched(skipped=tuple(self._skipped.values()))
+            write_manifest(self.root, self.manifest)
+            self._dirty = False
+
+    def close(self) -> None:
+        """Flush and release the lock (idempotent)."""
+        if self._lock is None:
+            return
+        try:
+            self.flush()
+        finally:
+            self._lock.unlink(missing_ok=True)
+            self._lock = None
+
+    def __enter__(self) -> StoreWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _file(self, table: str, part: int, *, hidden: bool = False) -> Path:
+        return self.root / table / part_file_name(part, hidden=hidden)
+
+    def _check_open(self) -> None:
+        if self._lock is None:
+            raise ValidationError(f"{self.root}: the writer is closed")
+
+
+def _check_same_config(root: Path, manifest: Manifest, extraction: ExtractionInfo, spec: FeatureSpec) -> None:
+    if manifest.extraction.sha256 != extraction.sha256:
+        raise ConfigError(
+            f"{root}: the store was extracted with config {manifest.extraction.sha256[:12]} "
+            f"(rules {manifest.extraction.rules!r}), this run uses {extraction.sha256[:12]} "
+            f"(rules {extraction.rules!r}); appending would mix graphs of two configs. "
+            "Use the same --config/--rules, another --output, or --overwrite"
+        )
+    problems = manifest.feature_spec.compatible_with(spec)
+    if problems:
+        raise ConfigError(
+            f"{root}: the store's feature spec differs from this run's: {'; '.join(problems)}; "
+            "rerun with the store's choice of --kinematic-features, another --output, or --overwrite"
+        )
+
+
+def _recover(root: Path, manifest: Manifest) -> list[str]:
+    """Roll committed parts forward, interrupted ones back; return what was changed."""
+    committed = {p.part for p in manifest.parts}
+    changes: list[str] = []
+    for path in atomic.remove_stale_temporaries(root):
+        changes.append(f"removed temporary {path.name}")
+    for table in TABLES:
+        folder = root / table
+        for path in atomic.remove_stale_temporaries(folder):
+            changes.append(f"removed temporary {table}/{path.name}")
+        for path in sorted(folder.iterdir()):
+            parsed = parse_part_file_name(path.name)
+            if parsed is None:
+                continue
+            part, hidden = parsed
+            if part in committed and hidden:
+                os.replace(path, folder / part_file_name(part))
+                changes.append(f"completed {table}/{path.name}")
+            elif part not in committed:
+                path.unlink()
+                changes.append(f"removed uncommitted {table}/{path.name}")
+        for part in sorted(committed):
+            if not (folder / part_file_name(part)).is_file():
+                raise SourceFormatError(
+                    f"committed part {part} has no {table} file; the store is damaged: re-extract it "
+                    "(rs2v extract --overwrite)",
+                    path=folder / part_file_name(part),
+                )
+    return changes
