@@ -1,0 +1,204 @@
+"""``rs2v train``, ``rs2v evaluate`` and ``rs2v predict``: thin wrappers over ``roadscene2vec.train``.
+
+    rs2v train --store STORE --config configs/train-risk.yaml --out runs/risk training.epochs=5
+    rs2v evaluate --checkpoint runs/risk --store OTHER_STORE --out runs/risk/transfer
+    rs2v predict --checkpoint runs/risk --input DATASET_OR_STORE --out predictions.jsonl
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from roadscene2vec.errors import RoadScene2VecError
+
+_SHOWN = ("roc_auc", "accuracy", "balanced_accuracy", "mcc", "f1", "precision", "recall", "fpr", "fnr", "loss")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``train``, ``evaluate`` and ``predict`` commands to ``app``."""
+    app.command("train")(train)
+    app.command("evaluate")(evaluate)
+    app.command("predict")(predict)
+
+
+def _fail(exc: Exception, code: int = 1) -> typer.Exit:
+    typer.echo(f"error: {exc}", err=True)
+    return typer.Exit(code=code)
+
+
+def _fmt(value: Any) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "n/a"
+    return f"{value:.4f}" if isinstance(value, float) else str(value)
+
+
+def _table(title: str, columns: dict[str, dict[str, Any]]):
+    from rich.table import Table
+
+    table = Table(title=title)
+    table.add_column("metric")
+    for name in columns:
+        table.add_column(name, justify="right")
+    for metric in _SHOWN:
+        if any(metric in c for c in columns.values()):
+            table.add_row(metric, *(_fmt(c.get(metric)) for c in columns.values()))
+    leads = [c.get("lead_time") or {} for c in columns.values()]
+    if any(leads):
+        for key in ("mean_lead_time_s", "alarm_rate", "false_alarm_rate"):
+            table.add_row(key, *(_fmt(lead.get(key)) for lead in leads))
+    return table
+
+
+def _checkpoint_dir(path: Path) -> Path:
+    """A run folder means its ``best/`` checkpoint."""
+    return path / "best" if (path / "best" / "checkpoint.json").is_file() else path
+
+
+def train(
+    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store to train on (default: data.store of the config).")] = None,
+    config: Annotated[Path | None, typer.Option("--config", "-c", help="Training YAML (ours, or the original's graph_learning_config.yaml).")] = None,
+    overrides: Annotated[list[str] | None, typer.Argument(help="Dotted overrides: training.epochs=5 model.hidden_dims=[32,32]")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Run folder (default: output_dir of the config, else runs/<task>).")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last/ checkpoint.")] = False,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Start over even if --out already holds a run.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print a JSON summary instead of tables.")] = False,
+) -> None:
+    """Train a model on a store; select it on validation, test it once, write checkpoints and a report."""
+    from rich.console import Console
+
+    from roadscene2vec.train.config import load_train_config
+
+    console = Console(stderr=True)
+    try:
+        loaded = load_train_config(config, list(overrides or []))
+    except RoadScene2VecError as exc:
+        raise _fail(exc, 2) from exc
+    cfg = loaded.config
+    for note in loaded.warnings:
+        console.print(f"[yellow]note:[/] {note}")
+    store = store or (Path(cfg.data.store) if cfg.data.store else None)
+    if store is None:
+        raise _fail(ValueError("no store: pass --store or set data.store in the config"), 2)
+    run = out or Path(cfg.output_dir or f"runs/{cfg.task}")
+    if (run / "best").exists() and not (resume or overwrite):
+        raise _fail(ValueError(f"{run} already holds a run; pass --resume to continue it, --overwrite or another --out"), 2)
+    try:
+        summary = _train(cfg, store, run, resume, console)
+    except (RoadScene2VecError, OSError) as exc:
+        raise _fail(exc) from exc
+    if as_json:
+        from roadscene2vec.train.report import json_safe
+
+        typer.echo(json.dumps(json_safe(summary), indent=2, allow_nan=False, default=str))
+    else:
+        Console().print(_table(f"{cfg.task}: {run}", summary["metrics"]))
+        console.print(f"report: {summary['report']}")
+
+
+def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]:
+    import shutil
+
+    from roadscene2vec.train.evaluate import evaluate_checkpoint
+    from roadscene2vec.train.fit import cross_validate, fit
+
+    if not resume and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
+        shutil.rmtree(run)
+    if cfg.training.n_folds > 1:
+        with console.status(f"{cfg.training.n_folds}-fold cross-validation"):
+            cv = cross_validate(cfg, store, output_dir=run)
+        return {"output_dir": str(run), "report": str(run / "report" / "report.md"),
+                "metrics": {"fold mean": cv.mean, "pooled": cv.pooled},
+                "best_epochs": [f.best_epoch for f in cv.folds]}
+    with console.status(f"training {cfg.model.name} for up to {cfg.training.epochs} epochs"):
+        result = fit(cfg, store, output_dir=run, resume=resume)
+    for note in result.notes:
+        console.print(f"[yellow]note:[/] {note}")
+    metrics = {"validation": result.val_metrics}
+    if result.test_metrics is not None:
+        metrics["test"] = result.test_metrics
+    summary = {"output_dir": str(run), "checkpoint": str(result.best_checkpoint),
+               "report": str(run / "report" / "report.md"), "best_epoch": result.best_epoch,
+               "epochs_run": result.epochs_run, "stopped_early": result.stopped_early, "metrics": metrics}
+    if cfg.data.transfer_store:
+        report = evaluate_checkpoint(result.best_checkpoint, cfg.data.transfer_store, output_dir=run / "transfer")
+        metrics["transfer"] = report.metrics
+        summary["transfer_report"] = str(run / "transfer" / "report.md")
+    return summary
+
+
+def evaluate(
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
+    store: Annotated[Path, typer.Option("--store", help="Store to evaluate on (any store with the same features).")],
+    part: Annotated[str, typer.Option("--part", help="auto (test clips of the training store, else all) | all | train | val | test.")] = "auto",
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write metrics.json, roc/pr/confusion PNGs and report.md here.")] = None,
+    threshold: Annotated[float | None, typer.Option("--threshold", help="Decision threshold (default: the training config's).")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")] = False,
+) -> None:
+    """Evaluate a checkpoint on a store: original vs transfer metrics side by side (no adaptation)."""
+    from rich.console import Console
+
+    from roadscene2vec.train.evaluate import evaluate_checkpoint
+
+    if part not in ("auto", "all", "train", "val", "test"):
+        raise _fail(ValueError(f"--part: expected auto, all, train, val or test, found {part!r}"), 2)
+    try:
+        report = evaluate_checkpoint(_checkpoint_dir(checkpoint), store, part=part, threshold=threshold, output_dir=out)
+    except (RoadScene2VecError, OSError) as exc:
+        raise _fail(exc) from exc
+    if as_json:
+        payload = {"checkpoint": str(report.checkpoint), "store": report.store, "part": report.part,
+                   "same_store": report.same_store, "metrics": report.metrics, "original": report.original,
+                   "transfer": report.transfer, "notes": report.notes}
+        typer.echo(json.dumps(payload, indent=2, default=str))
+        return
+    columns = {"original (training test)": report.original or {}, f"this store ({report.part})": report.metrics}
+    Console().print(_table(f"{report.checkpoint} on {report.store}", columns))
+    for note in report.notes:
+        Console(stderr=True).print(f"[yellow]note:[/] {note}")
+
+
+def predict(
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
+    source: Annotated[Path, typer.Option("--input", "-i", help="A scene-graph store, or a raw dataset (graphs extracted on the fly).")],
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write one JSON line per clip here.")] = None,
+    threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold (default: the training config's).")] = None,
+    batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Clips per forward pass.")] = 32,
+    on_error: Annotated[str, typer.Option("--on-error", help="Raw datasets: skip bad clips (listed) or raise.")] = "skip",
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON lines instead of a table.")] = False,
+) -> None:
+    """Risk per clip, or collision probability per frame, for every clip of a store or dataset."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from roadscene2vec.train.predict import predict as run_predict
+    from roadscene2vec.util.atomic import write_text
+
+    if on_error not in ("skip", "raise"):
+        raise _fail(ValueError(f"--on-error: expected 'skip' or 'raise', found {on_error!r}"), 2)
+    try:
+        predictions, notes = run_predict(_checkpoint_dir(checkpoint), source, batch_size=batch_size,
+                                         threshold=threshold, on_error=on_error)
+    except (RoadScene2VecError, OSError) as exc:
+        raise _fail(exc) from exc
+    lines = "".join(json.dumps(p.to_json()) + "\n" for p in predictions)
+    if out is not None:
+        write_text(out, lines)
+    for note in notes:
+        Console(stderr=True).print(f"[yellow]note:[/] {note}")
+    if as_json:
+        typer.echo(lines, nl=False)
+        return
+    per_frame = any(p.frame_prob is not None for p in predictions)
+    table = Table(title=f"{len(predictions)} clip(s)")
+    table.add_column("clip")
+    table.add_column("max P(collision)" if per_frame else "P(risky)", justify="right")
+    table.add_column("first alarm frame" if per_frame else "risky", justify="right")
+    for p in predictions:
+        last = ("-" if p.first_alarm_frame is None else str(p.first_alarm_frame)) if per_frame else ("yes" if p.label else "no")
+        table.add_row(p.clip_id, f"{p.risk_prob:.3f}", last)
+    Console().print(table)

@@ -1,0 +1,142 @@
+"""Evaluate a checkpoint on any store (use case 4, transfer learning: no adaptation).
+
+On the store it was trained on, the default is its held-out test clips (recorded in the
+checkpoint); on any other store, every labelled clip. The report puts the checkpoint's original
+test metrics beside the new ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.train import checkpoint as ckpt
+from roadscene2vec.train.config import config_to_yaml, validate_config
+from roadscene2vec.train.data import load_clip_data
+from roadscene2vec.train.predictions import Predictions, collect_predictions, score_predictions
+from roadscene2vec.train.report import TABLE_METRICS, write_report
+from roadscene2vec.train.runtime import run_settings
+
+Part = Literal["auto", "all", "train", "val", "test"]
+
+
+@dataclass
+class Report:
+    """Result of :func:`evaluate_checkpoint`.
+
+    Attributes:
+        checkpoint: Checkpoint folder.
+        store: Store folder evaluated.
+        task: Task of the checkpoint.
+        part: Which clips were scored (``"test"`` of the training store, or ``"all"``, ...).
+        same_store: The store is the one the checkpoint was trained on.
+        metrics: Metrics on this store (``score_predictions`` dict).
+        original: The checkpoint's own test (else validation) metrics, if recorded.
+        transfer: Rows ``{"metric", "original", "transfer", "change"}``.
+        predictions: The predictions behind ``metrics``.
+        notes: What the evaluation assumed or skipped.
+    """
+
+    checkpoint: Path
+    store: str
+    task: str
+    part: str
+    same_store: bool
+    metrics: dict[str, Any]
+    original: dict[str, Any] | None
+    transfer: list[dict[str, Any]]
+    predictions: Predictions
+    notes: list[str] = field(default_factory=list)
+
+
+def transfer_table(original: dict[str, Any] | None, new: dict[str, Any]) -> list[dict[str, Any]]:
+    """Original vs transfer metrics, one row per metric (``change`` = transfer - original)."""
+    original = original or {}
+    rows = []
+    lead_o, lead_n = original.get("lead_time") or {}, new.get("lead_time") or {}
+    pairs = [(m, original.get(m), new.get(m)) for m in TABLE_METRICS]
+    pairs += [(m, lead_o.get(m), lead_n.get(m)) for m in ("mean_lead_time_s", "alarm_rate")] if lead_n else []
+    for name, before, after in pairs:
+        if before is None and after is None:
+            continue
+        change = None if before is None or after is None or math.isnan(after) else float(after) - float(before)
+        rows.append({"metric": name, "original": before, "transfer": after, "change": change})
+    return rows
+
+
+def _same_store(meta: ckpt.CheckpointMeta, store: Any) -> bool:
+    split = meta.split or {}
+    if split.get("extraction_sha256") != store.extraction.sha256:
+        return False
+    ids = set(store.clip_ids)
+    return bool(split.get("train")) and set(split["train"]) <= ids and set(split.get("test", [])) <= ids
+
+
+def evaluate_checkpoint(checkpoint: str | Path, store: Any, *, part: Part = "auto", batch_size: int | None = None,
+                        threshold: float | None = None, output_dir: str | Path | None = None) -> Report:
+    """Score a checkpoint on a store and (optionally) write a report with the transfer table.
+
+    Args:
+        checkpoint: Checkpoint folder (``best/`` of a run).
+        store: ``SceneGraphStore`` or its folder.
+        part: ``"auto"`` (test clips of the training store, else all), or an explicit part of the
+            recorded split (``"train"``, ``"val"``, ``"test"``) or ``"all"``.
+        batch_size: Clips per batch (default: the training config's).
+        threshold: Decision threshold (default: the training config's).
+        output_dir: Write ``metrics.json``, curves, ``report.md`` there.
+
+    Raises:
+        FeatureSpecMismatchError: The store's features or relations differ from the checkpoint's.
+        CheckpointError: Unreadable checkpoint.
+        ConfigError: ``part`` names a split part on a store the checkpoint was not trained on.
+    """
+    from roadscene2vec.store import SceneGraphStore
+
+    folder = Path(checkpoint)
+    meta = ckpt.read_meta(folder)
+    store = store if isinstance(store, SceneGraphStore) else SceneGraphStore(Path(store))
+    ckpt.check_compatible(meta, store.feature_spec, store.relations, store=str(store.root))
+    model, meta = ckpt.load_checkpoint(folder)
+    config = validate_config(meta.training, f"{folder / ckpt.META_FILE}: training")
+    with run_settings(config):
+        return _evaluate(folder, store, model, meta, config, part, batch_size, threshold, output_dir)
+
+
+def _evaluate(folder, store, model, meta, config, part, batch_size, threshold, output_dir) -> Report:
+    data = load_clip_data(store, config, feature_spec=store.feature_spec)
+    same = _same_store(meta, store)
+    notes = list(data.notes)
+    has_test = bool((meta.split or {}).get("test"))
+    chosen = ("test" if same and has_test else "all") if part == "auto" else part
+    if chosen != "all":
+        if not same:
+            raise ConfigError(f"part={chosen!r}: {store.root} is not the store this checkpoint was trained on; use part='all'")
+        wanted = set((meta.split or {}).get(chosen, []))
+        indices = [i for i, c in enumerate(data.clip_ids) if c in wanted]
+    else:
+        indices = list(range(len(data)))
+        if same:
+            notes.append("scoring every clip of the training store, including the clips it was trained on")
+    if not indices:
+        raise ConfigError(f"{store.root}: no usable clips in part {chosen!r}")
+    loader = data.loader(indices, batch_size=batch_size or config.data.batch_size, shuffle=False)
+    pred = collect_predictions(model, loader, task=config.task)
+    thr = config.training.threshold if threshold is None else threshold
+    metrics = score_predictions(pred, threshold=thr, frame_period_s=data.frame_period_s,
+                                lead_time_rule=config.training.lead_time_rule)
+    original = meta.metrics.get("test") or meta.metrics.get("validation")
+    rows = transfer_table(original, metrics)
+    if meta.extraction.get("sha256") not in (None, store.extraction.sha256):
+        notes.append("the store was extracted with another extraction config than the training store "
+                     "(same vocabularies and features, so the model can read it)")
+    report = Report(folder, str(store.root), config.task, chosen, same, metrics, original, rows, pred, notes)
+    if output_dir is not None:
+        write_report(output_dir, sections={f"evaluation ({chosen})": metrics}, predictions=pred,
+                     title=f"Evaluation of {folder} on {store.root}", config_yaml=config_to_yaml(config),
+                     transfer=None if same and chosen == "test" else rows, notes=notes,
+                     extra={"checkpoint": str(folder), "store": str(store.root), "part": chosen,
+                            "same_store": same, "original": original})
+    return report

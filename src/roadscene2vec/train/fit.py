@@ -1,0 +1,296 @@
+"""``fit``: train one model with model selection on the validation split; ``cross_validate``.
+
+Output folder of :func:`fit`::
+
+    config.yaml     resolved config          split.json   clip ids per part
+    best/           best checkpoint (selected on validation; test metrics added at the end)
+    last/           last checkpoint + optimizer + loop state (``resume=True`` continues from it)
+    logs/           csv/, tensorboard/ (and wandb/ when configured)
+    report/         metrics.json, roc.png, pr.png, confusion.png, predictions.csv, report.md
+
+The test split is scored once, at the end, with the best model (the original selected and saved
+the model on the test split).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.train import checkpoint as ckpt
+from roadscene2vec.train.config import TrainConfig, config_to_yaml
+from roadscene2vec.train.data import ClipData, load_clip_data
+from roadscene2vec.train.logging import build_loggers, finish_loggers
+from roadscene2vec.train.module import ClipTaskModule, SelectionCallback
+from roadscene2vec.train.predictions import Predictions, collect_predictions, score_predictions
+from roadscene2vec.train.report import write_report
+from roadscene2vec.train.runtime import build_configured_model, model_kwargs, run_settings
+from roadscene2vec.train.split import (
+    Split,
+    class_weights,
+    downsample_majority,
+    kfold_splits,
+    stratified_split,
+)
+from roadscene2vec.util.atomic import write_json, write_text
+
+
+@dataclass
+class FitResult:
+    """What :func:`fit` produced (paths, selection, metrics, predictions)."""
+
+    output_dir: Path
+    best_checkpoint: Path
+    last_checkpoint: Path
+    monitor: str
+    best_epoch: int
+    best_score: float
+    epochs_run: int
+    stopped_early: bool
+    history: list[dict[str, Any]]
+    val_metrics: dict[str, Any]
+    test_metrics: dict[str, Any] | None
+    val_predictions: Predictions
+    test_predictions: Predictions | None
+    split: Split
+    class_weights: list[float]
+    notes: list[str] = field(default_factory=list)
+
+
+def make_split(config: TrainConfig, data: ClipData) -> Split:
+    """The configured stratified train/validation/test split of ``data``."""
+    try:
+        return stratified_split(data.clip_labels, val_fraction=config.data.val_fraction,
+                                test_fraction=config.data.test_fraction, seed=config.seed)
+    except ValueError as exc:
+        raise ConfigError(f"data: {exc} ({len(data)} clips)") from None
+
+
+def _weights(config: TrainConfig, data: ClipData, train_idx: np.ndarray) -> torch.Tensor | None:
+    choice = config.data.class_weights
+    if choice == "none":
+        return None
+    if choice == "balanced":
+        return torch.from_numpy(class_weights(data.labels_for_weights(train_idx, config.per_frame)))
+    return torch.tensor(list(choice), dtype=torch.float32)
+
+
+def _resume_state(config: TrainConfig, last: Path, notes: list[str]) -> dict[str, Any]:
+    """Loop state of ``last/`` if its config matches (epochs and logging may change)."""
+    if not (last / ckpt.STATE_FILE).is_file():
+        return {}
+    saved = ckpt.read_meta(last).training
+    mine = config.to_dict()
+    for tree in (saved, mine):
+        tree.get("training", {}).pop("epochs", None)
+        tree.pop("logging", None)
+    if saved != mine:
+        raise ConfigError(f"{last}: cannot resume, the config differs from the saved run's; use another --out or the same config")
+    state = ckpt.load_training_state(last)
+    notes.append(f"resumed after epoch {state.get('epoch', 0)} from {last}")
+    return state
+
+
+def _trainer(config: TrainConfig, loggers: list, callback: SelectionCallback, max_epochs: int, out: Path):
+    import lightning as L
+
+    return L.Trainer(
+        accelerator="cpu", devices=1, max_epochs=max_epochs, logger=loggers or False, callbacks=[callback],
+        enable_checkpointing=False, enable_progress_bar=config.logging.progress_bar, enable_model_summary=False,
+        num_sanity_val_steps=0, check_val_every_n_epoch=config.training.eval_every, log_every_n_steps=1,
+        gradient_clip_val=config.training.grad_clip_norm, default_root_dir=str(out),
+    )
+
+
+def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data: ClipData | None = None,
+        split: Split | None = None, resume: bool = False, run_name: str = "train",
+        write_report_files: bool = True) -> FitResult:
+    """Train, select on validation, test the best model once, write checkpoints and a report.
+
+    Args:
+        config: Resolved training config.
+        store: ``SceneGraphStore`` or folder (ignored when ``data`` is given).
+        output_dir: Run folder (see the module docstring).
+        data: Pre-loaded clips (cross-validation loads once).
+        split: Use this split instead of the configured stratified one.
+        resume: Continue from ``output_dir/last`` when it exists.
+        run_name: Logger run name.
+        write_report_files: Write ``report/``.
+
+    Returns:
+        A :class:`FitResult`.
+
+    Raises:
+        ConfigError: Bad config, unusable data, or a resume with another config.
+    """
+    out = Path(output_dir)
+    notes: list[str] = []
+    with run_settings(config):
+        data = data if data is not None else load_clip_data(store, config)
+        notes += data.notes
+        split = split or make_split(config, data)
+        train_idx = downsample_majority(split.train, data.clip_labels, seed=config.seed) if config.data.downsample else split.train
+        weights = _weights(config, data, train_idx)
+        kwargs = model_kwargs(config, num_node_features=data.num_node_features, num_relations=len(data.relations))
+        model = build_configured_model(config, kwargs)
+        monitor = config.training.monitor
+        if monitor == "val_auc" and len(np.unique(data.labels_for_weights(split.val, config.per_frame))) < 2:
+            monitor = "val_loss"
+            notes.append("validation split has one class: AUC undefined, selecting on val_loss")
+        config_yaml = config_to_yaml(config)
+        out.mkdir(parents=True, exist_ok=True)
+        write_text(out / "config.yaml", config_yaml)
+        write_json(out / "split.json", split.to_json(data.clip_ids))
+        base_meta = ckpt.CheckpointMeta(
+            model_name=config.model.name, model_kwargs=kwargs, task=config.task,
+            feature_spec=data.feature_spec.to_json(), relations=list(data.relations),
+            extraction=dict(data.store.get("extraction", {})), training=config.to_dict(),
+            split={**split.to_json(data.clip_ids), "store": data.store.get("root"),
+                   "extraction_sha256": data.store.get("extraction_sha256")},
+            extra={"class_weights": None if weights is None else weights.tolist(), "monitor": monitor},
+        )
+        state = _resume_state(config, out / "last", notes) if resume else {}
+        if state:
+            ckpt.load_weights_into(model, out / "last")
+        module = ClipTaskModule(
+            model, task=config.task, learning_rate=config.training.learning_rate,
+            weight_decay=config.training.weight_decay, class_weights=weights, threshold=config.training.threshold,
+            frame_period_s=data.frame_period_s, lead_time_rule=config.training.lead_time_rule,
+            resume_from=out / "last" if state else None,
+        )
+
+        def save_best(epoch: int, metrics: dict) -> None:
+            meta = replace(base_meta, epoch=epoch, metrics={"validation": metrics})
+            ckpt.save_checkpoint(out / "best", model, meta, config_yaml=config_yaml)
+
+        def save_last(epoch: int, metrics: dict, loop: dict) -> None:
+            meta = replace(base_meta, epoch=epoch, metrics={"validation": metrics})
+            optimizer = trainer.optimizers[0] if trainer.optimizers else None
+            ckpt.save_checkpoint(out / "last", model, meta, optimizer=optimizer, state=loop, config_yaml=config_yaml)
+
+        callback = SelectionCallback(monitor=monitor, patience=config.training.patience,
+                                     min_delta=config.training.min_delta, save_best=save_best,
+                                     save_last=save_last, state=state)
+        start = int(state.get("epoch", 0))
+        remaining = 0 if state.get("stopped_early") else config.training.epochs - start
+        loggers, log_notes = build_loggers(config.logging, out / "logs", run_name=run_name,
+                                          version=f"resume-{start}" if start else "", hyperparams=config.to_dict())
+        notes += log_notes
+        trainer = _trainer(config, loggers, callback, remaining, out)
+        if remaining > 0:
+            import lightning as L
+
+            L.seed_everything(config.seed + start, workers=True, verbose=False)
+            train_loader = data.loader(train_idx, batch_size=config.data.batch_size, shuffle=True, seed=config.seed + start)
+            val_loader = data.loader(split.val, batch_size=config.data.batch_size, shuffle=False)
+            trainer.fit(module, train_loader, val_loader)
+        finish_loggers(loggers)
+        if not (out / "best" / ckpt.META_FILE).is_file():
+            notes.append("the monitored metric was never defined: the last model is kept as best")
+            save_best(start + trainer.current_epoch, module.last_val_metrics or {})
+        return _finish(config, data, split, model, weights, out, callback, base_meta, config_yaml,
+                       notes, write_report_files)
+
+
+def _score(config: TrainConfig, data: ClipData, model, idx: np.ndarray, weights) -> tuple[dict, Predictions]:
+    loader = data.loader(idx, batch_size=config.data.batch_size, shuffle=False)
+    pred = collect_predictions(model, loader, task=config.task, class_weights=weights)
+    metrics = score_predictions(pred, threshold=config.training.threshold, frame_period_s=data.frame_period_s,
+                                lead_time_rule=config.training.lead_time_rule)
+    return metrics, pred
+
+
+def _finish(config, data, split, model, weights, out, callback, base_meta, config_yaml, notes, write_report_files) -> FitResult:
+    """Reload the best weights, score validation and test, update ``best/`` and write the report."""
+    best_meta = ckpt.read_meta(out / "best")
+    ckpt.load_weights_into(model, out / "best")
+    val_metrics, val_pred = _score(config, data, model, split.val, weights)
+    test_metrics, test_pred = (None, None)
+    sections = {"validation": val_metrics}
+    if len(split.test):
+        test_metrics, test_pred = _score(config, data, model, split.test, weights)
+        sections["test"] = test_metrics
+    meta = replace(base_meta, epoch=best_meta.epoch, metrics=sections)
+    ckpt.save_checkpoint(out / "best", model, meta, config_yaml=config_yaml)
+    if write_report_files:
+        write_report(out / "report", sections=sections, predictions=test_pred or val_pred, config_yaml=config_yaml,
+                     title=f"{config.task} - {config.model.name}", notes=notes,
+                     extra={"best_epoch": best_meta.epoch, "monitor": callback.monitor,
+                            "history": callback.history, "split": split.sizes()})
+    return FitResult(
+        output_dir=out, best_checkpoint=out / "best", last_checkpoint=out / "last", monitor=callback.monitor,
+        best_epoch=int(best_meta.epoch or 0), best_score=callback.best_score,
+        epochs_run=len(callback.history) and callback.history[-1]["epoch"], stopped_early=callback.stopped_early,
+        history=callback.history, val_metrics=val_metrics, test_metrics=test_metrics, val_predictions=val_pred,
+        test_predictions=test_pred, split=split, class_weights=[] if weights is None else weights.tolist(), notes=notes,
+    )
+
+
+@dataclass
+class CVResult:
+    """Cross-validation: per-fold results, pooled test metrics over all folds, mean and std."""
+
+    output_dir: Path
+    folds: list[FitResult]
+    pooled: dict[str, Any]
+    mean: dict[str, float]
+    std: dict[str, float]
+    pooled_predictions: Predictions
+
+
+def pool_predictions(parts: list[Predictions]) -> Predictions:
+    """Join the test predictions of several folds (each clip appears once)."""
+    offsets = np.cumsum([0] + [len(p.clip_ids) for p in parts])[:-1]
+    weights = [p.temporal_weights for p in parts]
+    n = [len(p.target) for p in parts]
+    return Predictions(
+        task=parts[0].task, per_frame=parts[0].per_frame, clip_ids=[c for p in parts for c in p.clip_ids],
+        prob=np.concatenate([p.prob for p in parts]), target=np.concatenate([p.target for p in parts]),
+        frame_clip=np.concatenate([p.frame_clip + o for p, o in zip(parts, offsets, strict=True)]),
+        frame_index=np.concatenate([p.frame_index for p in parts]),
+        collision_frame=np.concatenate([p.collision_frame for p in parts]),
+        loss=float(np.average([p.loss for p in parts], weights=n)),
+        temporal_weights=None if any(w is None for w in weights) else np.concatenate(weights),
+    )
+
+
+def cross_validate(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data: ClipData | None = None,
+                   write_report_files: bool = True) -> CVResult:
+    """Stratified k-fold (``training.n_folds``): per fold, train/validate on the rest, test on the fold.
+
+    Writes ``fold-<k>/`` run folders and a pooled ``report/``. Every fold recomputes its class
+    weights and selects its model on its own validation part.
+    """
+    out = Path(output_dir)
+    data = data if data is not None else load_clip_data(store, config)
+    try:
+        splits = kfold_splits(data.clip_labels, n_folds=config.training.n_folds,
+                              val_fraction=config.data.val_fraction, seed=config.seed)
+    except ValueError as exc:
+        raise ConfigError(f"training.n_folds: {exc}") from None
+    folds = [fit(config, output_dir=out / f"fold-{k + 1}", data=data, split=s, run_name=f"fold-{k + 1}",
+                 write_report_files=write_report_files) for k, s in enumerate(splits)]
+    pooled_pred = pool_predictions([f.test_predictions for f in folds])
+    pooled = score_predictions(pooled_pred, threshold=config.training.threshold, frame_period_s=data.frame_period_s,
+                               lead_time_rule=config.training.lead_time_rule)
+    per_fold = [f.test_metrics for f in folds]
+    names = [k for k, v in per_fold[0].items() if isinstance(v, int | float) or v is None]
+    names = [k for k in names if k not in ("n", "n_pos", "n_neg", "threshold", "num_clips")]
+    stats = {k: np.array([math.nan if m.get(k) is None else m[k] for m in per_fold], dtype=float) for k in names}
+    mean = {k: float(np.nanmean(v)) if np.isfinite(v).any() else math.nan for k, v in stats.items()}
+    std = {k: float(np.nanstd(v)) if np.isfinite(v).any() else math.nan for k, v in stats.items()}
+    if write_report_files:
+        write_report(out / "report", sections={"fold mean": mean, "pooled": pooled}, predictions=pooled_pred,
+                     config_yaml=config_to_yaml(config), folds=per_fold,
+                     title=f"{config.task} - {config.model.name} - {len(folds)}-fold cross-validation",
+                     extra={"fold_std": std, "best_epochs": [f.best_epoch for f in folds]})
+        write_text(out / "config.yaml", config_to_yaml(config))
+        write_json(out / "folds.json", json.loads(json.dumps({"folds": [f.split.to_json(data.clip_ids) for f in folds]})))
+    return CVResult(out, folds, pooled, mean, std, pooled_pred)

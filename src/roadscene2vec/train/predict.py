@@ -1,0 +1,149 @@
+"""Predict with a checkpoint: risk per clip, or collision probability per frame.
+
+The input is a scene-graph store, or a raw clip-folder dataset whose graphs are extracted on the
+fly with the extraction config recorded in the checkpoint (written to a temporary store, then
+read back exactly as at training time). Labels are not needed.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.train import checkpoint as ckpt
+from roadscene2vec.train.config import validate_config
+from roadscene2vec.train.runtime import run_settings
+from roadscene2vec.train.step import forward
+
+
+@dataclass(frozen=True)
+class ClipPrediction:
+    """Prediction for one clip.
+
+    Attributes:
+        clip_id: Clip id.
+        risk_prob: P(risky) for sequence classification; for per-frame tasks the max over frames.
+        frame_index: Source frame numbers ``[T]`` (per-frame tasks), else ``None``.
+        frame_prob: P(positive) per frame ``[T]`` (per-frame tasks), else ``None``.
+        first_alarm_frame: First frame with ``frame_prob >= threshold`` (per-frame tasks), else ``None``.
+        label: Predicted class at the threshold (1 risky / alarm).
+    """
+
+    clip_id: str
+    risk_prob: float
+    frame_index: list[int] | None
+    frame_prob: list[float] | None
+    first_alarm_frame: int | None
+    label: int
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON object."""
+        return {k: v for k, v in self.__dict__.items() if v is not None}
+
+
+def is_store(path: str | Path) -> bool:
+    """True when ``path`` holds a scene-graph store (``manifest.json``)."""
+    return (Path(path) / "manifest.json").is_file()
+
+
+def extract_to_store(dataset_root: str | Path, meta: ckpt.CheckpointMeta, out: str | Path, *,
+                     on_error: str = "skip") -> tuple[Path, list[str]]:
+    """Extract a raw dataset's clips with the checkpoint's extraction config into a store.
+
+    Returns:
+        ``(store folder, notes)``; notes list skipped clips.
+
+    Raises:
+        ConfigError: The checkpoint records no extraction config.
+    """
+    from roadscene2vec.extract import GraphExtractor
+    from roadscene2vec.extract.loader import validate_config as validate_extraction
+    from roadscene2vec.sources import load_dataset
+    from roadscene2vec.store import ExtractedClip, ExtractionInfo, FeatureSpec, StoreWriter
+
+    config_json = meta.extraction.get("config")
+    if not config_json:
+        raise ConfigError("checkpoint.json: no extraction config recorded; extract the dataset with `rs2v extract` first")
+    config = validate_extraction(config_json, source="checkpoint.json: extraction.config")
+    notes = []
+    if meta.extraction.get("sha256") and config.sha256 != meta.extraction["sha256"]:
+        notes.append("the rebuilt extraction config hashes differently from the recorded one")
+    loaded = load_dataset(Path(dataset_root), on_error=on_error)
+    notes += [f"skipped {s.clip_id}: {s.reason}" for s in loaded.skipped]
+    extractor = GraphExtractor(config)
+    info = ExtractionInfo.from_config(config)
+    with StoreWriter.open(out, extraction=info, feature_spec=FeatureSpec.from_json(meta.feature_spec)) as writer:
+        clips = []
+        for clip in loaded.clips:
+            clips.append(ExtractedClip.from_clip(clip, extractor.extract_clip(clip), source_path=str(dataset_root)))
+        if clips:
+            writer.write(clips)
+    return Path(out), notes
+
+
+def predict(checkpoint: str | Path, source: str | Path, *, batch_size: int = 32, threshold: float | None = None,
+            on_error: str = "skip") -> tuple[list[ClipPrediction], list[str]]:
+    """Predict every clip of a store or raw dataset.
+
+    Args:
+        checkpoint: Checkpoint folder.
+        source: Store folder, or a raw dataset folder (graphs extracted on the fly).
+        batch_size: Clips per forward pass.
+        threshold: Alarm / risky threshold (default: the training config's).
+        on_error: Raw datasets: ``"skip"`` bad clips (listed in the notes) or ``"raise"``.
+
+    Returns:
+        ``(predictions in clip order, notes)``.
+
+    Raises:
+        FeatureSpecMismatchError: A store with other features or relations than the checkpoint's.
+    """
+    from roadscene2vec.store import SceneGraphStore
+
+    meta = ckpt.read_meta(checkpoint)
+    config = validate_config(meta.training, "checkpoint.json: training")
+    thr = config.training.threshold if threshold is None else threshold
+    notes: list[str] = []
+    with tempfile.TemporaryDirectory(prefix="rs2v-predict-") as tmp:
+        if is_store(source):
+            root = Path(source)
+        else:
+            root, extra = extract_to_store(source, meta, Path(tmp) / "store", on_error=on_error)
+            notes += extra
+        store = SceneGraphStore(root)
+        if len(store) == 0:
+            return [], notes + ["no clips to predict"]
+        ckpt.check_compatible(meta, store.feature_spec, store.relations, store=str(source))
+        model, _ = ckpt.load_checkpoint(checkpoint)
+        with run_settings(config):
+            return _run(model, store, config, batch_size, thr), notes
+
+
+@torch.no_grad()
+def _run(model, store, config, batch_size: int, thr: float) -> list[ClipPrediction]:
+    from roadscene2vec.tensorize import SceneGraphDataset, collate_clips
+
+    task = "collision" if config.per_frame else "risk"
+    dataset = SceneGraphDataset(store, store.feature_spec, task, unrated="safe", frame_label_mode="clip").preload()
+    out: list[ClipPrediction] = []
+    model.eval()
+    for start in range(0, len(dataset), batch_size):
+        batch = collate_clips([dataset[i] for i in range(start, min(start + batch_size, len(dataset)))])
+        output = forward(model, batch)
+        prob = output.logits.softmax(dim=-1)[:, 1].numpy().astype(np.float64)
+        for c, clip_id in enumerate(batch.clip_ids):
+            if not output.per_frame:
+                out.append(ClipPrediction(clip_id, float(prob[c]), None, None, None, int(prob[c] >= thr)))
+                continue
+            mask = (batch.frame_clip == c).numpy()
+            frames, p = batch.frame_index.numpy()[mask], prob[mask]
+            alarms = np.flatnonzero(p >= thr)
+            out.append(ClipPrediction(clip_id, float(p.max()), frames.tolist(), [round(float(v), 6) for v in p],
+                                      int(frames[alarms[0]]) if alarms.size else None, int(alarms.size > 0)))
+    return out
