@@ -1,0 +1,158 @@
+"""MRGIN: relational GIN layers with a readout after every layer (GIN-style), a temporal head per clip."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from roadscene2vec.models._checks import (
+    check_bool,
+    check_choice,
+    check_dims,
+    check_fraction,
+    check_optional_int,
+)
+from roadscene2vec.models.base import SpatioTemporalModel
+from roadscene2vec.models.gnn.mrgcn import POOLINGS, build_pooling
+from roadscene2vec.models.gnn.readout import READOUTS, GraphReadout
+from roadscene2vec.models.gnn.rgcn_conv import CONV_TYPES
+from roadscene2vec.models.gnn.rgin_conv import RelationalGINConv
+from roadscene2vec.models.output import FrameEncoding
+from roadscene2vec.models.registry import register_model
+
+
+@register_model("mrgin")
+class MRGIN(SpatioTemporalModel):
+    r"""Multi-relational GIN of roadscene2vec: one GIN per relation, summed, read out after every layer.
+
+    Per frame graph, for every layer :math:`l`: relational GIN convolution, activation, dropout;
+    the layer's output is pooled and read out (the unpooled features continue to the next
+    layer); the readouts of all layers are concatenated (or only the last one's,
+    ``concat_layers=False``). The rest is as :class:`~roadscene2vec.models.gnn.mrgcn.MRGCN`.
+
+    .. math::
+        \mathbf{H}^{(l)} = \mathrm{dropout}\left(\sigma\left(\mathrm{RGIN}^{(l)}
+        (\mathbf{H}^{(l-1)}, \mathcal{E})\right)\right), \qquad
+        \mathbf{r}_g = \left[\mathrm{readout}(\mathrm{pool}^{(1)}(\mathbf{H}^{(1)}))_g \Vert \dots
+        \Vert \mathrm{readout}(\mathrm{pool}^{(L)}(\mathbf{H}^{(L)}))_g\right]
+
+    Fixes of the original: the per-layer pooling modules are registered (trained and saved),
+    and the ``mean`` head has consistent widths (it is the same head as MRGCN's).
+
+    Args:
+        num_node_features: Width ``F`` of ``x``.
+        num_relations: Number of relations ``R``.
+        num_classes: Output classes.
+        hidden_dims: Width of every GIN layer (at least one layer).
+        conv: Convolution of the SAGPool scorers, ``"rgcn"`` or ``"fast_rgcn"`` (the spatial
+            layers are always :class:`~roadscene2vec.models.gnn.rgin_conv.RelationalGINConv`).
+        num_bases: Basis decomposition of the SAGPool scorers.
+        activation: ``"relu"``, ``"leaky_relu"``, ``"elu"`` or ``"gelu"``.
+        dropout: Dropout probability after every layer, in ``[0, 1)``.
+        pooling: ``"sagpool"``, ``"topk"`` or ``"none"`` (one pooling module per read-out layer).
+        pooling_ratio: Fraction of each frame's nodes kept, in ``(0, 1]``.
+        readout: ``"add"``, ``"mean"`` or ``"max"``.
+        temporal: Temporal head (see :mod:`roadscene2vec.models.temporal`).
+        lstm_input_dim: Width of the per-frame vectors entering the temporal head.
+        lstm_hidden_dim: Width of the temporal head's output.
+        concat_layers: Concatenate every layer's readout (the original) or read out the last only.
+
+    Shapes:
+        See :class:`~roadscene2vec.models.base.SpatioTemporalModel`. ``node_scores`` and
+        ``kept_nodes`` of the output come from the last layer's pooling.
+
+    Raises:
+        ValidationError: Any argument outside what it accepts (the message names it).
+    """
+
+    def __init__(
+        self,
+        num_node_features: int,
+        num_relations: int,
+        num_classes: int = 2,
+        hidden_dims: Sequence[int] = (64, 64),
+        conv: str = "rgcn",
+        num_bases: int | None = None,
+        activation: str = "relu",
+        dropout: float = 0.1,
+        pooling: str = "sagpool",
+        pooling_ratio: float = 0.5,
+        readout: str = "add",
+        temporal: str = "lstm_attn",
+        lstm_input_dim: int = 50,
+        lstm_hidden_dim: int = 20,
+        concat_layers: bool = True,
+    ) -> None:
+        dims = check_dims("hidden_dims", hidden_dims)
+        check_bool("concat_layers", concat_layers)
+        super().__init__(
+            num_node_features,
+            num_relations,
+            frame_dim=sum(dims) if concat_layers else dims[-1],
+            num_classes=num_classes,
+            temporal=temporal,
+            lstm_input_dim=lstm_input_dim,
+            lstm_hidden_dim=lstm_hidden_dim,
+            activation=activation,
+        )
+        self.hidden_dims = dims
+        self.conv_type = check_choice("conv", conv, CONV_TYPES)
+        self.num_bases = check_optional_int("num_bases", num_bases)
+        self.dropout = check_fraction("dropout", dropout, low=0.0, high=1.0, low_open=False, high_open=True)
+        self.pooling = check_choice("pooling", pooling, POOLINGS)
+        self.pooling_ratio = check_fraction(
+            "pooling_ratio", pooling_ratio, low=0.0, high=1.0, low_open=True, high_open=False
+        )
+        self.concat_layers = concat_layers
+        widths = (num_node_features, *dims)
+        self.convs = nn.ModuleList(
+            RelationalGINConv(widths[i], widths[i + 1], num_relations) for i in range(len(dims))
+        )
+        # Only layers whose readout is used get a pooling module, so every parameter is trained.
+        read_out = dims if concat_layers else dims[-1:]
+        pools = [
+            build_pooling(pooling, w, num_relations, self.pooling_ratio, conv, num_bases) for w in read_out
+        ]
+        self.pools = nn.ModuleList(p for p in pools if p is not None)
+        self.readout = GraphReadout(check_choice("readout", readout, READOUTS))
+        self.hparams = {
+            "num_node_features": num_node_features,
+            "num_relations": num_relations,
+            "num_classes": num_classes,
+            "hidden_dims": list(dims),
+            "conv": conv,
+            "num_bases": num_bases,
+            "activation": activation,
+            "dropout": self.dropout,
+            "pooling": pooling,
+            "pooling_ratio": self.pooling_ratio,
+            "readout": readout,
+            "temporal": temporal,
+            "lstm_input_dim": lstm_input_dim,
+            "lstm_hidden_dim": lstm_hidden_dim,
+            "concat_layers": concat_layers,
+        }
+
+    def embed_frames(
+        self, x: Tensor, edge_index: Tensor, edge_type: Tensor, batch: Tensor, num_graphs: int
+    ) -> FrameEncoding:
+        """Per layer: convolution, (pooling,) readout; the readouts concatenated, ``[G, frame_dim]``."""
+        first_read = len(self.convs) - (len(self.hidden_dims) if self.concat_layers else 1)
+        readouts, score, kept = [], None, None
+        h = x
+        for index, conv in enumerate(self.convs):
+            h = F.dropout(self.act(conv(h, edge_index, edge_type)), self.dropout, self.training)
+            if index < first_read:
+                continue
+            if self.pools:
+                pooled, _, _, pooled_batch, kept, score = self.pools[index - first_read](
+                    h, edge_index, edge_type, batch
+                )
+            else:
+                pooled, pooled_batch = h, batch
+            readouts.append(self.readout(pooled, pooled_batch, num_graphs))
+        frames = torch.cat(readouts, dim=-1) if len(readouts) > 1 else readouts[0]
+        return FrameEncoding(frames, score, kept)
