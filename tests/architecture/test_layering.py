@@ -32,6 +32,7 @@ ALLOWED: dict[str, set[str]] = {
     "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate"},
     "app": {"store", "sources", "viz", "extract", "render"},
     "cli": {"*"},
+    "demo": {"*"},
     "__init__": set(),
 }
 TORCH_FREE = {"types", "util", "errors", "sources", "render", "generate", "extract", "store"}

@@ -20,7 +20,13 @@ app = typer.Typer(
 
 #: Modules under roadscene2vec.cli that register commands, in help order.
 COMMAND_MODULES: tuple[str, ...] = (
+    "generate_cmd",
     "inspect_cmd",
+    "extract_cmd",
+    "graph_cmd",
+    "record_carla_cmd",
+    "train_cmd",
+    "demo_cmd",
 )
 
 

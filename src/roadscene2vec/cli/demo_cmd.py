@@ -1,0 +1,83 @@
+"""``rs2v demo``: the whole pipeline on an embedded default dataset (what ``make demo`` runs)."""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from pathlib import Path
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``demo`` command to ``app``."""
+    app.command("demo")(demo)
+
+
+def demo(
+    out: Path = typer.Option(Path("demo-output"), "--out", help="Output folder (a rerun resumes)."),
+    clips: int = typer.Option(80, "--clips", min=8, help="Clips to generate with SUMO."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of generation, split and training."),
+    workers: int = typer.Option(2, "--workers", min=1, help="Worker processes."),
+    epochs: int = typer.Option(40, "--epochs", min=1, help="Maximum training epochs."),
+    no_images: bool = typer.Option(False, "--no-images", help="Skip camera rendering (faster)."),
+    retrain: bool = typer.Option(False, "--retrain", help="Train again even if a finished run exists."),
+) -> None:
+    """Generate SUMO clips, extract scene graphs, train and evaluate an MRGCN risk model, write a report."""
+    from rich.console import Console
+
+    from roadscene2vec.demo import DemoSettings, run_demo
+    from roadscene2vec.errors import RoadScene2VecError
+
+    console = Console(stderr=True)
+    settings = DemoSettings(out_dir=out, clips=clips, seed=seed, workers=workers, epochs=epochs,
+                            images=not no_images, retrain=retrain)
+    try:
+        with _bars(console) as factory:
+            summary = run_demo(settings, log=console.print, progress_factory=factory)
+    except RoadScene2VecError as exc:
+        console.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(code=1) from exc
+    except KeyboardInterrupt:
+        console.print("[yellow]interrupted[/yellow]: rerun `make demo` to resume where it stopped")
+        raise typer.Exit(code=130) from None
+    _print_summary(Console(), summary)
+
+
+@contextmanager
+def _bars(console):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                        console=console)
+
+    def factory(description: str, total: int):
+        task = progress.add_task(description, total=total)
+
+        def callback(*args) -> None:
+            if len(args) == 3:  # extraction: (done, total, clip_id), totals exclude finished clips
+                done, todo, _ = args
+                progress.update(task, completed=done, total=todo)
+            else:  # generation: one outcome per clip
+                progress.advance(task)
+
+        return callback
+
+    with progress:
+        yield factory
+
+
+def _print_summary(console, summary) -> None:
+    from rich.table import Table
+
+    table = Table(title="demo: MRGCN risk assessment on generated SUMO clips")
+    table.add_column("metric")
+    table.add_column("validation", justify="right")
+    table.add_column("test", justify="right")
+    for name in ("roc_auc", "average_precision", "accuracy", "balanced_accuracy", "f1", "mcc"):
+        row = []
+        for section in (summary.val_metrics, summary.test_metrics):
+            value = section.get(name)
+            row.append("n/a" if value is None else f"{value:.3f}")
+        table.add_row(name, *row)
+    console.print(table)
+    console.print(f"report: {summary.report}  (timings: {summary.timings_s})")

@@ -1,0 +1,124 @@
+"""``rs2v generate``: simulate labelled driving clips into a clip-folder dataset (resumable)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``generate`` command to ``app``."""
+    app.command("generate")(generate)
+
+
+def generate(
+    out: Annotated[Path, typer.Option("--out", help="Dataset folder (created; an interrupted run there resumes).")],
+    simulator: Annotated[str, typer.Option("--simulator", help="sumo or highway-env.")] = "sumo",
+    scenario: Annotated[list[str] | None, typer.Option(
+        "--scenario",
+        help="Scenario (repeat or comma-separate for a mix): highway-lanechange, urban; highway-env: its own.",
+    )] = None,
+    clips: Annotated[int, typer.Option("--clips", min=0, help="Number of clips.")] = 10,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Run seed (same seed, same dataset).")] = 0,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 1,
+    fps: Annotated[float, typer.Option("--fps", help="Frames per second.")] = 10.0,
+    seconds: Annotated[float, typer.Option("--seconds", help="Clip length in seconds.")] = 10.0,
+    image_size: Annotated[str, typer.Option("--image-size", help="Camera image WIDTHxHEIGHT.")] = "640x360",
+    no_images: Annotated[bool, typer.Option("--no-images", help="Frames and labels only (no images, no boxes).")] = False,
+    no_topdown: Annotated[bool, typer.Option("--no-topdown", help="Skip the bird's-eye views.")] = False,
+    risky_share: Annotated[float, typer.Option("--risky-share", help="Share of clips with injected unsafe behaviour.")] = 0.5,
+    injection: Annotated[list[str] | None, typer.Option(
+        "--injection", help="Restrict injections to these kinds (repeatable)."
+    )] = None,
+    cache_dir: Annotated[Path | None, typer.Option("--cache-dir", help="Cache of built road networks.")] = None,
+    config_file: Annotated[Path | None, typer.Option(
+        "--config", help="YAML file with generate settings (command-line flags win)."
+    )] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the run report as JSON.")] = False,
+) -> None:
+    """Generate a dataset of clips with risk and collision labels (original folder layout)."""
+    from rich.console import Console
+
+    from roadscene2vec.errors import RoadScene2VecError
+    from roadscene2vec.generate import GenerateConfig, generate_dataset
+    from roadscene2vec.generate.config import parse_image_size
+
+    console = Console(stderr=True)
+    try:
+        settings = _file_settings(config_file) if config_file is not None else {}
+        names = [name.strip() for item in (scenario or ["highway-lanechange"]) for name in item.split(",")
+                 if name.strip()]
+        settings.update(
+            out_dir=out, simulator=simulator, scenarios=tuple(names), clips=clips, seed=seed, workers=workers,
+            fps_hz=fps, duration_s=seconds, image_size=parse_image_size(image_size), images=not no_images,
+            topdown=not (no_images or no_topdown), risky_share=risky_share, cache_dir=cache_dir,
+        )
+        if injection:
+            settings["injections"] = tuple(injection)
+        config = GenerateConfig.from_mapping(settings)
+        report = _run(config, console, generate_dataset)
+    except RoadScene2VecError as exc:
+        console.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(code=2) from exc
+    except KeyboardInterrupt:
+        console.print("[yellow]interrupted[/yellow]: finished clips are kept; rerun the same command to resume")
+        raise typer.Exit(code=130) from None
+    if as_json:
+        typer.echo(json.dumps(report.to_json(), indent=2))
+    else:
+        _print_summary(console, report)
+    if report.failed:
+        raise typer.Exit(code=1)
+
+
+def _file_settings(path: Path) -> dict:
+    import yaml
+
+    from roadscene2vec.errors import ConfigError
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"--config {path}: cannot read YAML ({exc})") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"--config {path}: expected a mapping of settings, found {type(data).__name__}")
+    return dict(data.get("generate", data))
+
+
+def _run(config, console, generate_dataset):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    counts = {"safe": 0, "risky": 0, "near_miss": 0, "collision": 0, "existing": 0, "failed": 0}
+    columns = (TextColumn("[bold]generate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+               TextColumn("{task.description}"))
+    with Progress(*columns, console=console, transient=False) as bar:
+        task = bar.add_task("", total=config.clips)
+
+        def on_clip(outcome) -> None:
+            key = outcome.outcome if outcome.status == "written" else outcome.status
+            counts[key] = counts.get(key, 0) + 1
+            text = " ".join(f"{k}={v}" for k, v in counts.items() if v)
+            bar.update(task, advance=1, description=text)
+            if outcome.status == "failed":
+                console.print(f"[red]clip {outcome.clip_id} failed[/red]: {outcome.error}")
+
+        return generate_dataset(config, progress=on_clip)
+
+
+def _print_summary(console, report) -> None:
+    from rich.table import Table
+
+    table = Table(title=f"label balance of the clips written to {report.out_dir}")
+    table.add_column("scenario")
+    for name in ("safe", "risky", "near_miss", "collision"):
+        table.add_column(name, justify="right")
+    for scenario, counts in sorted(report.label_balance().items()):
+        table.add_row(scenario, *(str(counts[k]) for k in ("safe", "risky", "near_miss", "collision")))
+    console.print(table)
+    console.print(
+        f"written {report.count('written')}, already there {report.count('existing')}, "
+        f"failed {report.count('failed')} in {report.elapsed_s:.1f} s ({report.clips_per_minute:.1f} clips/min)"
+    )

@@ -1,0 +1,34 @@
+# Training config of `make demo` (risk assessment with the paper's MRGCN: 2 relational conv
+# layers of 64, SAGPool 0.5, add readout, LSTM + attention over the frames of a clip).
+task: sequence_classification
+seed: 0
+model:
+  name: mrgcn
+  hidden_dims: [64, 64]
+  conv: rgcn
+  dropout: 0.1
+  pooling: sagpool
+  pooling_ratio: 0.5
+  readout: add
+  temporal: lstm_attn
+  lstm_input_dim: 50
+  lstm_hidden_dim: 20
+data:
+  val_fraction: 0.2
+  test_fraction: 0.2
+  downsample: false
+  class_weights: balanced
+  batch_size: 16
+training:
+  epochs: 40
+  learning_rate: 0.003
+  weight_decay: 0.0005
+  n_folds: 1
+  monitor: val_loss
+  patience: 12
+  threshold: 0.5
+logging:
+  csv: true
+  tensorboard: false
+  wandb:
+    mode: disabled

@@ -1,0 +1,110 @@
+"""One clip end to end: simulate, score (if the adapter did not), render, write atomically."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+from typing import Any
+
+from roadscene2vec.generate.config import GenerateConfig
+from roadscene2vec.generate.protocol import ClipRequest, ClipSimulator, SimulatedClip
+from roadscene2vec.generate.report import ClipOutcome
+from roadscene2vec.generate.risk import safety_record, score_clip
+
+TOPDOWN_FOLDER = "topdown_images"
+
+
+def clip_folder_name(request: ClipRequest) -> str:
+    """Folder name of a request's clip: ``<number>_<scenario>`` (the original's contract)."""
+    return f"{request.clip_number}_{request.scenario}"
+
+
+class ClipProducer:
+    """Turns requests into clip folders (one per process; holds the simulator and camera).
+
+    Args:
+        config: The run configuration.
+        simulator: The simulator adapter.
+    """
+
+    def __init__(self, config: GenerateConfig, simulator: ClipSimulator) -> None:
+        self.config = config
+        self.simulator = simulator
+        self.camera = None
+        if config.images:
+            from roadscene2vec.render import CameraModel
+
+            width, height = config.image_size
+            self.camera = CameraModel(width_px=width, height_px=height)
+
+    def produce(self, request: ClipRequest) -> ClipOutcome:
+        """Generate and write one clip; an existing folder is left alone (``status="existing"``).
+
+        Raises:
+            SimulationError, ConfigError: From the simulator (the runner records them).
+        """
+        started = time.perf_counter()
+        clip_id = clip_folder_name(request)
+        severity = int(request.options.get("severity", 0))
+        if (self.config.out_dir / clip_id).is_dir():
+            return ClipOutcome(request.clip_number, clip_id, request.scenario, "existing", severity)
+        simulated = self.simulator.simulate(request)
+        clip, safety = self._labelled(simulated)
+        if clip.clip_id != clip_id:
+            clip = dataclasses.replace(clip, clip_id=clip_id)
+        images, extra, sidecars = self._render(simulated, clip)
+        record = {k: v for k, v in simulated.scenario_record.items() if k != "safety"}
+        sidecars.update(scenario=record, safety=safety)
+        from roadscene2vec.sources.original import write_clip
+
+        try:
+            write_clip(clip, self.config.out_dir, images=images, extra_images=extra, sidecars=sidecars,
+                       image_format=self.config.image_format, jpeg_quality=self.config.jpeg_quality)
+        except FileExistsError:  # another run wrote it meanwhile: keep theirs (same seed, same data)
+            return ClipOutcome(request.clip_number, clip_id, request.scenario, "existing", severity)
+        injection = record.get("injection") or {}
+        return ClipOutcome(
+            number=request.clip_number,
+            clip_id=clip_id,
+            scenario=request.scenario,
+            status="written",
+            severity=severity,
+            injection=str(injection.get("kind", "") if isinstance(injection, dict) else ""),
+            risk_score=clip.labels.risk_mean,
+            collision=clip.labels.collision,
+            seconds=time.perf_counter() - started,
+        )
+
+    @staticmethod
+    def _labelled(simulated: SimulatedClip):
+        """The clip with risk labels, and the safety sidecar (scored here if the adapter did not)."""
+        clip = simulated.clip
+        saved = simulated.scenario_record.get("safety")
+        if clip.labels.risk_mean is not None and isinstance(saved, dict) and "measures" in saved:
+            return clip, saved
+        assessment = score_clip(clip.frames, collision_frame=clip.labels.collision_frame,
+                                frame_period_s=clip.frame_period_s)
+        if clip.labels.risk_mean is None:
+            clip = dataclasses.replace(clip, labels=assessment.labels)
+        return clip, safety_record(assessment)
+
+    def _render(self, simulated: SimulatedClip, clip) -> tuple[dict[int, Any] | None, dict[str, Any], dict[str, Any]]:
+        if self.camera is None:
+            return {}, {}, {}
+        from roadscene2vec.render import render_camera, render_topdown
+
+        images, topdown, boxes = {}, {}, {}
+        for frame in clip.frames:
+            view = render_camera(frame, simulated.road_map, self.camera)
+            images[frame.frame_index] = view.image
+            boxes[str(frame.frame_index)] = [box.to_json() for box in view.boxes]
+            if self.config.topdown:
+                topdown[frame.frame_index] = render_topdown(frame, simulated.road_map)
+        extra = {TOPDOWN_FOLDER: topdown} if topdown else {}
+        return images, extra, {"boxes": {"frames": boxes}, "camera": self.camera.to_json()}
+
+
+def existing_clip(out_dir: Path, request: ClipRequest) -> bool:
+    """Whether the request's clip folder is already complete on disk (folders appear atomically)."""
+    return (Path(out_dir) / clip_folder_name(request)).is_dir()

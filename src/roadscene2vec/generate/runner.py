@@ -1,0 +1,200 @@
+"""Generation runs: plan the clip requests, run them over worker processes, resume interrupted runs.
+
+Determinism: clip ``n``'s request (scenario, seed, severity) depends only on the run seed and
+``n`` (``numpy.random.SeedSequence(seed, spawn_key=(n,))``), and each clip is one independent
+simulation, so the output is identical for any number of workers and any interruption pattern.
+
+Resuming: clip folders appear atomically (written to a temporary sibling, then renamed), so a
+folder that exists is complete; a rerun skips those, deletes leftovers of interrupted writes and
+generates the rest. The run's settings are saved as ``<out>/rs2v-generate.json``; a rerun with
+settings that would change the data is refused.
+
+Workers are separate processes (``spawn`` start method: libsumo runs one simulation per
+process); only small requests and outcomes cross process boundaries.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+import numpy as np
+
+from roadscene2vec import __version__
+from roadscene2vec.errors import ConfigError, RoadScene2VecError
+from roadscene2vec.generate.config import GenerateConfig
+from roadscene2vec.generate.produce import ClipProducer, clip_folder_name, existing_clip
+from roadscene2vec.generate.protocol import ClipRequest
+from roadscene2vec.generate.registry import create_simulator
+from roadscene2vec.generate.report import ClipOutcome, GenerateReport
+from roadscene2vec.util.atomic import remove_stale_temporaries, write_json
+
+MANIFEST = "rs2v-generate.json"
+MANIFEST_FORMAT = "roadscene2vec-generate"
+
+ProgressCallback = Callable[[ClipOutcome], None]
+
+
+def clip_seed(run_seed: int, number: int) -> int:
+    """The seed of clip ``number`` (a 31-bit integer)."""
+    state = np.random.SeedSequence(run_seed, spawn_key=(number,)).generate_state(1, dtype=np.uint32)
+    return int(state[0] >> 1)
+
+
+def _severity(config: GenerateConfig, index_in_scenario: int, rng: np.random.Generator) -> int:
+    """Stratified risky/safe split per scenario (exact share over any prefix), weighted severity."""
+    share = config.risky_share
+    risky = math.floor((index_in_scenario + 1) * share + 0.5) > math.floor(index_in_scenario * share + 0.5)
+    if not risky:
+        return 0
+    weights = np.asarray(config.severity_weights)
+    if np.allclose(weights, weights[0]):
+        return 1 + math.floor(index_in_scenario * share + 0.5) % 3  # cycle 1, 2, 3 over the risky clips
+    return int(rng.choice([1, 2, 3], p=weights / weights.sum()))
+
+
+def plan_requests(config: GenerateConfig) -> list[ClipRequest]:
+    """The requests of every clip of the run, in clip-number order."""
+    requests = []
+    for i in range(config.clips):
+        number = config.start_number + i
+        scenario = config.scenarios[i % len(config.scenarios)]
+        seed = clip_seed(config.seed, number)
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
+        severity = _severity(config, i // len(config.scenarios), rng)
+        options = {**config.options, "severity": severity}
+        if severity and config.injections:
+            options["injection"] = config.injections[int(rng.integers(len(config.injections)))]
+        requests.append(ClipRequest(clip_number=number, scenario=scenario, seed=seed, fps_hz=config.fps_hz,
+                                    duration_s=config.duration_s, options=options))
+    return requests
+
+
+def _check_manifest(config: GenerateConfig) -> None:
+    """Refuse to resume a folder generated with different settings; record ours."""
+    import json
+
+    path = config.out_dir / MANIFEST
+    if path.is_file():
+        try:
+            saved = json.loads(path.read_text(encoding="utf-8")).get("config", {})
+        except (OSError, ValueError, AttributeError) as exc:
+            raise ConfigError(f"{path}: unreadable generation manifest ({exc}); remove it or use another --out") from exc
+        changed = config.differences(saved)
+        if changed:
+            detail = ", ".join(f"{k}: was {saved.get(k)!r}, now {config.to_json()[k]!r}" for k in changed)
+            raise ConfigError(
+                f"{config.out_dir}: holds clips generated with other settings ({detail}); "
+                "rerun with the same settings to resume, or choose another --out"
+            )
+        saved_clips = int(saved.get("clips", 0))
+        if saved_clips > config.clips:  # keep the larger request on record
+            return
+    write_json(path, {"format": MANIFEST_FORMAT, "version": __version__, "config": config.to_json()})
+
+
+def _simulator_settings(config: GenerateConfig) -> dict:
+    return {"cache_dir": config.cache_dir}
+
+
+_PRODUCER: ClipProducer | None = None
+
+
+def _init_worker(config_json: dict) -> None:
+    global _PRODUCER
+    config = GenerateConfig(**config_json)
+    _PRODUCER = ClipProducer(config, create_simulator(config.simulator, _simulator_settings(config)))
+
+
+def _run_one(request: ClipRequest) -> ClipOutcome:
+    assert _PRODUCER is not None, "worker not initialised"
+    return _safe_produce(_PRODUCER, request)
+
+
+def _safe_produce(producer: ClipProducer, request: ClipRequest) -> ClipOutcome:
+    started = time.perf_counter()
+    try:
+        return producer.produce(request)
+    except RoadScene2VecError as exc:
+        return ClipOutcome(request.clip_number, clip_folder_name(request), request.scenario, "failed",
+                           int(request.options.get("severity", 0)), seconds=time.perf_counter() - started,
+                           error=f"{type(exc).__name__}: {exc}")
+
+
+def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | None = None) -> GenerateReport:
+    """Generate (or finish generating) the dataset described by ``config``.
+
+    Args:
+        config: Run settings.
+        progress: Called once per clip as it completes (also for clips already on disk).
+
+    Returns:
+        The run report (outcomes in clip-number order, label balance, timing).
+
+    Raises:
+        ConfigError: Invalid settings, or ``out_dir`` holds a run with other settings.
+        MissingExtraError: The simulator's adapter cannot be imported.
+    """
+    started = time.perf_counter()
+    config.out_dir.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(config.out_dir)
+    _check_manifest(config)
+    requests = plan_requests(config)
+    outcomes: dict[int, ClipOutcome] = {}
+    pending = []
+    for request in requests:
+        if existing_clip(config.out_dir, request):
+            outcome = ClipOutcome(request.clip_number, clip_folder_name(request), request.scenario, "existing",
+                                  int(request.options.get("severity", 0)))
+            outcomes[request.clip_number] = outcome
+            if progress is not None:
+                progress(outcome)
+        else:
+            pending.append(request)
+    if pending and config.workers == 1:
+        producer = ClipProducer(config, create_simulator(config.simulator, _simulator_settings(config)))
+        for request in pending:
+            outcome = _safe_produce(producer, request)
+            outcomes[request.clip_number] = outcome
+            if progress is not None:
+                progress(outcome)
+    elif pending:
+        _run_pool(config, pending, outcomes, progress)
+    ordered = tuple(outcomes[r.clip_number] for r in requests)
+    return GenerateReport(out_dir=config.out_dir, outcomes=ordered, elapsed_s=time.perf_counter() - started)
+
+
+def _run_pool(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict[int, ClipOutcome],
+              progress: ProgressCallback | None) -> None:
+    workers = min(config.workers, len(pending))
+    context = multiprocessing.get_context("spawn")
+    executor = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker,
+                                   initargs=(config.to_json(),))
+    try:
+        # keep a bounded number of tasks in flight so an interruption wastes little work
+        queue = list(reversed(pending))
+        running = set()
+        while queue or running:
+            while queue and len(running) < 2 * workers:
+                running.add(executor.submit(_run_one, queue.pop()))
+            done, running = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                outcome = future.result()
+                outcomes[outcome.number] = outcome
+                if progress is not None:
+                    progress(outcome)
+    except BaseException:
+        executor.shutdown(wait=False, cancel_futures=True)
+        raise
+    executor.shutdown(wait=True)
+
+
+def demo_config(out_dir: str | Path, *, clips: int = 24, seed: int = 0, workers: int = 2,
+                images: bool = True) -> GenerateConfig:
+    """The default dataset of ``make demo``: SUMO, highway and urban clips, half of them risky."""
+    return GenerateConfig(out_dir=Path(out_dir), simulator="sumo", scenarios=("highway-lanechange", "urban"),
+                          clips=clips, seed=seed, workers=workers, images=images)

@@ -1,0 +1,269 @@
+"""How faithful image extraction is: compare its graphs with the ground-truth graphs of the same frames.
+
+Per frame:
+
+1. **Reference**: the ground-truth frame restricted to what the camera can see - actors, lights
+   and signs with a ground-truth box that is less than ``max_occlusion`` hidden and at least
+   ``min_box_px`` large, within the placement's ``max_distance_m`` - extracted with the same
+   config. (Objects behind the ego, or hidden,
+   cannot be asked of a camera.)
+2. **Matching**: detections are matched to ground-truth boxes greedily by score at IoU >= 0.5.
+   A matched detection takes the actor's id, so its node id equals the reference's when the kind
+   is right. A detection matching a box outside the reference (hidden or tiny) is ignored, as
+   KITTI's "don't care" regions; the rest are false positives.
+3. **Nodes**: recall and precision by kind (lanes and the road excluded); position error [m] of
+   matched nodes, by the ground-truth distance band.
+4. **Edges**: lane nodes are renamed by their offset from the ego's lane (``lane+1`` = one to the
+   right), because the reference numbers the source's lanes and image extraction infers lanes
+   around the ego; ``lane isIn road`` edges are structural and left out. Precision, recall and
+   F1 of the ``(source, relation, target)`` triples, by relation and overall (micro).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from roadscene2vec.images.boxes_sidecar import BoxRecord
+from roadscene2vec.images.detections import Detections
+from roadscene2vec.images.detector_data import keep_box
+from roadscene2vec.types import Frame
+from roadscene2vec.types.graph import FrameGraph
+
+#: Upper bounds [m] of the position-error distance bands (the last band is open).
+DISTANCE_BANDS_M: tuple[float, ...] = (10.0, 20.0, 40.0, 70.0)
+
+
+def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Intersection over union of boxes ``a [N, 4]`` and ``b [M, 4]`` (xyxy) -> ``[N, M]``."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 1, 4)
+    b = np.asarray(b, dtype=np.float64).reshape(1, -1, 4)
+    w = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0, None)
+    h = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0, None)
+    inter = w * h
+    area = lambda x: (x[..., 2] - x[..., 0]) * (x[..., 3] - x[..., 1])  # noqa: E731
+    union = area(a) + area(b) - inter
+    return np.where(union > 0, inter / np.maximum(union, 1e-12), 0.0)
+
+
+def match_boxes(detections: Detections, truth: Sequence[BoxRecord], threshold: float = 0.5) -> np.ndarray:
+    """Index into ``truth`` of each detection's match (-1 = none), greedy by decreasing score."""
+    out = np.full(len(detections), -1, dtype=np.int64)
+    if len(detections) == 0 or not truth:
+        return out
+    iou = iou_matrix(detections.boxes_xyxy_px, np.array([t.xyxy_px for t in truth]))
+    taken = np.zeros(len(truth), dtype=bool)
+    for d in np.argsort(-detections.scores, kind="stable").tolist():
+        scores = np.where(taken, -1.0, iou[d])
+        g = int(np.argmax(scores))
+        if scores[g] >= threshold:
+            out[d], taken[g] = g, True
+    return out
+
+
+def reference_frame(frame: Frame, visible_ids: Iterable[str], max_distance_m: float = float("inf")) -> Frame:
+    """``frame`` with only the actors, lights and signs in ``visible_ids`` within ``max_distance_m``
+    of the ego (the ego and the lanes are kept)."""
+    ex, ey = frame.ego.position_m[:2]
+    where = {a.actor_id: a.position_m for a in frame.actors}
+    where.update({x.light_id: x.position_m for x in frame.lights})
+    where.update({x.sign_id: x.position_m for x in frame.signs})
+    ids = {i for i in visible_ids if i in where and np.hypot(where[i][0] - ex, where[i][1] - ey) <= max_distance_m}
+    return replace(
+        frame,
+        actors=tuple(a for a in frame.actors if a.actor_id in ids),
+        lights=tuple(x for x in frame.lights if x.light_id in ids),
+        signs=tuple(x for x in frame.signs if x.sign_id in ids),
+    )
+
+
+def ego_lanes(extractor, frames: Sequence[Frame]) -> np.ndarray:
+    """Row of the ego's (primary) lane among each frame's lane nodes, int64 ``[F]`` (-1 none)."""
+    from roadscene2vec.extract.relations import assign_lanes
+
+    if not frames:
+        return np.zeros(0, dtype=np.int64)
+    return assign_lanes(extractor.batch(frames), extractor.config, extractor.tables).primary[:, 0]
+
+
+def canonical_edges(graph: FrameGraph, ego_lane: int, relations: Sequence[str], lane_kind: int,
+                    road_kind: int, in_rel: int) -> set[tuple[str, str, str]]:
+    """Edge triples with lanes named by their offset from the ego's lane (see the module docstring)."""
+    names = list(graph.node_ids)
+    kinds = graph.node_kind
+    lane_rows = np.flatnonzero(kinds == lane_kind)
+    for order, row in enumerate(lane_rows.tolist()):
+        offset = order - ego_lane if ego_lane >= 0 else order
+        names[row] = f"lane{offset:+d}" if ego_lane >= 0 else f"lane?{order}"
+    out = set()
+    src, dst = graph.edge_index
+    for s, t, r in zip(src.tolist(), dst.tolist(), graph.edge_type.tolist(), strict=True):
+        if r == in_rel and kinds[s] == lane_kind and kinds[t] == road_kind:
+            continue
+        out.add((names[s], relations[r], names[t]))
+    return out
+
+
+@dataclass
+class FidelityReport:
+    """Accumulated counts (add frames with :meth:`add_frame`).
+
+    Attributes:
+        detector: Name of the detector.
+        frames: Frames compared.
+        node_tp: Matched nodes with the right kind, by kind.
+        node_gt: Reference nodes, by kind.
+        node_pred: Predicted nodes (ignored ones excluded), by kind.
+        position_errors_m: Per distance band label, the errors [m] of matched nodes.
+        edge_tp, edge_gt, edge_pred: Edge triple counts, by relation.
+    """
+
+    detector: str
+    frames: int = 0
+    node_tp: Counter = field(default_factory=Counter)
+    node_gt: Counter = field(default_factory=Counter)
+    node_pred: Counter = field(default_factory=Counter)
+    position_errors_m: dict[str, list[float]] = field(default_factory=dict)
+    edge_tp: Counter = field(default_factory=Counter)
+    edge_gt: Counter = field(default_factory=Counter)
+    edge_pred: Counter = field(default_factory=Counter)
+
+    @staticmethod
+    def band(distance_m: float) -> str:
+        """Label of the distance band of ``distance_m``."""
+        lo = 0.0
+        for hi in DISTANCE_BANDS_M:
+            if distance_m < hi:
+                return f"{lo:g}-{hi:g} m"
+            lo = hi
+        return f">={lo:g} m"
+
+    def add_nodes(self, truth: FrameGraph, pred: FrameGraph, kind_names: Sequence[str], actor_kinds: set[int]) -> None:
+        """Count the nodes of one frame (actors, lights and signs; not the ego, lanes, road)."""
+        t_rows = {n: i for i, n in enumerate(truth.node_ids) if int(truth.node_kind[i]) in actor_kinds}
+        p_rows = {n: i for i, n in enumerate(pred.node_ids) if int(pred.node_kind[i]) in actor_kinds}
+        self.node_gt.update(kind_names[int(truth.node_kind[i])] for i in t_rows.values())
+        self.node_pred.update(kind_names[int(pred.node_kind[i])] for i in p_rows.values())
+        for name in t_rows.keys() & p_rows.keys():
+            i, j = t_rows[name], p_rows[name]
+            self.node_tp[kind_names[int(truth.node_kind[i])]] += 1
+            tx, ty = truth.node_values["x_ego_m"][i], truth.node_values["y_ego_m"][i]
+            px, py = pred.node_values["x_ego_m"][j], pred.node_values["y_ego_m"][j]
+            error = float(np.hypot(tx - px, ty - py))
+            self.position_errors_m.setdefault(self.band(float(np.hypot(tx, ty))), []).append(error)
+
+    def add_edges(self, truth: set[tuple[str, str, str]], pred: set[tuple[str, str, str]]) -> None:
+        """Count the edge triples of one frame."""
+        self.edge_gt.update(r for _, r, _ in truth)
+        self.edge_pred.update(r for _, r, _ in pred)
+        self.edge_tp.update(r for _, r, _ in truth & pred)
+
+    # ------------------------------------------------------------------ summaries
+    @staticmethod
+    def prf(tp: int, gt: int, pred: int) -> tuple[float, float, float]:
+        """``(precision, recall, F1)``; NaN where undefined."""
+        p = tp / pred if pred else float("nan")
+        r = tp / gt if gt else float("nan")
+        f = 2 * p * r / (p + r) if pred and gt and (p + r) > 0 else (0.0 if pred and gt else float("nan"))
+        return p, r, f
+
+    def edge_scores(self) -> dict[str, tuple[float, float, float, int]]:
+        """Per relation (and ``"all"``): precision, recall, F1, reference count."""
+        rels = sorted(set(self.edge_gt) | set(self.edge_pred))
+        out = {r: (*self.prf(self.edge_tp[r], self.edge_gt[r], self.edge_pred[r]), self.edge_gt[r]) for r in rels}
+        tp, gt, pr = sum(self.edge_tp.values()), sum(self.edge_gt.values()), sum(self.edge_pred.values())
+        out["all"] = (*self.prf(tp, gt, pr), gt)
+        return out
+
+    def node_scores(self) -> dict[str, tuple[float, float, int]]:
+        """Per kind (and ``"all"``): precision, recall, reference count."""
+        kinds = sorted(set(self.node_gt) | set(self.node_pred))
+        out = {k: (*self.prf(self.node_tp[k], self.node_gt[k], self.node_pred[k])[:2], self.node_gt[k]) for k in kinds}
+        tp, gt, pr = sum(self.node_tp.values()), sum(self.node_gt.values()), sum(self.node_pred.values())
+        out["all"] = (*self.prf(tp, gt, pr)[:2], gt)
+        return out
+
+    def position_scores(self) -> dict[str, tuple[float, float, int]]:
+        """Per distance band: median and 90th-percentile error [m], count."""
+        def key(label: str) -> float:
+            return float(label.lstrip(">=").split("-")[0].split(" ")[0])
+
+        return {b: (float(np.median(v)), float(np.percentile(v, 90)), len(v))
+                for b, v in sorted(self.position_errors_m.items(), key=lambda kv: key(kv[0]))}
+
+    def to_json(self) -> dict:
+        """JSON-compatible summary (NaN written as ``null``)."""
+        def clean(values):
+            return [None if isinstance(v, float) and not np.isfinite(v) else v for v in values]
+
+        return {
+            "detector": self.detector,
+            "frames": self.frames,
+            "nodes": {k: dict(zip(("precision", "recall", "count"), clean(v), strict=True))
+                      for k, v in self.node_scores().items()},
+            "position_error_m": {k: dict(zip(("median", "p90", "count"), clean(v), strict=True))
+                                 for k, v in self.position_scores().items()},
+            "edges": {k: dict(zip(("precision", "recall", "f1", "count"), clean(v), strict=True))
+                      for k, v in self.edge_scores().items()},
+        }
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class FidelityFrame:
+    """One frame to compare: ground truth and what the detector saw.
+
+    Attributes:
+        truth: The ground-truth frame (world frame, all actors).
+        boxes: Its ground-truth boxes.
+        detections: The detections of its image (ids not needed).
+    """
+
+    truth: Frame
+    boxes: tuple[BoxRecord, ...]
+    detections: Detections
+
+
+def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: FidelityReport, *,
+                    to_frames_config=None, max_occlusion: float = 0.5, min_box_px: float = 4.0,
+                    iou_threshold: float = 0.5) -> FidelityReport:
+    """Add the comparison of ``items`` (one clip, usually) to ``report``."""
+    from roadscene2vec.images.detections import DETECTION_KINDS
+    from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame
+
+    to_frames_config = to_frames_config or ToFramesConfig()
+    config = extractor.config
+    refs, preds = [], []
+    for item in items:
+        visible = [b for b in item.boxes if keep_box(b.kind, b.xyxy_px, b.occlusion, kinds=DETECTION_KINDS,
+                                                     min_box_px=min_box_px, max_occlusion=max_occlusion)]
+        visible_ids = {b.actor_id for b in visible}
+        match = match_boxes(item.detections, list(item.boxes), iou_threshold)
+        keep, ids = [], []
+        for d, g in enumerate(match.tolist()):
+            if g >= 0 and item.boxes[g].actor_id not in visible_ids:
+                continue  # matched something the reference does not ask for: don't care
+            keep.append(d)
+            ids.append(item.boxes[g].actor_id if g >= 0 else f"fp{d}")
+        dets = item.detections.select(np.array(keep, dtype=np.int64))
+        dets = replace(dets, ids=tuple(ids))
+        refs.append(reference_frame(item.truth, visible_ids, to_frames_config.max_distance_m))
+        preds.append(detections_to_frame(dets, bev, item.truth.frame_index, item.truth.timestamp_s, to_frames_config))
+    if not refs:
+        return report
+    truth_graphs = extractor.extract_frames(refs).to_frame_graphs()
+    pred_graphs = extractor.extract_frames(preds).to_frame_graphs()
+    truth_lanes, pred_lanes = ego_lanes(extractor, refs), ego_lanes(extractor, preds)
+    kinds = list(config.node_kinds)
+    skip = {config.kind_index(k) for k in (config.ego_kind, config.lane_kind, config.road_kind)}
+    actor_kinds = set(range(len(kinds))) - skip
+    lane, road = config.kind_index(config.lane_kind), config.kind_index(config.road_kind)
+    in_rel = config.relation_index(config.lanes.relation)
+    for k, (tg, pg) in enumerate(zip(truth_graphs, pred_graphs, strict=True)):
+        report.frames += 1
+        report.add_nodes(tg, pg, kinds, actor_kinds)
+        report.add_edges(canonical_edges(tg, int(truth_lanes[k]), config.relations, lane, road, in_rel),
+                         canonical_edges(pg, int(pred_lanes[k]), config.relations, lane, road, in_rel))
+    return report

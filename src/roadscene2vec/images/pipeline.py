@@ -1,0 +1,197 @@
+"""Image extraction: a clip folder's images -> detections -> frames -> scene graphs.
+
+The graphs come from the same :class:`~roadscene2vec.extract.GraphExtractor` as ground-truth
+extraction; only the frames differ (built by :mod:`.to_frames` from detections). Two entry
+points:
+
+* :func:`run_image_clip` / :func:`extract_image_clip` - one folder, in this process, returning
+  the intermediate results (detections, frames, timings) or just the graphs;
+* :func:`read_image_clip` - a ``Clip`` whose frames come from detections, for the store's
+  extraction pipeline (``rs2v extract --source images``): it plugs in as its ``read_clip``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from roadscene2vec.errors import SourceFormatError
+from roadscene2vec.images.detections import Detections, Detector, ImageFrame
+from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frames
+from roadscene2vec.types import Clip, Frame
+from roadscene2vec.types.graph import GraphBatch
+
+#: Frames decoded and detected at once (bounds memory for long clips).
+CHUNK_FRAMES = 32
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ImageClipResult:
+    """Everything image extraction made for one clip.
+
+    Attributes:
+        frames: The image frames that were detected (after subsampling).
+        detections: Detections of each frame.
+        scene_frames: The :class:`Frame` built from each frame's detections.
+        graphs: The scene graphs (``None`` when no extractor was given).
+        seconds: Wall time per stage: ``detect`` (with decoding), ``project``, ``graphs`` [s].
+    """
+
+    frames: tuple[ImageFrame, ...]
+    detections: tuple[Detections, ...]
+    scene_frames: tuple[Frame, ...]
+    graphs: GraphBatch | None
+    seconds: dict[str, float] = field(default_factory=dict)
+
+
+def list_image_frames(folder: str | Path, frames_limit: int | None = None) -> list[ImageFrame]:
+    """The frames of ``<folder>/raw_images`` (optionally subsampled as the original does).
+
+    Raises:
+        SourceFormatError: No images, or a malformed image folder.
+    """
+    from roadscene2vec.extract.subsample import subsample
+    from roadscene2vec.sources.original import list_images
+    from roadscene2vec.sources.original.images import RAW_IMAGES
+
+    folder = Path(folder)
+    images = list_images(folder / RAW_IMAGES)
+    if not images:
+        raise SourceFormatError(f"expected images in {RAW_IMAGES}/, found none", path=folder)
+    frames = [ImageFrame(frame_index=k, path=p, clip_folder=folder) for k, p in images.items()]
+    return list(subsample(frames, frames_limit)) if frames_limit else frames
+
+
+def detect_frames(detector: Detector, frames: list[ImageFrame]) -> list[Detections]:
+    """Run ``detector`` on ``frames`` in chunks of :data:`CHUNK_FRAMES`."""
+    out: list[Detections] = []
+    for start in range(0, len(frames), CHUNK_FRAMES):
+        chunk = frames[start:start + CHUNK_FRAMES]
+        if getattr(detector, "name", "") != "oracle" and not any(f.image is not None for f in chunk):
+            chunk = [ImageFrame(f.frame_index, f.path, f.pixels(), f.clip_folder) for f in chunk]
+        out.extend(detector.detect(chunk))
+    return out
+
+
+def _timestamps(folder: Path, frames: list[ImageFrame]) -> list[float]:
+    from roadscene2vec.sources.original.reader import ORIGINAL_FRAME_PERIOD_S
+    from roadscene2vec.sources.original.sidecar import read_clip_record
+
+    record = read_clip_record(folder)
+    first = frames[0].frame_index if frames else 0
+    if record is not None and record.timestamps_s is not None:
+        return [record.timestamps_s.get(f.frame_index, 0.0) for f in frames]
+    period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
+    return [(f.frame_index - first) * period for f in frames]
+
+
+def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, *,
+                   config: ToFramesConfig | None = None, frames_limit: int | None = None) -> ImageClipResult:
+    """Detect, project and (with an extractor) build the graphs of one clip folder.
+
+    Args:
+        folder: Clip folder with ``raw_images/``.
+        detector: Any :class:`Detector`.
+        bev: Ground projection (:func:`~roadscene2vec.images.bev_loader.load_bev`).
+        extractor: A ``GraphExtractor``; ``None`` stops after the frames.
+        config: Placement options.
+        frames_limit: Keep at most this many frames (the original's subsampling); ``None``
+            uses the extractor config's ``frames_limit``.
+    """
+    folder = Path(folder)
+    if frames_limit is None and extractor is not None:
+        frames_limit = extractor.config.frames_limit
+    frames = list_image_frames(folder, frames_limit)
+    t0 = time.perf_counter()
+    detections = detect_frames(detector, frames)
+    t1 = time.perf_counter()
+    scene = detections_to_frames(detections, bev, [f.frame_index for f in frames], _timestamps(folder, frames), config)
+    t2 = time.perf_counter()
+    graphs = extractor.extract_frames(scene) if extractor is not None else None
+    t3 = time.perf_counter()
+    return ImageClipResult(tuple(frames), tuple(detections), tuple(scene), graphs,
+                           {"detect": t1 - t0, "project": t2 - t1, "graphs": t3 - t2})
+
+
+def extract_image_clip(folder: str | Path, detector: Detector, bev, extractor, *,
+                       config: ToFramesConfig | None = None) -> GraphBatch:
+    """The scene graphs of one clip folder's images (subsampled by the extractor's ``frames_limit``)."""
+    result = run_image_clip(folder, detector, bev, extractor, config=config)
+    assert result.graphs is not None
+    return result.graphs
+
+
+# --------------------------------------------------------------------------- store integration
+
+@dataclass(frozen=True, slots=True)
+class ImageSource:
+    """Picklable description of image extraction, for worker processes.
+
+    Attributes:
+        detector: Detector name or path (:func:`~roadscene2vec.images.detectors.build_detector`).
+        bev: BEV file or clip-relative camera sidecar; ``None`` reads each clip's own
+            ``rs2v/camera.json``.
+        score_threshold: Minimum detection confidence.
+        device: Inference device.
+        batch_size: Images per forward pass.
+        frames_limit: Subsample before detecting (the extractor's ``frames_limit``).
+    """
+
+    detector: str
+    bev: str | None = None
+    score_threshold: float = 0.5
+    device: str = "cpu"
+    batch_size: int = 8
+    frames_limit: int | None = None
+
+
+_DETECTORS: dict[ImageSource, Detector] = {}
+
+
+def _detector_for(source: ImageSource) -> Detector:
+    from roadscene2vec.images.detectors import DetectorOptions, build_detector
+
+    if source not in _DETECTORS:  # one model per process
+        _DETECTORS.clear()
+        _DETECTORS[source] = build_detector(source.detector, DetectorOptions(source.score_threshold, source.device,
+                                                                            source.batch_size))
+    return _DETECTORS[source]
+
+
+def read_image_clip(folder: Path, source: ImageSource) -> Clip:
+    """A :class:`Clip` of a folder's images whose frames are built from detections.
+
+    Labels, metadata and the ignore flag are read as for any clip folder; ``scene_raw/`` is not
+    needed. With ``frames_limit``, a collision frame that subsampling dropped moves to the next
+    kept frame (the last one if none follows), so the label survives.
+
+    Use it as the store pipeline's reader: ``functools.partial(read_image_clip, source=...)``.
+    """
+    from dataclasses import replace
+
+    from roadscene2vec.images.bev_loader import load_bev
+    from roadscene2vec.sources.original import labels as label_files
+    from roadscene2vec.sources.original.sidecar import read_clip_record
+
+    folder = Path(folder)
+    bev = load_bev(source.bev if source.bev is not None else folder)
+    result = run_image_clip(folder, _detector_for(source), bev, None, frames_limit=source.frames_limit)
+    record = read_clip_record(folder)
+    labels = label_files.read_labels(folder, **({"risky_threshold": record.risky_threshold} if record else {}))
+    if record is not None and record.collision is not None:
+        labels = replace(labels, collision=record.collision, collision_frame=record.collision_frame)
+    kept = [f.frame_index for f in result.scene_frames]
+    if labels.collision_frame is not None and labels.collision_frame not in kept:
+        later = [k for k in kept if k >= labels.collision_frame]
+        labels = replace(labels, collision_frame=later[0] if later else kept[-1])
+    period = record.frame_period_s if record is not None else 0.05
+    return Clip(
+        clip_id=folder.name,
+        frames=result.scene_frames,
+        frame_period_s=period,
+        labels=labels,
+        metadata=label_files.read_metadata(folder),
+        ignored=label_files.read_ignore(folder),
+        image_paths={f.frame_index: f.path for f in result.frames if f.path is not None},
+    )

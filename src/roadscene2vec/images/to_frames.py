@@ -1,0 +1,213 @@
+"""Detections + bird's-eye projection -> :class:`~roadscene2vec.types.Frame` objects.
+
+Image extraction builds ordinary frames so the same rule engine as ground-truth extraction makes
+the graphs. Each frame is written in the ego frame: the ego sits at the origin with heading 0, so
+world coordinates *are* ego coordinates (``x`` ahead, ``y`` left, metres).
+
+* **Road users** (car ... pedestrian): the box's bottom edge is where the object meets the road,
+  at its *nearest* footprint edge (the rear of a car ahead). With ``footprint_correction`` the
+  object is modelled as a box of its kind's typical length and width aligned with the ego: the
+  bottom corners of the 2-D box are projected to the ground, the outer side (the one away from
+  the camera's centre line, or the other one when the image border cuts it) gives the lateral
+  position, and the position moves ahead by half the typical length. For a vehicle aligned with
+  the road this recovers the footprint centre the ground truth uses (the plain bottom-centre
+  puts a 12 m truck 6 m too close and a car in the next lane ~1 m too close to the ego's lane).
+  Without it, the original's bottom-centre point is used. Heading 0 (aligned with the ego),
+  velocity unknown (0), ``lane_index`` ``None``, so lanes come from the lateral offsets.
+* **Traffic lights and signs** hang above the road, so their boxes do not touch the ground; they
+  are ranged by their known height instead (``depth = f · height_m / box height``), which needs
+  the camera model (:class:`CameraBev`). With the original's ``bev.json`` they are skipped.
+* Detections whose bottom-centre lies above the horizon, beyond ``max_distance_m``, or (like the
+  original's hood filter) whose top edge is within ``hood_margin_px`` of the bottom are dropped.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from roadscene2vec.errors import ConfigError, ValidationError
+from roadscene2vec.images.bev_camera import CameraBev
+from roadscene2vec.images.detections import ACTOR_KINDS, Detections
+from roadscene2vec.types import Actor, ActorKind, Frame, LightState, Sign, SignKind, TrafficLight
+
+#: Typical ``(length, width, height)`` [m] per kind (the SUMO vehicle types of roadscene2vec).
+TYPICAL_SIZES_M: Mapping[str, tuple[float, float, float]] = {
+    "car": (4.5, 1.8, 1.5),
+    "truck": (12.0, 2.5, 3.6),
+    "bus": (12.0, 2.55, 3.2),
+    "motorcycle": (2.2, 0.9, 1.5),
+    "bicycle": (1.8, 0.65, 1.7),
+    "pedestrian": (0.3, 0.5, 1.75),
+}
+#: Physical height [m] of what a light's / sign's box covers (the renderer's housing and plate).
+OBJECT_HEIGHTS_M: Mapping[str, float] = {"traffic_light": 0.9, "sign": 0.8}
+EGO_ID = "ego"
+
+
+@dataclass(frozen=True, slots=True)
+class ToFramesConfig:
+    """How detections become actors.
+
+    Attributes:
+        footprint_correction: Fit the kind's typical footprint to the box (module docstring);
+            ``False`` uses the original's bottom-centre point.
+        max_distance_m: Drop objects projected farther than this from the ego [m].
+        hood_margin_px: Drop boxes whose top edge lies within this many pixels of the image
+            bottom (the original uses 100 for Honda's bonnet); 0 disables the filter.
+        sizes_m: Typical ``(length, width, height)`` per kind [m].
+        object_heights_m: Height of a light's or sign's box [m] (ranging by size).
+        ego_size_m: The ego's ``(length, width, height)`` [m].
+    """
+
+    footprint_correction: bool = True
+    max_distance_m: float = 100.0
+    hood_margin_px: float = 0.0
+    sizes_m: Mapping[str, tuple[float, float, float]] = field(default_factory=lambda: dict(TYPICAL_SIZES_M))
+    object_heights_m: Mapping[str, float] = field(default_factory=lambda: dict(OBJECT_HEIGHTS_M))
+    ego_size_m: tuple[float, float, float] = (4.6, 1.9, 1.5)
+
+    def __post_init__(self) -> None:
+        if not self.max_distance_m > 0:
+            raise ConfigError(f"max_distance_m: expected > 0, found {self.max_distance_m!r}")
+        if self.hood_margin_px < 0:
+            raise ConfigError(f"hood_margin_px: expected >= 0, found {self.hood_margin_px!r}")
+        missing = sorted(set(ACTOR_KINDS) - set(self.sizes_m))
+        if missing:
+            raise ConfigError(f"sizes_m: missing kinds {missing}")
+
+
+def range_by_height(bev: CameraBev, boxes: np.ndarray, height_m: np.ndarray) -> np.ndarray:
+    """Ego-frame ground positions ``[K, 2]`` of boxes ``[K, 4]`` whose physical height is known.
+
+    The depth along the optical axis is ``fy · height_m / box height``; the box centre's ray at
+    that depth gives the point, dropped to the ground.
+    """
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    h_px = np.maximum(boxes[:, 3] - boxes[:, 1], 1.0)
+    depth = bev.fy_px * np.asarray(height_m, dtype=np.float64) / h_px
+    u = (boxes[:, 0] + boxes[:, 2]) / 2.0
+    v = (boxes[:, 1] + boxes[:, 3]) / 2.0
+    cam = np.stack([(u - bev.cx_px) / bev.fx_px * depth, (v - bev.cy_px) / bev.fy_px * depth, depth], axis=1)
+    s, c = math.sin(bev.pitch_rad), math.cos(bev.pitch_rad)
+    # Rows of the ego->camera rotation (render.camera.CameraModel.ego_to_camera); its transpose
+    # maps camera axes back to the ego frame.
+    rotation = np.array([[0.0, -1.0, 0.0], [-s, 0.0, -c], [c, 0.0, -s]])
+    ego = cam @ rotation + np.array([bev.mount_forward_m, bev.mount_lateral_m, bev.mount_height_m])
+    return ego[:, :2]
+
+
+def footprint_centres(detections: Detections, bev, sizes_m: np.ndarray) -> np.ndarray:
+    """Footprint centres ``[D, 2]`` (ego frame, m) of road users of known ``(length, width)`` ``[D, 2]``.
+
+    Pitch-0 pinhole geometry: the box's bottom row is the depth ``d`` of the nearest footprint
+    edge; a box column ``u`` at that row projects to the lateral position ``y(u)``; the far
+    corners (depth ``d + length``) project ``(d + length) / d`` times closer to the camera line.
+    """
+    boxes = detections.boxes_xyxy_px.astype(np.float64)
+    width_px = detections.image_size_px[0]
+    n = len(boxes)
+    corners = np.concatenate([boxes[:, [0, 3]], boxes[:, [2, 3]]])  # bottom-left, then bottom-right
+    ground = np.asarray(bev.ground_offset_m(corners), dtype=np.float64)
+    left, right = ground[:n], ground[n:]
+    cam_x = float(getattr(bev, "mount_forward_m", 0.0))
+    cam_y = float(getattr(bev, "mount_lateral_m", 0.0))
+    x_near = (left[:, 0] + right[:, 0]) / 2.0
+    length, width = sizes_m[:, 0], sizes_m[:, 1]
+    yl, yr = left[:, 1] - cam_y, right[:, 1] - cam_y  # lateral of the box's left / right edge
+    with np.errstate(divide="ignore", invalid="ignore"):
+        far = (x_near - cam_x + length) / np.maximum(x_near - cam_x, 1e-6)
+    cut_left = boxes[:, 0] <= 1.0
+    cut_right = boxes[:, 2] >= width_px - 2.0
+    on_left, on_right = yr > 0, yl < 0
+    y = (yl + yr) / 2.0  # straddling the camera line: both edges are the near face
+    y = np.where(cut_left & ~cut_right, yr + width / 2, np.where(cut_right & ~cut_left, yl - width / 2, y))
+    y = np.where(on_left, np.where(cut_left, yr * far + width / 2, yl - width / 2), y)
+    y = np.where(on_right, np.where(cut_right, yl * far - width / 2, yr + width / 2), y)
+    return np.column_stack([x_near + length / 2.0, y + cam_y])
+
+
+@dataclass(frozen=True, slots=True)
+class Placement:
+    """Where the detections of one image landed.
+
+    Attributes:
+        xy_ego_m: float64 ``[D, 2]`` position of each detection (NaN when dropped).
+        kept: bool ``[D]``.
+    """
+
+    xy_ego_m: np.ndarray
+    kept: np.ndarray
+
+
+def place_detections(detections: Detections, bev, config: ToFramesConfig) -> Placement:
+    """Ground positions of every detection (see the module docstring)."""
+    n = len(detections)
+    xy = np.full((n, 2), np.nan)
+    if n == 0:
+        return Placement(xy, np.zeros(0, dtype=bool))
+    labels = np.array(detections.labels, dtype=object)
+    road_user = np.isin(labels, ACTOR_KINDS)
+    if road_user.any():
+        dets = detections.select(road_user)
+        if config.footprint_correction:
+            sizes = np.array([config.sizes_m[k][:2] for k in dets.labels], dtype=np.float64).reshape(-1, 2)
+            xy[road_user] = footprint_centres(dets, bev, sizes)
+        else:
+            xy[road_user] = np.asarray(bev.ground_offset_m(dets.bottom_centres_px()), dtype=np.float64)
+    hanging = ~road_user
+    if hanging.any() and isinstance(bev, CameraBev):
+        heights = np.array([config.object_heights_m.get(k, math.nan) for k in labels[hanging]])
+        xy[hanging] = range_by_height(bev, detections.boxes_xyxy_px[hanging], heights)
+    kept = np.isfinite(xy).all(axis=1) & (np.hypot(xy[:, 0], xy[:, 1]) <= config.max_distance_m)
+    if config.hood_margin_px > 0:
+        kept &= detections.boxes_xyxy_px[:, 1] < detections.image_size_px[1] - config.hood_margin_px
+    return Placement(np.where(kept[:, None], xy, np.nan), kept)
+
+
+def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp_s: float = 0.0,
+                        config: ToFramesConfig | None = None) -> Frame:
+    """One :class:`Frame` from the detections of one image.
+
+    Args:
+        detections: The image's detections (``ids`` name the actors when given, else their
+            index in ``detections`` does: ``car_3``).
+        bev: Anything with ``ground_offset_m`` (:func:`~roadscene2vec.images.bev_loader.load_bev`).
+        frame_index: Frame number.
+        timestamp_s: Time in the clip [s].
+        config: Placement options.
+
+    Raises:
+        ValidationError: Two detections share an id.
+    """
+    config = config or ToFramesConfig()
+    placement = place_detections(detections, bev, config)
+    ego = Actor(EGO_ID, ActorKind.CAR, (0.0, 0.0, 0.0), 0.0, size_m=config.ego_size_m, name="ego")
+    actors, lights, signs = [], [], []
+    ids = detections.ids or tuple(str(i) for i in range(len(detections)))
+    if len(set(ids)) != len(ids):
+        raise ValidationError(f"frame {frame_index}: detections share ids {sorted(ids)}")
+    for i in np.flatnonzero(placement.kept).tolist():
+        label, (x, y) = detections.labels[i], placement.xy_ego_m[i]
+        position = (float(x), float(y), 0.0)
+        if label == "traffic_light":
+            lights.append(TrafficLight(ids[i], position, LightState.UNKNOWN, math.pi))
+        elif label == "sign":
+            signs.append(Sign(ids[i], position, SignKind.OTHER, None, math.pi))
+        else:
+            actors.append(Actor(ids[i], ActorKind(label), position, 0.0, size_m=tuple(config.sizes_m[label]),
+                                name=f"detection score {float(detections.scores[i]):.2f}"))
+    return Frame(int(frame_index), float(timestamp_s), ego, tuple(actors), tuple(lights), tuple(signs))
+
+
+def detections_to_frames(detections: Sequence[Detections], bev, frame_indices: Sequence[int],
+                         timestamps_s: Sequence[float] | None = None,
+                         config: ToFramesConfig | None = None) -> list[Frame]:
+    """:func:`detections_to_frame` for every image of a clip."""
+    if len(detections) != len(frame_indices):
+        raise ValidationError(f"{len(detections)} detections for {len(frame_indices)} frames")
+    stamps = timestamps_s if timestamps_s is not None else [0.0] * len(frame_indices)
+    return [detections_to_frame(d, bev, f, t, config) for d, f, t in zip(detections, frame_indices, stamps, strict=True)]

@@ -1,0 +1,212 @@
+"""Unsafe behaviour injected through libsumo, at graded severity.
+
+SUMO's drivers never crash on their own, so risk is injected by switching off safety checks
+(``setSpeedMode``/``setLaneChangeMode``) and commanding speeds and lane changes. The scenario
+places key vehicles around the ego in every clip (a leader, a neighbour, a follower in the lane
+the ego may change into); an injection *stages* its key vehicle from the start of the warm-up
+(steers it, by speed commands with safety checks still on, to a severity-dependent position
+relative to the ego), then *triggers* the unsafe act:
+
+==================  ====================================  ==================================  ==========================================
+kind                severity 1 (mild)                     severity 2 (near miss)              severity 3 (collision level)
+==================  ====================================  ==================================  ==========================================
+hard_brake          leader at 1.5 s brakes 4.5 m/s² to    leader at 1.6 s brakes 7 m/s² to     leader at 1.6 s brakes 8 m/s² to a stop,
+                    45%                                   20%, the ego reacts 1.2 s late      the ego does not react
+cut_in              neighbour cuts in 0.9 s ahead,        cuts in 0.4 s ahead and brakes      neighbour alongside swerves into the ego
+                    keeps its speed                       4 m/s² to 60%                       (no safety checks)
+unsafe_lane_change  ego changes in 1.0 s ahead of the     ego changes 0.35 s ahead of a       ego changes into a vehicle alongside
+                    target-lane follower                  faster follower
+speeding            ego 25% over the limit                ego 40% over, tailgating (tau 0.4)  ego 60% over, blind, onto a slowed leader
+red_light           ego runs a red light, no cross        a cross vehicle passes 0.4 s        a blind cross vehicle arrives with the ego
+                    traffic                               behind the ego
+==================  ====================================  ==================================  ==========================================
+
+Severity 0 injects nothing. Whether a collision really happened is never assumed: labels come
+from SUMO's collision reports only; the injection's record says what was attempted and on whom.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.sources.sumo.roadmap import NetInfo
+from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, EgoState
+
+KINDS: tuple[str, ...] = ("hard_brake", "cut_in", "unsafe_lane_change", "speeding", "red_light")
+#: When the unsafe act happens, as fractions of the clip duration (drawn uniformly).
+TRIGGER_WINDOWS: dict[str, tuple[float, float]] = {
+    "hard_brake": (0.35, 0.5),
+    "cut_in": (0.35, 0.5),
+    "unsafe_lane_change": (0.35, 0.5),
+    "speeding": (0.15, 0.25),  # a behaviour: it needs time to close up on the traffic ahead
+    "red_light": (0.15, 0.3),  # earliest time; the act waits until the ego nears a light
+}
+SPEED_MODE_DEFAULT = 31
+#: Bit 6 lets a commanded speed exceed the lane speed limit (SUMO >= 1.19 behaviour).
+SPEED_MODE_IGNORE_LIMIT = 64
+SPEED_MODE_STEER = SPEED_MODE_DEFAULT | SPEED_MODE_IGNORE_LIMIT
+SPEED_MODE_NO_DECEL_LIMIT = 27  # safe speed, accel limit, right of way, red lights; no decel bound
+SPEED_MODE_RUN_RED = 7  # safe speed, accel and decel limits only
+SPEED_MODE_INATTENTIVE = 6 | 64  # accel/decel limits only: ignores the vehicle ahead and the limit
+#: How long an act waits past its trigger time for the key actor to be in place [s].
+MAX_WAIT_S = 3.0
+LC_MODE_DEFAULT = 1621
+LC_MODE_BLIND = 0
+LC_MODE_AVOID_IMMEDIATE = 256
+#: The ego only changes lanes on request, respecting other drivers' gaps.
+LC_MODE_EGO = 512
+
+
+def x_offset_m(api, vehicle_id: str) -> float:
+    """Longitudinal offset of a vehicle's front from the ego's front along the ego heading [m]."""
+    ex, ey = api.vehicle.getPosition(EGO_ID)
+    vx, vy = api.vehicle.getPosition(vehicle_id)
+    heading = math.radians(90.0 - api.vehicle.getAngle(EGO_ID))
+    return (vx - ex) * math.cos(heading) + (vy - ey) * math.sin(heading)
+
+
+def steer(api, vehicle_id: str, ego_speed_mps: float, offset_m: float, target_m: float, *,
+          relative_speed_mps: float = 0.0, time_to_trigger_s: float = 0.0, approach_s: float = 5.0) -> None:
+    """Command a speed that brings the vehicle to ``target_m`` ahead of the ego at the trigger.
+
+    Safety checks stay on (SUMO may still brake). With ``relative_speed_mps`` the vehicle also
+    arrives at that speed relative to the ego: during the last ``approach_s`` before the trigger
+    it aims at a point that moves towards the target at that relative speed.
+    """
+    approach = min(max(time_to_trigger_s, 0.0), approach_s)
+    relative = relative_speed_mps if time_to_trigger_s < approach_s else 0.0
+    aim = target_m - relative_speed_mps * approach
+    speed = ego_speed_mps + relative + 1.0 * (aim - offset_m)
+    speed = min(max(speed, 0.5 * ego_speed_mps), 1.5 * ego_speed_mps + 3.0)
+    api.vehicle.setSpeedMode(vehicle_id, SPEED_MODE_STEER)
+    api.vehicle.setSpeed(vehicle_id, max(speed, 0.0))
+
+
+def release(api, vehicle_id: str, *, lane_change_mode: int = LC_MODE_DEFAULT) -> None:
+    """Give a vehicle back to SUMO's driver model (no-op if it has left)."""
+    if vehicle_id in api.vehicle.getIDList():
+        api.vehicle.setSpeed(vehicle_id, -1.0)
+        api.vehicle.setSpeedMode(vehicle_id, SPEED_MODE_DEFAULT)
+        api.vehicle.setLaneChangeMode(vehicle_id, lane_change_mode)
+
+
+@dataclass(slots=True)
+class Injection:
+    """Base class: timing, bookkeeping and the record.
+
+    Attributes:
+        severity: 1 mild, 2 near miss, 3 collision level.
+        trigger_s: Time of the unsafe act, relative to the first recorded frame [s].
+        target: Id of the actor the injection acts on or with, once chosen.
+        applied: Whether the unsafe act was carried out (a key actor was found).
+    """
+
+    severity: int
+    trigger_s: float
+    target: str | None = None
+    applied: bool = False
+    events: list[dict[str, Any]] = field(default_factory=list)
+    finished: bool = False
+    step_s: float = 0.1
+    kind = ""
+
+    key_vehicles: dict[str, str] = field(default_factory=dict)
+
+    def configure(self, options: dict[str, Any]) -> None:
+        """Take scenario-provided options; unknown keys are ignored.
+
+        ``step_s`` is the simulation step [s]; ``key_vehicles`` maps roles (``leader``,
+        ``neighbour``, ``follower``, ``foe``) to the ids of vehicles the scenario placed for them.
+        """
+        self.step_s = float(options.get("step_s", self.step_s))
+        self.key_vehicles = dict(options.get("key_vehicles") or {})
+
+    def key(self, api, role: str) -> str | None:
+        """The scenario's vehicle for ``role`` if it is still in the simulation."""
+        vehicle_id = self.key_vehicles.get(role)
+        return vehicle_id if vehicle_id is not None and vehicle_id in api.vehicle.getIDList() else None
+
+    def step(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
+        """Called before every simulation step (``t_s`` relative to recording, negative in warm-up)."""
+        if self.finished:
+            return
+        if t_s < self.trigger_s or (not self.applied and t_s < self.trigger_s + MAX_WAIT_S
+                                    and not self.ready(api, net, ego)):
+            self.stage(api, net, ego, t_s)
+        elif not self.applied:
+            if self.trigger(api, net, ego, t_s):
+                self.applied = True
+                self.log(t_s, "trigger", target=self.target)
+            else:
+                self.log(t_s, "skipped", reason="no key actor in place")
+                self.finished = True
+        else:
+            self.follow_up(api, net, ego, t_s)
+
+    def ready(self, api, net: NetInfo, ego: EgoState) -> bool:
+        """Whether the key actor is in place; the act waits for it up to :data:`MAX_WAIT_S`."""
+        return True
+
+    def stage(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
+        """Choose and position the key actor."""
+
+    def trigger(self, api, net: NetInfo, ego: EgoState, t_s: float) -> bool:
+        """Carry out the unsafe act; return False if it could not be done."""
+        return False
+
+    def follow_up(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
+        """Keep forcing the behaviour after the trigger."""
+
+    def on_collision(self, api) -> None:
+        """The ego crashed: hand every controlled vehicle back to SUMO."""
+        for vehicle_id in {self.target, EGO_ID} - {None}:
+            release(api, vehicle_id, lane_change_mode=LC_MODE_EGO if vehicle_id == EGO_ID else LC_MODE_DEFAULT)
+        self.finished = True
+
+    def log(self, t_s: float, what: str, **details: Any) -> None:
+        """Append an event to the record."""
+        self.events.append({"time_s": round(t_s, 3), "event": what, **details})
+
+    def target_alive(self, api) -> bool:
+        """Whether the key actor is still in the simulation."""
+        return self.target is not None and self.target in api.vehicle.getIDList()
+
+    def record(self) -> dict[str, Any]:
+        """JSON-compatible description of what was injected, when and to whom."""
+        return {
+            "kind": self.kind,
+            "severity": self.severity,
+            "trigger_s": self.trigger_s,
+            "target": self.target,
+            "applied": self.applied,
+            "events": list(self.events),
+        }
+
+
+def make_injection(kind: str, severity: int, trigger_s: float, options: Mapping[str, Any] | None = None) -> Injection:
+    """Build an injection by kind name.
+
+    Raises:
+        ConfigError: Unknown kind or severity outside 1..3.
+    """
+    from roadscene2vec.sources.sumo import injection_kinds as impl
+    from roadscene2vec.sources.sumo.red_light import RedLight
+
+    classes = {
+        "hard_brake": impl.HardBrake,
+        "cut_in": impl.CutIn,
+        "unsafe_lane_change": impl.UnsafeLaneChange,
+        "speeding": impl.Speeding,
+        "red_light": RedLight,
+    }
+    if kind not in classes:
+        raise ConfigError(f"injection: expected one of {', '.join(KINDS)}, found {kind!r}")
+    if isinstance(severity, bool) or not isinstance(severity, int) or not 1 <= severity <= 3:
+        raise ConfigError(f"severity: expected an integer 1..3 for an injection, found {severity!r}")
+    injection = classes[kind](severity=severity, trigger_s=float(trigger_s))
+    injection.configure(dict(options or {}))
+    return injection

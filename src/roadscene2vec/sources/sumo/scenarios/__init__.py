@@ -1,0 +1,13 @@
+"""SUMO scenarios by name."""
+
+from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, Scenario, ScenarioRun
+from roadscene2vec.sources.sumo.scenarios.highway import HighwayLaneChange
+from roadscene2vec.sources.sumo.scenarios.urban import Urban
+
+#: Scenario classes by name.
+SCENARIOS: dict[str, type[Scenario]] = {
+    HighwayLaneChange.name: HighwayLaneChange,
+    Urban.name: Urban,
+}
+
+__all__ = ["EGO_ID", "SCENARIOS", "HighwayLaneChange", "Scenario", "ScenarioRun", "Urban"]

@@ -1,0 +1,97 @@
+"""Runner: request planning, scoring when the adapter did not, atomic writes, resume (no SUMO)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.generate import GenerateConfig, generate_dataset, plan_requests
+from roadscene2vec.generate.registry import register_simulator
+from roadscene2vec.generate.runner import MANIFEST, clip_seed
+from roadscene2vec.sources.dataset import load_dataset
+
+register_simulator("fake-runner-test", "generate_fakes:FakeSimulator", replace=True)
+
+
+def _config(out: Path, **changes) -> GenerateConfig:
+    base = dict(out_dir=out, simulator="fake-runner-test", scenarios=("straight",), clips=8, seed=5,
+                duration_s=1.0, images=False, topdown=False)
+    return GenerateConfig(**{**base, **changes})
+
+
+def test_requests_depend_only_on_seed_and_number(tmp_path: Path):
+    a = plan_requests(_config(tmp_path, clips=6))
+    b = plan_requests(_config(tmp_path, clips=10, workers=3))
+    assert a == b[:6]
+    assert len({r.seed for r in b}) == 10
+    assert plan_requests(_config(tmp_path, seed=6))[0].seed != a[0].seed
+    assert clip_seed(5, 3) == a[3].seed
+
+
+def test_risky_share_is_exact_per_scenario_and_severities_cycle(tmp_path: Path):
+    config = _config(tmp_path, clips=24, scenarios=("a", "b"), risky_share=0.5)
+    requests = plan_requests(config)
+    for name in ("a", "b"):
+        severities = [r.options["severity"] for r in requests if r.scenario == name]
+        assert sum(1 for s in severities if s) == 6
+        assert sorted(s for s in severities if s) == [1, 1, 2, 2, 3, 3]
+    assert all(r.options["severity"] == 0 for r in plan_requests(_config(tmp_path, risky_share=0.0)))
+
+
+def test_generate_scores_writes_and_reads_back(tmp_path: Path):
+    out = tmp_path / "ds"
+    seen = []
+    report = generate_dataset(_config(out), progress=seen.append)
+    assert report.count("written") == 8 and not report.failed and len(seen) == 8
+    loaded = load_dataset(out)
+    assert [c.clip_id for c in loaded.clips] == [f"{n}_straight" for n in range(8)]
+    by_id = {o.clip_id: o for o in report.outcomes}
+    for clip in loaded.clips:
+        outcome = by_id[clip.clip_id]
+        assert clip.labels.risk_mean == outcome.risk_score  # the runner scored the fake clips
+        safety = json.loads((out / clip.clip_id / "rs2v" / "safety.json").read_text())
+        assert safety["measures"]["risk_score"] == clip.labels.risk_mean
+        assert (out / clip.clip_id / "label.txt").read_text().startswith(f"{clip.labels.risk_mean - 3.0}")
+    severities = {o.severity: o.risk_score for o in report.outcomes}
+    assert severities[0] < severities[2] < severities[3] == 5
+    balance = report.label_balance()["all"]
+    assert sum(balance.values()) == 8 and balance["collision"] == report.count("written") - sum(
+        1 for o in report.outcomes if not o.collision)
+
+
+def test_rerun_resumes_without_duplicates_and_cleans_leftovers(tmp_path: Path):
+    out = tmp_path / "ds"
+    first = generate_dataset(_config(out, clips=4))
+    stale = out / ".5_straight.tmp-abc"
+    stale.mkdir()
+    (stale / "half.json").write_text("{")
+    second = generate_dataset(_config(out, clips=6))
+    assert [o.status for o in second.outcomes] == ["existing"] * 4 + ["written"] * 2
+    assert not stale.exists()
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == sorted(f"{n}_straight" for n in range(6))
+    again = generate_dataset(_config(out, clips=6))
+    assert again.count("written") == 0 and first.count("written") == 4
+
+
+def test_rerun_with_other_settings_is_refused(tmp_path: Path):
+    out = tmp_path / "ds"
+    generate_dataset(_config(out, clips=2))
+    with pytest.raises(ConfigError, match="seed"):
+        generate_dataset(_config(out, clips=2, seed=99))
+    assert json.loads((out / MANIFEST).read_text())["config"]["seed"] == 5
+
+
+def test_images_boxes_and_camera_sidecars(tmp_path: Path):
+    out = tmp_path / "ds"
+    report = generate_dataset(_config(out, clips=1, images=True, topdown=True, image_size=(320, 180)))
+    folder = out / report.outcomes[0].clip_id
+    frames = sorted(p.name for p in (folder / "raw_images").iterdir())
+    assert len(frames) == 10 and len(list((folder / "topdown_images").iterdir())) == 10
+    camera = json.loads((folder / "rs2v" / "camera.json").read_text())
+    assert camera["image_size_px"] == [320, 180]
+    boxes = json.loads((folder / "rs2v" / "boxes.json").read_text())["frames"]
+    assert set(boxes) == {str(i) for i in range(10)}
+    assert any(box["actor_id"] == "lead" for frame in boxes.values() for box in frame)
