@@ -15,7 +15,7 @@ def register(app: typer.Typer) -> None:
 
 def demo(
     out: Path = typer.Option(Path("demo-output"), "--out", help="Output folder (a rerun resumes)."),
-    clips: int = typer.Option(80, "--clips", min=8, help="Clips to generate with SUMO."),
+    clips: int = typer.Option(200, "--clips", min=8, help="Clips to generate with SUMO."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of generation, split and training."),
     workers: int = typer.Option(2, "--workers", min=1, help="Worker processes."),
     epochs: int = typer.Option(40, "--epochs", min=1, help="Maximum training epochs."),

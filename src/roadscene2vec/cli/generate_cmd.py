@@ -16,26 +16,29 @@ def register(app: typer.Typer) -> None:
 
 def generate(
     out: Annotated[Path, typer.Option("--out", help="Dataset folder (created; an interrupted run there resumes).")],
-    simulator: Annotated[str, typer.Option("--simulator", help="sumo or highway-env.")] = "sumo",
+    simulator: Annotated[str | None, typer.Option("--simulator", help="sumo (default) or highway-env.")] = None,
     scenario: Annotated[list[str] | None, typer.Option(
         "--scenario",
-        help="Scenario (repeat or comma-separate for a mix): highway-lanechange, urban; highway-env: its own.",
+        help="Scenario, repeat or comma-separate for a mix: highway-lanechange (default), urban; "
+             "highway-env has its own.",
     )] = None,
-    clips: Annotated[int, typer.Option("--clips", min=0, help="Number of clips.")] = 10,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Run seed (same seed, same dataset).")] = 0,
-    workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 1,
-    fps: Annotated[float, typer.Option("--fps", help="Frames per second.")] = 10.0,
-    seconds: Annotated[float, typer.Option("--seconds", help="Clip length in seconds.")] = 10.0,
-    image_size: Annotated[str, typer.Option("--image-size", help="Camera image WIDTHxHEIGHT.")] = "640x360",
+    clips: Annotated[int | None, typer.Option("--clips", min=0, help="Number of clips (default 10).")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", min=0, help="Run seed; same seed, same dataset (default 0).")] = None,
+    workers: Annotated[int | None, typer.Option("--workers", min=1, help="Worker processes (default 1).")] = None,
+    fps: Annotated[float | None, typer.Option("--fps", help="Frames per second (default 10).")] = None,
+    seconds: Annotated[float | None, typer.Option("--seconds", help="Clip length in seconds (default 10).")] = None,
+    image_size: Annotated[str | None, typer.Option("--image-size", help="Camera image WIDTHxHEIGHT (default 640x360).")] = None,
     no_images: Annotated[bool, typer.Option("--no-images", help="Frames and labels only (no images, no boxes).")] = False,
     no_topdown: Annotated[bool, typer.Option("--no-topdown", help="Skip the bird's-eye views.")] = False,
-    risky_share: Annotated[float, typer.Option("--risky-share", help="Share of clips with injected unsafe behaviour.")] = 0.5,
+    risky_share: Annotated[float | None, typer.Option(
+        "--risky-share", help="Share of clips with injected unsafe behaviour (default 0.5)."
+    )] = None,
     injection: Annotated[list[str] | None, typer.Option(
         "--injection", help="Restrict injections to these kinds (repeatable)."
     )] = None,
     cache_dir: Annotated[Path | None, typer.Option("--cache-dir", help="Cache of built road networks.")] = None,
     config_file: Annotated[Path | None, typer.Option(
-        "--config", help="YAML file with generate settings (command-line flags win)."
+        "--config", help="YAML file with generate settings (flags given on the command line win)."
     )] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the run report as JSON.")] = False,
 ) -> None:
@@ -49,15 +52,18 @@ def generate(
     console = Console(stderr=True)
     try:
         settings = _file_settings(config_file) if config_file is not None else {}
-        names = [name.strip() for item in (scenario or ["highway-lanechange"]) for name in item.split(",")
-                 if name.strip()]
-        settings.update(
-            out_dir=out, simulator=simulator, scenarios=tuple(names), clips=clips, seed=seed, workers=workers,
-            fps_hz=fps, duration_s=seconds, image_size=parse_image_size(image_size), images=not no_images,
-            topdown=not (no_images or no_topdown), risky_share=risky_share, cache_dir=cache_dir,
-        )
-        if injection:
-            settings["injections"] = tuple(injection)
+        given = {
+            "simulator": simulator, "clips": clips, "seed": seed, "workers": workers, "fps_hz": fps,
+            "duration_s": seconds, "risky_share": risky_share, "cache_dir": cache_dir,
+            "image_size": parse_image_size(image_size) if image_size is not None else None,
+            "scenarios": tuple(n.strip() for item in scenario for n in item.split(",") if n.strip()) if scenario else None,
+            "injections": tuple(injection) if injection else None,
+        }
+        settings.update({k: v for k, v in given.items() if v is not None}, out_dir=out)
+        if no_images:
+            settings.update(images=False, topdown=False)
+        elif no_topdown:
+            settings["topdown"] = False
         config = GenerateConfig.from_mapping(settings)
         report = _run(config, console, generate_dataset)
     except RoadScene2VecError as exc:

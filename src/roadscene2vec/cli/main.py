@@ -5,6 +5,7 @@ and exposes ``register(app)``; heavy libraries are imported inside the commands,
 from __future__ import annotations
 
 import importlib
+import warnings
 
 import typer
 
@@ -27,6 +28,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "record_carla_cmd",
     "train_cmd",
     "demo_cmd",
+    "train_detector_cmd",
+    "calibrate_bev_cmd",
 )
 
 
@@ -49,4 +52,6 @@ for _name in COMMAND_MODULES:
 
 def main() -> None:
     """Console-script entry point."""
+    # PyG still calls torch.jit.script at import; the deprecation notice is noise for CLI users.
+    warnings.filterwarnings("ignore", message=r".*torch\.jit\.script.*deprecated", category=FutureWarning)
     app()

@@ -85,6 +85,10 @@ def write_demo_report(summary, *, fit_result, evaluation_dir: Path) -> Path:
     for name, caption in (("roc.png", "ROC curve (test)"), ("confusion.png", "Confusion matrix (test)")):
         if name in copied:
             lines += [f"![{caption}]({name})", ""]
+    if summary.camera_pictures:
+        lines += ["## A risky moment (dash-cam and bird's-eye view, 1 s before the event)", ""]
+        lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in summary.camera_pictures]
+        lines.append("")
     if summary.graph_pictures:
         lines += ["## Scene graphs", ""]
         lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in summary.graph_pictures]

@@ -136,10 +136,17 @@ def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | Non
         The run report (outcomes in clip-number order, label balance, timing).
 
     Raises:
-        ConfigError: Invalid settings, or ``out_dir`` holds a run with other settings.
+        ConfigError: Invalid settings, a scenario the simulator lacks, or ``out_dir`` holds a run
+            with other settings.
         MissingExtraError: The simulator's adapter cannot be imported.
     """
     started = time.perf_counter()
+    simulator = create_simulator(config.simulator, _simulator_settings(config))
+    unknown = [name for name in config.scenarios if name not in simulator.scenarios()]
+    if unknown:
+        raise ConfigError(
+            f"scenarios: simulator {config.simulator!r} has {', '.join(simulator.scenarios())}, found {unknown}"
+        )
     config.out_dir.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(config.out_dir)
     _check_manifest(config)
@@ -156,7 +163,7 @@ def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | Non
         else:
             pending.append(request)
     if pending and config.workers == 1:
-        producer = ClipProducer(config, create_simulator(config.simulator, _simulator_settings(config)))
+        producer = ClipProducer(config, simulator)
         for request in pending:
             outcome = _safe_produce(producer, request)
             outcomes[request.clip_number] = outcome

@@ -41,10 +41,11 @@ class DetectorSample:
 
 
 def keep_box(kind: str, xyxy: Sequence[float], occlusion: float, *, kinds: Sequence[str],
-             min_box_px: float, max_occlusion: float) -> bool:
-    """Whether a ground-truth box is a training target (known kind, visible, large enough)."""
+             min_box_px: float, max_occlusion: float, truncation: float = 0.0, max_truncation: float = 1.0) -> bool:
+    """Whether a ground-truth box counts (known kind, visible and inside the image enough, large enough)."""
     x0, y0, x1, y1 = xyxy
-    return kind in kinds and occlusion < max_occlusion and min(x1 - x0, y1 - y0) >= min_box_px
+    return (kind in kinds and occlusion < max_occlusion and truncation <= max_truncation
+            and min(x1 - x0, y1 - y0) >= min_box_px)
 
 
 def _sample(image: np.ndarray, boxes: Iterable, kinds: Sequence[str], min_box_px: float,

@@ -3,8 +3,8 @@
 Per frame:
 
 1. **Reference**: the ground-truth frame restricted to what the camera can see - actors, lights
-   and signs with a ground-truth box that is less than ``max_occlusion`` hidden and at least
-   ``min_box_px`` large, within the placement's ``max_distance_m`` - extracted with the same
+   and signs with a ground-truth box that is less than ``max_occlusion`` hidden, at most
+   ``max_truncation`` outside the image and at least ``min_box_px`` large, within the placement's ``max_distance_m`` - extracted with the same
    config. (Objects behind the ego, or hidden,
    cannot be asked of a camera.)
 2. **Matching**: detections are matched to ground-truth boxes greedily by score at IoU >= 0.5.
@@ -219,26 +219,30 @@ class FidelityFrame:
         truth: The ground-truth frame (world frame, all actors).
         boxes: Its ground-truth boxes.
         detections: The detections of its image (ids not needed).
+        lane_lines: Lane lines found in its image, if looked for.
     """
 
     truth: Frame
     boxes: tuple[BoxRecord, ...]
     detections: Detections
+    lane_lines: object | None = None
 
 
 def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: FidelityReport, *,
-                    to_frames_config=None, max_occlusion: float = 0.5, min_box_px: float = 4.0,
-                    iou_threshold: float = 0.5) -> FidelityReport:
+                    to_frames_config=None, max_occlusion: float = 0.5, max_truncation: float = 0.8,
+                    min_box_px: float = 4.0, iou_threshold: float = 0.5) -> FidelityReport:
     """Add the comparison of ``items`` (one clip, usually) to ``report``."""
     from roadscene2vec.images.detections import DETECTION_KINDS
-    from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame
+    from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame, ego_lane_offset
 
     to_frames_config = to_frames_config or ToFramesConfig()
     config = extractor.config
     refs, preds = [], []
+    previous = None  # the ego's lane offset in the previous frame (consecutive items of a clip)
     for item in items:
         visible = [b for b in item.boxes if keep_box(b.kind, b.xyxy_px, b.occlusion, kinds=DETECTION_KINDS,
-                                                     min_box_px=min_box_px, max_occlusion=max_occlusion)]
+                                                     min_box_px=min_box_px, max_occlusion=max_occlusion,
+                                                     truncation=b.truncation, max_truncation=max_truncation)]
         visible_ids = {b.actor_id for b in visible}
         match = match_boxes(item.detections, list(item.boxes), iou_threshold)
         keep, ids = [], []
@@ -250,7 +254,10 @@ def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: Fide
         dets = item.detections.select(np.array(keep, dtype=np.int64))
         dets = replace(dets, ids=tuple(ids))
         refs.append(reference_frame(item.truth, visible_ids, to_frames_config.max_distance_m))
-        preds.append(detections_to_frame(dets, bev, item.truth.frame_index, item.truth.timestamp_s, to_frames_config))
+        pred = detections_to_frame(dets, bev, item.truth.frame_index, item.truth.timestamp_s, to_frames_config,
+                                   lane_lines=item.lane_lines, previous_offset_m=previous)
+        previous = ego_lane_offset(pred)
+        preds.append(pred)
     if not refs:
         return report
     truth_graphs = extractor.extract_frames(refs).to_frame_graphs()

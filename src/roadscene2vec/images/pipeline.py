@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from roadscene2vec.errors import SourceFormatError
+from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.detections import Detections, Detector, ImageFrame
+from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
 from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frames
 from roadscene2vec.types import Clip, Frame
 from roadscene2vec.types.graph import GraphBatch
@@ -33,13 +35,16 @@ class ImageClipResult:
     Attributes:
         frames: The image frames that were detected (after subsampling).
         detections: Detections of each frame.
+        lane_lines: Lane lines found in each frame (``None`` where none were found or looked for).
         scene_frames: The :class:`Frame` built from each frame's detections.
         graphs: The scene graphs (``None`` when no extractor was given).
-        seconds: Wall time per stage: ``detect`` (with decoding), ``project``, ``graphs`` [s].
+        seconds: Wall time per stage: ``detect`` (decoding, detection and lane lines),
+            ``project``, ``graphs`` [s].
     """
 
     frames: tuple[ImageFrame, ...]
     detections: tuple[Detections, ...]
+    lane_lines: tuple[LaneLines | None, ...]
     scene_frames: tuple[Frame, ...]
     graphs: GraphBatch | None
     seconds: dict[str, float] = field(default_factory=dict)
@@ -63,15 +68,39 @@ def list_image_frames(folder: str | Path, frames_limit: int | None = None) -> li
     return list(subsample(frames, frames_limit)) if frames_limit else frames
 
 
-def detect_frames(detector: Detector, frames: list[ImageFrame]) -> list[Detections]:
-    """Run ``detector`` on ``frames`` in chunks of :data:`CHUNK_FRAMES`."""
-    out: list[Detections] = []
+def detect_frames(detector: Detector, frames: list[ImageFrame], *, lanes_bev: CameraBev | None = None
+                  ) -> tuple[list[Detections], list[LaneLines | None]]:
+    """Run ``detector`` on ``frames`` in chunks of :data:`CHUNK_FRAMES`; with ``lanes_bev``, also
+    look for lane lines in each image (detection boxes blanked).
+
+    Returns:
+        Detections and lane lines (all ``None`` without ``lanes_bev``) of every frame.
+    """
+    detections: list[Detections] = []
+    lines: list[LaneLines | None] = []
+    needs_pixels = lanes_bev is not None or getattr(detector, "name", "") != "oracle"
     for start in range(0, len(frames), CHUNK_FRAMES):
         chunk = frames[start:start + CHUNK_FRAMES]
-        if getattr(detector, "name", "") != "oracle" and not any(f.image is not None for f in chunk):
-            chunk = [ImageFrame(f.frame_index, f.path, f.pixels(), f.clip_folder) for f in chunk]
-        out.extend(detector.detect(chunk))
-    return out
+        if needs_pixels:
+            chunk = [f if f.image is not None else ImageFrame(f.frame_index, f.path, f.pixels(), f.clip_folder)
+                     for f in chunk]
+        found = detector.detect(chunk)
+        detections.extend(found)
+        for frame, det in zip(chunk, found, strict=True):
+            lines.append(None if lanes_bev is None else find_lane_lines(frame.pixels(), lanes_bev, det.boxes_xyxy_px))
+    return detections, lines
+
+
+def lanes_bev_for(bev, config: ToFramesConfig | None) -> CameraBev | None:
+    """The camera model to look for lane lines with, or ``None`` (offsets mode or no camera model)."""
+    config = config or ToFramesConfig()
+    if config.lanes == "offsets" or not isinstance(bev, CameraBev):
+        if config.lanes == "markings" and not isinstance(bev, CameraBev):
+            from roadscene2vec.errors import ConfigError
+
+            raise ConfigError("lanes='markings' needs a camera model BEV (a camera JSON), not the original bev.json")
+        return None
+    return bev
 
 
 def _timestamps(folder: Path, frames: list[ImageFrame]) -> list[float]:
@@ -104,13 +133,14 @@ def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, 
         frames_limit = extractor.config.frames_limit
     frames = list_image_frames(folder, frames_limit)
     t0 = time.perf_counter()
-    detections = detect_frames(detector, frames)
+    detections, lines = detect_frames(detector, frames, lanes_bev=lanes_bev_for(bev, config))
     t1 = time.perf_counter()
-    scene = detections_to_frames(detections, bev, [f.frame_index for f in frames], _timestamps(folder, frames), config)
+    scene = detections_to_frames(detections, bev, [f.frame_index for f in frames], _timestamps(folder, frames),
+                                 config, lines)
     t2 = time.perf_counter()
     graphs = extractor.extract_frames(scene) if extractor is not None else None
     t3 = time.perf_counter()
-    return ImageClipResult(tuple(frames), tuple(detections), tuple(scene), graphs,
+    return ImageClipResult(tuple(frames), tuple(detections), tuple(lines), tuple(scene), graphs,
                            {"detect": t1 - t0, "project": t2 - t1, "graphs": t3 - t2})
 
 

@@ -12,8 +12,12 @@ world coordinates *are* ego coordinates (``x`` ahead, ``y`` left, metres).
   position, and the position moves ahead by half the typical length. For a vehicle aligned with
   the road this recovers the footprint centre the ground truth uses (the plain bottom-centre
   puts a 12 m truck 6 m too close and a car in the next lane ~1 m too close to the ego's lane).
-  Without it, the original's bottom-centre point is used. Heading 0 (aligned with the ego),
-  velocity unknown (0), ``lane_index`` ``None``, so lanes come from the lateral offsets.
+  Without it, the original's bottom-centre point is used. Velocity is unknown (0).
+* **Lanes**: given the frame's painted lane lines (:mod:`.lane_markings`, found with a camera
+  model), the frame gets a lane layout, each road user the lane its position falls in and the
+  road's direction as heading, and the ego an invading lane while it drifts across; without
+  them (or with ``lanes="offsets"``), heading 0 and ``lane_index`` ``None``, so the extractor
+  infers lanes from lateral offsets around the ego.
 * **Traffic lights and signs** hang above the road, so their boxes do not touch the ground; they
   are ranged by their known height instead (``depth = f · height_m / box height``), which needs
   the camera model (:class:`CameraBev`). With the original's ``bev.json`` they are skipped.
@@ -61,6 +65,10 @@ class ToFramesConfig:
         sizes_m: Typical ``(length, width, height)`` per kind [m].
         object_heights_m: Height of a light's or sign's box [m] (ranging by size).
         ego_size_m: The ego's ``(length, width, height)`` [m].
+        adjacent_lane_m: Lateral offset [m] given to vehicles beside the ego whose near edge is
+            out of view (the next lane's centre).
+        lanes: ``"auto"`` (lane lines when a camera model gives them, else offsets),
+            ``"markings"`` (the same; kept for explicitness) or ``"offsets"`` (never lane lines).
     """
 
     footprint_correction: bool = True
@@ -69,8 +77,12 @@ class ToFramesConfig:
     sizes_m: Mapping[str, tuple[float, float, float]] = field(default_factory=lambda: dict(TYPICAL_SIZES_M))
     object_heights_m: Mapping[str, float] = field(default_factory=lambda: dict(OBJECT_HEIGHTS_M))
     ego_size_m: tuple[float, float, float] = (4.6, 1.9, 1.5)
+    adjacent_lane_m: float = 3.6
+    lanes: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.lanes not in ("auto", "markings", "offsets"):
+            raise ConfigError(f"lanes: expected auto, markings or offsets, found {self.lanes!r}")
         if not self.max_distance_m > 0:
             raise ConfigError(f"max_distance_m: expected > 0, found {self.max_distance_m!r}")
         if self.hood_margin_px < 0:
@@ -100,15 +112,18 @@ def range_by_height(bev: CameraBev, boxes: np.ndarray, height_m: np.ndarray) -> 
     return ego[:, :2]
 
 
-def footprint_centres(detections: Detections, bev, sizes_m: np.ndarray) -> np.ndarray:
+def footprint_centres(detections: Detections, bev, sizes_m: np.ndarray, adjacent_lane_m: float = 3.6) -> np.ndarray:
     """Footprint centres ``[D, 2]`` (ego frame, m) of road users of known ``(length, width)`` ``[D, 2]``.
 
     Pitch-0 pinhole geometry: the box's bottom row is the depth ``d`` of the nearest footprint
     edge; a box column ``u`` at that row projects to the lateral position ``y(u)``; the far
     corners (depth ``d + length``) project ``(d + length) / d`` times closer to the camera line.
+    A box cut by the image bottom *and* by its outer side is a vehicle beside the ego, whose near
+    edge is out of view: it is put ``adjacent_lane_m`` to the side (the next lane) and its depth
+    comes from the inner edge, which is then its front corner.
     """
     boxes = detections.boxes_xyxy_px.astype(np.float64)
-    width_px = detections.image_size_px[0]
+    width_px, height_px = detections.image_size_px
     n = len(boxes)
     corners = np.concatenate([boxes[:, [0, 3]], boxes[:, [2, 3]]])  # bottom-left, then bottom-right
     ground = np.asarray(bev.ground_offset_m(corners), dtype=np.float64)
@@ -116,18 +131,31 @@ def footprint_centres(detections: Detections, bev, sizes_m: np.ndarray) -> np.nd
     cam_x = float(getattr(bev, "mount_forward_m", 0.0))
     cam_y = float(getattr(bev, "mount_lateral_m", 0.0))
     x_near = (left[:, 0] + right[:, 0]) / 2.0
+    depth = np.maximum(x_near - cam_x, 1e-6)
     length, width = sizes_m[:, 0], sizes_m[:, 1]
-    yl, yr = left[:, 1] - cam_y, right[:, 1] - cam_y  # lateral of the box's left / right edge
-    with np.errstate(divide="ignore", invalid="ignore"):
-        far = (x_near - cam_x + length) / np.maximum(x_near - cam_x, 1e-6)
+    yl, yr = left[:, 1] - cam_y, right[:, 1] - cam_y  # lateral of the box's left / right edge at depth
+    far = (depth + length) / depth
     cut_left = boxes[:, 0] <= 1.0
     cut_right = boxes[:, 2] >= width_px - 2.0
+    cut_bottom = boxes[:, 3] >= height_px - 2.0
     on_left, on_right = yr > 0, yl < 0
     y = (yl + yr) / 2.0  # straddling the camera line: both edges are the near face
     y = np.where(cut_left & ~cut_right, yr + width / 2, np.where(cut_right & ~cut_left, yl - width / 2, y))
     y = np.where(on_left, np.where(cut_left, yr * far + width / 2, yl - width / 2), y)
     y = np.where(on_right, np.where(cut_right, yl * far - width / 2, yr + width / 2), y)
-    return np.column_stack([x_near + length / 2.0, y + cam_y])
+    x = x_near + length / 2.0
+    # Beside the ego: lateral from the lane prior, depth of the front corner from the inner edge
+    # (its lateral-per-depth ratio is the one of the projected bottom corner on that column).
+    beside_left = cut_bottom & cut_left & ~cut_right
+    beside_right = cut_bottom & cut_right & ~cut_left
+    with np.errstate(divide="ignore", invalid="ignore"):
+        front_l = (adjacent_lane_m - width / 2) / (yr / depth)
+        front_r = (-adjacent_lane_m + width / 2) / (yl / depth)
+    use_l = beside_left & np.isfinite(front_l) & (front_l > 0)
+    use_r = beside_right & np.isfinite(front_r) & (front_r > 0)
+    y = np.where(use_l, adjacent_lane_m, np.where(use_r, -adjacent_lane_m, y))
+    x = np.where(use_l, cam_x + front_l - length / 2, np.where(use_r, cam_x + front_r - length / 2, x))
+    return np.column_stack([x, y + cam_y])
 
 
 @dataclass(frozen=True, slots=True)
@@ -155,7 +183,7 @@ def place_detections(detections: Detections, bev, config: ToFramesConfig) -> Pla
         dets = detections.select(road_user)
         if config.footprint_correction:
             sizes = np.array([config.sizes_m[k][:2] for k in dets.labels], dtype=np.float64).reshape(-1, 2)
-            xy[road_user] = footprint_centres(dets, bev, sizes)
+            xy[road_user] = footprint_centres(dets, bev, sizes, config.adjacent_lane_m)
         else:
             xy[road_user] = np.asarray(bev.ground_offset_m(dets.bottom_centres_px()), dtype=np.float64)
     hanging = ~road_user
@@ -169,7 +197,8 @@ def place_detections(detections: Detections, bev, config: ToFramesConfig) -> Pla
 
 
 def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp_s: float = 0.0,
-                        config: ToFramesConfig | None = None) -> Frame:
+                        config: ToFramesConfig | None = None, *, lane_lines=None,
+                        previous_offset_m: float | None = None) -> Frame:
     """One :class:`Frame` from the detections of one image.
 
     Args:
@@ -179,18 +208,31 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
         frame_index: Frame number.
         timestamp_s: Time in the clip [s].
         config: Placement options.
+        lane_lines: The image's :class:`~roadscene2vec.images.lane_markings.LaneLines`, if found.
+        previous_offset_m: The ego's lane offset in the previous frame (for the invading lane).
 
     Raises:
         ValidationError: Two detections share an id.
     """
+    from roadscene2vec.images.lane_markings import assign_from_lines
+
     config = config or ToFramesConfig()
     placement = place_detections(detections, bev, config)
-    ego = Actor(EGO_ID, ActorKind.CAR, (0.0, 0.0, 0.0), 0.0, size_m=config.ego_size_m, name="ego")
-    actors, lights, signs = [], [], []
     ids = detections.ids or tuple(str(i) for i in range(len(detections)))
     if len(set(ids)) != len(ids):
         raise ValidationError(f"frame {frame_index}: detections share ids {sorted(ids)}")
-    for i in np.flatnonzero(placement.kept).tolist():
+    kept = np.flatnonzero(placement.kept).tolist()
+    users = [i for i in kept if detections.labels[i] in ACTOR_KINDS]
+    lanes = heading = ego_lane = invading = None
+    lane_of: dict[int, int | None] = {}
+    if lane_lines is not None and config.lanes != "offsets":
+        assignment = assign_from_lines(lane_lines, placement.xy_ego_m[users], previous_offset_m=previous_offset_m)
+        lanes, ego_lane, invading = assignment.layout, assignment.layout.ego_lane_index, assignment.invading_lane
+        lane_of = dict(zip(users, assignment.actor_lanes, strict=True))
+        heading = float(lane_lines.road_heading_rad)
+    ego = Actor(EGO_ID, ActorKind.CAR, (0.0, 0.0, 0.0), 0.0, size_m=config.ego_size_m, name="ego", lane_index=ego_lane)
+    actors, lights, signs = [], [], []
+    for i in kept:
         label, (x, y) = detections.labels[i], placement.xy_ego_m[i]
         position = (float(x), float(y), 0.0)
         if label == "traffic_light":
@@ -198,16 +240,34 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
         elif label == "sign":
             signs.append(Sign(ids[i], position, SignKind.OTHER, None, math.pi))
         else:
-            actors.append(Actor(ids[i], ActorKind(label), position, 0.0, size_m=tuple(config.sizes_m[label]),
+            actors.append(Actor(ids[i], ActorKind(label), position, heading or 0.0,
+                                size_m=tuple(config.sizes_m[label]), lane_index=lane_of.get(i),
                                 name=f"detection score {float(detections.scores[i]):.2f}"))
-    return Frame(int(frame_index), float(timestamp_s), ego, tuple(actors), tuple(lights), tuple(signs))
+    return Frame(int(frame_index), float(timestamp_s), ego, tuple(actors), tuple(lights), tuple(signs),
+                 lanes=lanes, ego_invading_lane=invading)
+
+
+def ego_lane_offset(frame: Frame) -> float | None:
+    """The ego's offset from its lane centre [m] in a frame made by :func:`detections_to_frame`."""
+    if frame.lanes is None or frame.lanes.ego_lane_index is None:
+        return None
+    return -float(frame.lanes.lanes[frame.lanes.ego_lane_index].current.position_m[1])
 
 
 def detections_to_frames(detections: Sequence[Detections], bev, frame_indices: Sequence[int],
-                         timestamps_s: Sequence[float] | None = None,
-                         config: ToFramesConfig | None = None) -> list[Frame]:
-    """:func:`detections_to_frame` for every image of a clip."""
-    if len(detections) != len(frame_indices):
-        raise ValidationError(f"{len(detections)} detections for {len(frame_indices)} frames")
-    stamps = timestamps_s if timestamps_s is not None else [0.0] * len(frame_indices)
-    return [detections_to_frame(d, bev, f, t, config) for d, f, t in zip(detections, frame_indices, stamps, strict=True)]
+                         timestamps_s: Sequence[float] | None = None, config: ToFramesConfig | None = None,
+                         lane_lines: Sequence | None = None) -> list[Frame]:
+    """:func:`detections_to_frame` for every image of a clip, in order (the ego's lane offset of
+    each frame informs the next one's invading lane)."""
+    n = len(frame_indices)
+    if len(detections) != n or (lane_lines is not None and len(lane_lines) != n):
+        raise ValidationError(f"{len(detections)} detections (and lane lines) for {n} frames")
+    stamps = timestamps_s if timestamps_s is not None else [0.0] * n
+    frames, previous = [], None
+    for k in range(n):
+        frame = detections_to_frame(detections[k], bev, frame_indices[k], stamps[k], config,
+                                    lane_lines=None if lane_lines is None else lane_lines[k],
+                                    previous_offset_m=previous)
+        previous = ego_lane_offset(frame)
+        frames.append(frame)
+    return frames

@@ -2,7 +2,9 @@
 
 It separates projection error from detection error: extraction with the oracle is as good as
 the bird's-eye projection and the rules allow. Boxes hidden by at least ``max_occlusion`` (a real
-detector would not see them) and boxes smaller than ``min_box_px`` are left out. Each detection
+detector would not see them), boxes mostly outside the image (truncation above
+``max_truncation``: the visible sliver says nothing about where the object stands) and boxes
+smaller than ``min_box_px`` are left out. Each detection
 carries the ground-truth actor id (``Detections.ids``), so its node gets the actor's id.
 """
 
@@ -41,6 +43,7 @@ class OracleDetector:
             ``<clip_folder>/rs2v/boxes.json``.
         image_size_px: ``(width, height)`` for in-memory boxes.
         max_occlusion: Boxes at least this hidden are left out.
+        max_truncation: Boxes with more of their projection outside the image are left out.
         min_box_px: Boxes with a side shorter than this are left out [px].
         kinds: Kinds returned.
     """
@@ -49,10 +52,11 @@ class OracleDetector:
 
     def __init__(self, boxes: Mapping[int, Sequence[BoxRecord]] | None = None, *,
                  image_size_px: tuple[int, int] | None = None, max_occlusion: float = 0.5,
-                 min_box_px: float = 4.0, kinds: Sequence[str] = DETECTION_KINDS) -> None:
+                 max_truncation: float = 0.8, min_box_px: float = 4.0, kinds: Sequence[str] = DETECTION_KINDS) -> None:
         self._memory = None if boxes is None else {int(k): tuple(v) for k, v in boxes.items()}
         self._size = image_size_px
         self.max_occlusion = float(max_occlusion)
+        self.max_truncation = float(max_truncation)
         self.min_box_px = float(min_box_px)
         self.kinds = tuple(kinds)
         self._cache: dict[Path, tuple[dict[int, tuple[BoxRecord, ...]], tuple[int, int] | None]] = {}
@@ -84,7 +88,8 @@ class OracleDetector:
         for frame in frames:
             records, size = self._frame_boxes(frame)
             kept = [b for b in records if keep_box(b.kind, b.xyxy_px, b.occlusion, kinds=self.kinds,
-                                                   min_box_px=self.min_box_px, max_occlusion=self.max_occlusion)]
+                                                   min_box_px=self.min_box_px, max_occlusion=self.max_occlusion,
+                                                   truncation=b.truncation, max_truncation=self.max_truncation)]
             out.append(Detections(
                 boxes_xyxy_px=np.array([b.xyxy_px for b in kept], dtype=np.float32).reshape(-1, 4),
                 labels=tuple(b.kind for b in kept),

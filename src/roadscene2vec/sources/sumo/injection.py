@@ -5,21 +5,23 @@ SUMO's drivers never crash on their own, so risk is injected by switching off sa
 places key vehicles around the ego in every clip (a leader, a neighbour, a follower in the lane
 the ego may change into); an injection *stages* its key vehicle from the start of the warm-up
 (steers it, by speed commands with safety checks still on, to a severity-dependent position
-relative to the ego), then *triggers* the unsafe act:
+relative to the ego), then *triggers* the unsafe act at a random time in the clip (waiting up
+to 3 s longer if the key vehicle is not in place yet):
 
-==================  ====================================  ==================================  ==========================================
-kind                severity 1 (mild)                     severity 2 (near miss)              severity 3 (collision level)
-==================  ====================================  ==================================  ==========================================
-hard_brake          leader at 1.5 s brakes 4.5 m/s² to    leader at 1.6 s brakes 7 m/s² to     leader at 1.6 s brakes 8 m/s² to a stop,
-                    45%                                   20%, the ego reacts 1.2 s late      the ego does not react
-cut_in              neighbour cuts in 0.9 s ahead,        cuts in 0.4 s ahead and brakes      neighbour alongside swerves into the ego
-                    keeps its speed                       4 m/s² to 60%                       (no safety checks)
-unsafe_lane_change  ego changes in 1.0 s ahead of the     ego changes 0.35 s ahead of a       ego changes into a vehicle alongside
-                    target-lane follower                  faster follower
-speeding            ego 25% over the limit                ego 40% over, tailgating (tau 0.4)  ego 60% over, blind, onto a slowed leader
-red_light           ego runs a red light, no cross        a cross vehicle passes 0.4 s        a blind cross vehicle arrives with the ego
-                    traffic                               behind the ego
-==================  ====================================  ==================================  ==========================================
+==================  ==================================  ==================================  ======================================
+kind                severity 1 (mild)                   severity 2 (near miss)              severity 3 (collision level)
+==================  ==================================  ==================================  ======================================
+hard_brake          leader 1.5 s ahead brakes 4.5 m/s²  leader 1.6 s ahead brakes 7 m/s²    leader brakes 8 m/s² to a stop, the
+                    to 45% of its speed                 to 20%, the ego reacts 1.2 s late   ego does not react
+cut_in              neighbour cuts in 0.9 s ahead,      cuts in 0.45 s ahead, 5 m/s slower, neighbour alongside swerves into the
+                    2 m/s slower                        then brakes 4 m/s² to 60%           ego, neither driver looks
+unsafe_lane_change  ego changes 0.9 s ahead of a        ego changes 0.35 s ahead of a       ego changes into the vehicle alongside
+                    follower 2 m/s faster               follower 6 m/s faster
+speeding            ego 25% over the limit              ego 40% over, tailgating (tau 0.4)  ego 60% over, blind, onto a leader
+                                                                                            slowed to 60%
+red_light           ego runs a red light; cross         a cross vehicle is timed to pass    a cross vehicle that ignores its light
+                    traffic behaves normally            right behind the ego (it may brake) is timed to meet the ego
+==================  ==================================  ==================================  ======================================
 
 Severity 0 injects nothing. Whether a collision really happened is never assumed: labels come
 from SUMO's collision reports only; the injection's record says what was attempted and on whom.

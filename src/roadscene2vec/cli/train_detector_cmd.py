@@ -1,0 +1,154 @@
+"""``rs2v train-detector``: train a small torchvision detector on rendered images and their boxes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``train-detector`` command to ``app``."""
+    app.command("train-detector")(train_detector)
+
+
+def clip_folders(root: Path) -> list[Path]:
+    """Clip folders (``<integer>[_<suffix>]``) of a dataset, by clip number."""
+    from roadscene2vec.types import CLIP_ID_PATTERN
+
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root}: no such dataset folder")
+    found = [p for p in root.iterdir() if p.is_dir() and CLIP_ID_PATTERN.match(p.name)]
+    return sorted(found, key=lambda p: (int(CLIP_ID_PATTERN.match(p.name).group("number")), p.name))
+
+
+def _samples(input_root, simulate, scenario, examples, every, val_fraction, seed):
+    """(train, validation) samples; validation = the last clips (whole clips, no leakage)."""
+    from roadscene2vec.images.detector_data import example_samples, samples_from_clips, simulated_samples
+
+    train, val = [], []
+    if input_root is not None:
+        folders = clip_folders(input_root)
+        held = int(round(len(folders) * val_fraction)) if len(folders) > 1 else 0
+        train += list(samples_from_clips(folders[:len(folders) - held], every=every))
+        val += list(samples_from_clips(folders[len(folders) - held:], every=every))
+    if simulate:
+        held = int(round(simulate * val_fraction)) if simulate > 1 else 0
+        sim = list(simulated_samples(simulate, scenario=scenario, seed=seed, every=every))
+        per_clip = max(len(sim) // simulate, 1)
+        cut = len(sim) - held * per_clip
+        train, val = train + sim[:cut], val + sim[cut:]
+    if examples:
+        ex = example_samples(examples, seed=seed + 1)
+        cut = len(ex) - int(round(len(ex) * val_fraction))
+        train, val = train + ex[:cut], val + ex[cut:]
+    return train, val
+
+
+def train_detector(
+    out: Path = typer.Option(..., "--out", help="detector.json to write (or a folder for it)."),
+    input_root: Path | None = typer.Option(None, "--input", help="Generated dataset (clip folders with rs2v/boxes.json)."),
+    simulate: int = typer.Option(0, "--simulate", min=0, help="Also simulate and render this many SUMO clips in memory."),
+    scenario: str = typer.Option("highway-lanechange", "--scenario", help="Scenario of --simulate."),
+    examples: int = typer.Option(0, "--examples", min=0, help="Also render this many hand-built example scenes."),
+    every: int = typer.Option(4, "--every", min=1, help="Use every N-th frame of each clip."),
+    val_fraction: float = typer.Option(0.1, "--val-fraction", min=0.0, max=0.5, help="Clips held out for evaluation."),
+    steps: int = typer.Option(2000, "--steps", min=1, help="Optimiser steps."),
+    batch_size: int = typer.Option(4, "--batch-size", min=1, help="Images per step."),
+    learning_rate: float = typer.Option(1e-3, "--lr", help="Peak AdamW learning rate."),
+    arch: str = typer.Option("fasterrcnn_mobilenet_v3_large_fpn", "--arch", help="Torchvision architecture."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of initialisation, sampling and augmentation."),
+    device: str = typer.Option("cpu", "--device", help="cpu, cuda, cuda:N or auto."),
+    threads: int | None = typer.Option(None, "--threads", min=1, help="Torch CPU threads (default: torch's choice)."),
+    score_threshold: float = typer.Option(0.5, "--score-threshold", help="Threshold of the final evaluation."),
+) -> None:
+    """Train a detector from scratch on rendered images (no pretrained weights are needed).
+
+    Writes OUT (.json) and its .safetensors weights; the JSON records the loss of every step and
+    precision/recall on the held-out clips. Use it with ``--detector OUT`` in ``rs2v fidelity``,
+    ``rs2v visualize`` and image extraction.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.table import Table
+
+    from roadscene2vec.errors import RoadScene2VecError
+
+    err = Console(stderr=True, soft_wrap=True)
+    if input_root is None and not simulate and not examples:
+        err.print("[red]error:[/red] no training data: give --input DATASET, --simulate N or --examples N")
+        raise typer.Exit(code=2)
+    try:
+        import torch
+
+        from roadscene2vec.images.detector_eval import detection_scores
+        from roadscene2vec.images.detector_training import DetectorTrainConfig, smoothed
+        from roadscene2vec.images.detector_training import train_detector as fit
+        from roadscene2vec.images.detectors import InferenceOptions, save_detector
+        from roadscene2vec.images.detectors.torchvision_detector import TorchvisionDetector
+
+        if threads:
+            torch.set_num_threads(threads)
+        config = DetectorTrainConfig(arch=arch, steps=steps, batch_size=batch_size, learning_rate=learning_rate,
+                                     seed=seed, device=device)
+        with err.status("rendering / reading training images"):
+            train, val = _samples(input_root, simulate, scenario, examples, every, val_fraction, seed)
+        err.print(f"{len(train)} training images ({sum(len(s.labels) for s in train)} boxes), {len(val)} held out")
+        progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                            TimeRemainingColumn(), console=err, transient=True)
+        with progress:
+            task = progress.add_task("training", total=steps)
+
+            def report(step: int, total: int, loss: float) -> None:
+                progress.update(task, completed=step, description=f"training  loss {loss:.3f}")
+
+            result = fit(train, config, progress=report)
+        scores = {}
+        if val:
+            detector = TorchvisionDetector(result.model, result.spec, [None, *config.class_names[1:]],
+                                           InferenceOptions(score_threshold, device), "trained")
+            scores = detection_scores(val, detector.detect_images([s.image for s in val]))
+        curve = smoothed(result.losses, 50)
+        training = {
+            "config": {k: getattr(config, k) for k in ("arch", "steps", "batch_size", "learning_rate", "seed")},
+            "images": len(train), "held_out_images": len(val), "seconds": round(result.seconds, 1),
+            "losses": [round(v, 5) for v in result.losses], "held_out": scores,
+            "data": {"input": None if input_root is None else str(input_root), "simulate": simulate,
+                     "scenario": scenario, "examples": examples, "every": every},
+        }
+        path = save_detector(result.model, result.spec, out / "detector.json" if out.suffix != ".json" else out,
+                             training=_finite(training))
+    except (RoadScene2VecError, OSError) as exc:
+        err.print(f"[red]error:[/red] {exc}", highlight=False)
+        raise typer.Exit(code=2) from None
+    console = Console()
+    table = Table(title=f"detector {path}", title_justify="left")
+    table.add_column("step", justify="right")
+    table.add_column("loss (mean of 50)", justify="right")
+    marks = sorted({min(max(int(round(i * steps / 10)), 1), steps) for i in range(1, 11)} | {1})
+    for m in marks:
+        table.add_row(str(m), f"{curve[m - 1]:.3f}")
+    console.print(table)
+    if scores:
+        held = Table(title=f"held-out images (score >= {score_threshold}, IoU >= 0.5)", title_justify="left")
+        for column in ("kind", "precision", "recall", "boxes"):
+            held.add_column(column, justify="left" if column == "kind" else "right")
+        for kind, row in scores.items():
+            held.add_row(kind, _pct(row["precision"]), _pct(row["recall"]), str(int(row["boxes"])))
+        console.print(held)
+    console.print(f"trained {steps} steps in {result.seconds:.0f} s on {len(train)} images")
+
+
+def _pct(value: float) -> str:
+    return "-" if value != value else f"{100 * value:.1f} %"
+
+
+def _finite(value):
+    """``value`` with NaN floats replaced by ``None`` (JSON has no NaN)."""
+    if isinstance(value, float):
+        return None if value != value else value
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value

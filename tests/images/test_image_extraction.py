@@ -1,0 +1,80 @@
+"""Image extraction end to end: with the oracle detector it reproduces the ground-truth graphs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from images_synthetic import render, traffic_frames, write_generated_clip
+
+from roadscene2vec.extract import GraphExtractor, load_extraction_config
+from roadscene2vec.images.bev_camera import CameraBev
+from roadscene2vec.images.bev_loader import load_bev
+from roadscene2vec.images.boxes_sidecar import parse_boxes
+from roadscene2vec.images.detections import ImageFrame
+from roadscene2vec.images.detectors import OracleDetector
+from roadscene2vec.images.fidelity import FidelityFrame, FidelityReport, evaluate_frames
+from roadscene2vec.images.pipeline import ImageSource, read_image_clip, run_image_clip
+from roadscene2vec.render import CameraModel
+
+
+@pytest.fixture(scope="module")
+def extractor():
+    return GraphExtractor(load_extraction_config())
+
+
+def _fidelity_items(frames, rendered):
+    items = []
+    for frame, (_, boxes) in zip(frames, rendered, strict=True):
+        records = parse_boxes({"frames": {"0": [b.to_json() for b in boxes]}}, None)[0]
+        dets = OracleDetector({0: records}, image_size_px=(640, 360)).detect([ImageFrame(0)])[0]
+        items.append(FidelityFrame(frame, records, dets))
+    return items
+
+
+def test_oracle_extraction_reproduces_the_ground_truth_graphs(extractor):
+    frames = traffic_frames(num_frames=3, seed=4, num_vehicles=7)
+    items = _fidelity_items(frames, render(frames))
+    bev = CameraBev.from_camera_model(CameraModel())
+    report = evaluate_frames(items, bev, extractor, FidelityReport("oracle"))
+    nodes = report.node_scores()["all"]
+    edges = report.edge_scores()["all"]
+    assert report.frames == 3 and nodes[2] >= 15
+    assert nodes[0] == 1.0 and nodes[1] == 1.0
+    assert edges[0] >= 0.95 and edges[1] >= 0.95, report.edge_scores()
+    errors = [e for band in report.position_errors_m.values() for e in band]
+    assert max(errors) < 0.5
+
+
+def test_fidelity_counts_a_wrong_kind_and_a_false_positive(extractor):
+    frames = traffic_frames(num_frames=1, seed=1, num_vehicles=3)
+    items = _fidelity_items(frames, render(frames))
+    d = items[0].detections
+    labels = list(d.labels)
+    labels[0] = "bus" if labels[0] != "bus" else "car"
+    boxes = np.vstack([d.boxes_xyxy_px, [[5, 300, 40, 340]]])
+    from roadscene2vec.images.detections import Detections
+
+    wrong = Detections(boxes, (*labels, "car"), np.ones(len(labels) + 1), d.image_size_px)
+    report = evaluate_frames([type(items[0])(items[0].truth, items[0].boxes, wrong)],
+                             CameraBev.from_camera_model(CameraModel()), extractor, FidelityReport("x"))
+    scores = report.node_scores()["all"]
+    assert scores[0] == pytest.approx((len(labels) - 1) / (len(labels) + 1))
+    assert scores[1] == pytest.approx((len(labels) - 1) / len(labels))
+
+
+def test_clip_folder_pipeline_and_store_reader(tmp_path, extractor):
+    frames = traffic_frames(num_frames=3, seed=2, num_vehicles=4)
+    folder = write_generated_clip(tmp_path, 1, frames)
+    bev = load_bev(folder)
+    assert isinstance(bev, CameraBev)
+    result = run_image_clip(folder, OracleDetector(), bev, extractor)
+    assert result.graphs is not None and result.graphs.num_frames == 3
+    ids = set(result.graphs.node_ids)
+    visible = {f"{a.kind.value}_{a.actor_id}" for a in frames[0].actors}
+    assert ids & visible and "ego" in ids
+    assert set(result.seconds) == {"detect", "project", "graphs"}
+    clip = read_image_clip(folder, ImageSource("oracle"))
+    assert clip.clip_id == "1_highway" and clip.num_frames == 3 and clip.labels.risk_mean == 4.0
+    assert clip.frames[0].ego.position_m == (0.0, 0.0, 0.0)
+    graphs = extractor.extract_clip(clip)
+    assert graphs.num_frames == 3 and set(graphs.node_ids) == ids

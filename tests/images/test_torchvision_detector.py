@@ -1,0 +1,121 @@
+"""The torchvision detector: our safetensors+JSON files, torchvision .pth state dicts, training."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from images_synthetic import render, traffic_frames
+
+from roadscene2vec.errors import ConfigError, SourceFormatError
+from roadscene2vec.images.detector_data import DetectorSample, _sample
+from roadscene2vec.images.detector_training import DetectorTrainConfig, learning_rate_at, train_detector
+from roadscene2vec.images.detectors import (
+    DetectorOptions,
+    InferenceOptions,
+    ModelSpec,
+    build_detector,
+    build_model,
+    load_detector,
+    save_detector,
+)
+from roadscene2vec.images.detectors.torchvision_detector import guess_arch
+from roadscene2vec.images.detections import DETECTION_KINDS, ImageFrame
+from roadscene2vec.render import CameraModel
+
+pytestmark = pytest.mark.torch
+TINY = CameraModel(width_px=160, height_px=96, hfov_deg=90)
+NAMES = ("__background__", *DETECTION_KINDS)
+
+
+@pytest.fixture(scope="module")
+def tiny_samples():
+    frames = [f for seed in range(2) for f in traffic_frames(num_frames=2, seed=seed, num_vehicles=5)]
+    rendered = render(frames, TINY)
+    return [_sample(image, boxes, DETECTION_KINDS, 3.0, 0.5) for image, boxes in rendered]
+
+
+def tiny_config(**kw):
+    values = dict(steps=10, batch_size=2, min_size_px=96, max_size_px=160, learning_rate=1e-3, warmup_steps=2,
+                  anchor_sizes_px=(8, 16, 32, 64))
+    values.update(kw)
+    return DetectorTrainConfig(**values)
+
+
+@pytest.mark.slow
+def test_training_reduces_the_loss(tiny_samples):
+    assert sum(len(s.labels) for s in tiny_samples) >= 8
+    result = train_detector(tiny_samples, tiny_config(steps=10))
+    losses = np.array(result.losses)
+    assert len(losses) == 10 and np.isfinite(losses).all()
+    assert losses[-3:].mean() < 0.7 * losses[:3].mean(), losses
+
+
+def test_saved_detector_loads_and_gives_the_same_boxes(tmp_path, tiny_samples):
+    torch.manual_seed(0)
+    spec = tiny_config().model_spec()
+    model = build_model(spec).eval()
+    path = save_detector(model, spec, tmp_path / "det" / "detector.json", training={"losses": [1.0]})
+    assert path.is_file() and path.with_suffix(".safetensors").is_file()
+    options = InferenceOptions(score_threshold=0.0, batch_size=2)
+    loaded = load_detector(tmp_path / "det", options=options)
+    assert loaded.spec == spec and loaded.name.startswith("rs2v:")
+    images = [s.image for s in tiny_samples[:3]]
+    with torch.inference_mode():
+        direct = model([torch.from_numpy(np.ascontiguousarray(i[:, :, ::-1].transpose(2, 0, 1))).float() / 255
+                        for i in images])
+    batched = loaded.detect([ImageFrame(k, image=i) for k, i in enumerate(images)])
+    single = load_detector(path, options=InferenceOptions(score_threshold=0.0, batch_size=1)).detect_images(images)
+    for out, b, s in zip(direct, batched, single, strict=True):
+        keep = [NAMES[int(i)] for i in out["labels"]]
+        assert len(b) == len(keep) == len(s)
+        np.testing.assert_allclose(np.sort(b.scores), np.sort(out["scores"].numpy()), rtol=1e-4, atol=1e-5)
+        np.testing.assert_allclose(b.scores, s.scores, rtol=1e-4, atol=1e-5)
+
+
+def test_torchvision_state_dict_loads_with_coco_labels(tmp_path):
+    spec = ModelSpec(arch="fasterrcnn_mobilenet_v3_large_320_fpn", class_names=("bg",) + ("x",) * 90,
+                     anchor_sizes_px=None)
+    model = build_model(spec)
+    path = tmp_path / "fasterrcnn_mobilenet_v3_large_320_fpn-907ea3f9.pth"
+    torch.save(model.state_dict(), path)
+    assert guess_arch(path) == "fasterrcnn_mobilenet_v3_large_320_fpn"
+    det = build_detector(str(path), DetectorOptions(score_threshold=0.3))
+    assert det.name == "torchvision:fasterrcnn_mobilenet_v3_large_320_fpn"
+    assert det.kinds[3] == "car" and det.kinds[1] == "pedestrian" and det.kinds[5] is None  # airplane
+    (out,) = det.detect([ImageFrame(0, image=np.zeros((96, 160, 3), np.uint8))])
+    assert out.image_size_px == (160, 96)
+    wrapped = tmp_path / "fasterrcnn_mobilenet_v3_large_320_fpn_wrapped.pth"
+    torch.save({"model": model.state_dict(), "epoch": 3}, wrapped)
+    assert build_detector(str(wrapped)).spec.num_classes == 91
+
+
+def test_foreign_files_are_refused(tmp_path):
+    pickled = tmp_path / "fasterrcnn_resnet50_fpn_coco.pth"
+    torch.save(torch.nn.Linear(2, 2), pickled)  # a whole pickled module: weights_only refuses it
+    with pytest.raises(SourceFormatError, match="weights_only"):
+        load_detector(pickled)
+    unknown = tmp_path / "weights.pth"
+    torch.save({}, unknown)
+    with pytest.raises(ConfigError, match="architecture"):
+        load_detector(unknown)
+    other = tmp_path / "maskrcnn_resnet50_fpn_x.pth"
+    torch.save({"roi_heads.box_predictor.cls_score.weight": torch.zeros(91, 4)}, other)
+    with pytest.raises(SourceFormatError, match="do not fit"):
+        load_detector(other)
+
+
+def test_config_checks_and_schedule():
+    with pytest.raises(ConfigError, match="steps"):
+        DetectorTrainConfig(steps=0)
+    with pytest.raises(ConfigError, match="arch"):
+        ModelSpec(arch="yolo", class_names=NAMES)
+    with pytest.raises(ConfigError, match="MobileNet"):
+        ModelSpec(arch="fasterrcnn_resnet50_fpn", class_names=NAMES)
+    config = DetectorTrainConfig(steps=100, warmup_steps=10, learning_rate=1.0)
+    assert learning_rate_at(0, config) == pytest.approx(0.1)
+    assert learning_rate_at(10, config) == pytest.approx(1.0)
+    assert learning_rate_at(99, config) == pytest.approx(0.05, abs=0.01)
+    with pytest.raises(ConfigError, match="not in class_names"):
+        train_detector([DetectorSample(np.zeros((8, 8, 3), np.uint8), np.zeros((1, 4), np.float32), ("dog",))],
+                       DetectorTrainConfig(steps=1))
