@@ -97,3 +97,31 @@ def test_missing_dataset_folder(tmp_path, make):
 def test_bad_on_error_value(tmp_path):
     result = _invoke(tmp_path, "--on-error", "ignore")
     assert result.exit_code == 2 and "--on-error" in result.stderr
+
+
+def test_label_balance_by_action_counts_near_misses_and_collisions(tmp_path):
+    ego = Actor("ego", ActorKind.CAR, (0.0, 0.0, 0.0), 0.0)
+    frames = tuple(Frame(i, 0.1 * i, ego) for i in range(3))
+    cases = [("1_highway", 1.0, False), ("2_highway", 4.0, False), ("3_urban", 5.0, True), ("4_urban", 3.0, False),
+             ("5_urban", 2.0, False), ("6", None, None)]
+    for clip_id, score, collided in cases:
+        labels = Labels(score, 0 if score is None else 1, collision=collided,
+                        collision_frame=2 if collided else None)
+        write_clip(Clip(clip_id, frames, 0.1, labels), tmp_path)
+    s = _summary(tmp_path)
+    zero = dict.fromkeys(("safe", "risky", "near_miss", "collision", "unrated"), 0)
+    assert s["outcomes"] == {
+        "all": {**zero, "safe": 2, "risky": 1, "near_miss": 1, "collision": 1, "unrated": 1},
+        "-": {**zero, "unrated": 1},
+        "highway": {**zero, "safe": 1, "near_miss": 1},
+        "urban": {**zero, "safe": 1, "risky": 1, "collision": 1},
+    }
+    table = _invoke(tmp_path)
+    assert table.exit_code == 0 and "Label balance by action" in table.stdout and "near miss" in table.stdout
+
+
+def test_folder_without_clips_is_an_error(tmp_path):
+    (tmp_path / "notes.txt").write_text("no clips here")
+    for args in ((tmp_path,), (tmp_path, "--json")):
+        result = _invoke(*args)
+        assert result.exit_code == 1 and "no clip folders found" in result.stderr and result.stdout == ""

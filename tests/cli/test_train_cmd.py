@@ -143,3 +143,25 @@ def test_predict_extracts_raw_dataset_on_the_fly(tmp_path):
     b = [json.loads(x) for x in stored.stdout.splitlines()]
     assert len(a) == 8 and [x["clip_id"] for x in a] == [x["clip_id"] for x in b]
     assert all(x["frame_prob"] == pytest.approx(y["frame_prob"], abs=1e-6) for x, y in zip(a, b, strict=True))
+
+
+def test_on_the_fly_store_records_each_clips_folder(tmp_path):
+    """Each clip of an on-the-fly store names its own folder (not the dataset root)."""
+    from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.store import ExtractionInfo, FeatureSpec, SceneGraphStore
+    from roadscene2vec.train.checkpoint import CheckpointMeta
+    from roadscene2vec.train.predict import extract_to_store
+
+    dataset = _raw_dataset(tmp_path / "raw")
+    (dataset / "3_gen" / "scene_raw").rename(dataset / "3_gen" / "moved")  # one bad clip
+    config = load_extraction_config()
+    meta = CheckpointMeta(model_name="mrgcn", model_kwargs={}, task="sequence_classification",
+                          feature_spec=FeatureSpec.one_hot(config.node_kinds).to_json(), relations=list(config.relations),
+                          extraction=ExtractionInfo.from_config(config).to_json())
+    store, notes = extract_to_store(dataset, meta, tmp_path / "store", chunk_clips=3)
+    assert len(notes) == 1 and notes[0].startswith("skipped 3_gen")
+    opened = SceneGraphStore(store)
+    assert opened.manifest.counts()["parts"] == 3  # 7 clips, 3 per part
+    paths = {c: r.source_path for c, r in opened.records().items()}
+    assert len(paths) == 7 and "3_gen" not in paths
+    assert all(Path(p) == (dataset / c).resolve() for c, p in paths.items())

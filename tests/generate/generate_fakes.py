@@ -56,3 +56,13 @@ class FakeSimulator:
                     frame_period_s=1.0 / request.fps_hz, labels=labels, metadata={"simulator": "fake"})
         record = {"simulator": "fake", "severity": severity, "seed": request.seed}
         return SimulatedClip(clip=clip, road_map=straight_road(), scenario_record=record)
+
+
+class InjectingFakeSimulator(FakeSimulator):
+    """The fake with two scenarios that can inject different kinds of unsafe behaviour."""
+
+    def scenarios(self) -> tuple[str, ...]:
+        return ("straight", "crossing")
+
+    def injection_kinds(self, scenario: str) -> tuple[str, ...]:
+        return {"straight": ("hard_brake",), "crossing": ("hard_brake", "red_light")}.get(scenario, ())

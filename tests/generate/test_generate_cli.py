@@ -41,3 +41,15 @@ def test_bad_values_exit_2_naming_the_field(tmp_path: Path):
     bad_yaml.write_text("clipz: 3\n")
     typo = runner.invoke(app, ["generate", "--out", str(tmp_path / "c"), "--config", str(bad_yaml)])
     assert typo.exit_code == 2 and "clipz" in typo.output
+
+
+def test_out_pointing_at_a_file_is_a_clear_error(tmp_path: Path):
+    target = tmp_path / "not-a-folder"
+    target.write_text("x")
+    result = CliRunner().invoke(app, ["generate", "--out", str(target), "--simulator", "fake-cli-test",
+                                      "--scenario", "straight", "--clips", "1", "--no-images"])
+    assert result.exit_code == 2, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert "out_dir" in result.output and "found a file" in result.output
+    assert "generate" not in result.output.splitlines()[0]  # failed before the progress bar started
+    assert target.read_text() == "x"

@@ -95,3 +95,65 @@ def test_images_boxes_and_camera_sidecars(tmp_path: Path):
     boxes = json.loads((folder / "rs2v" / "boxes.json").read_text())["frames"]
     assert set(boxes) == {str(i) for i in range(10)}
     assert any(box["actor_id"] == "lead" for frame in boxes.values() for box in frame)
+
+
+def test_a_clip_that_cannot_be_written_is_reported_failed(tmp_path: Path, monkeypatch):
+    import roadscene2vec.sources.original as original
+
+    real = original.write_clip
+
+    def flaky(clip, *args, **kwargs):
+        if clip.clip_id == "1_straight":
+            raise OSError(28, "No space left on device")
+        return real(clip, *args, **kwargs)
+
+    monkeypatch.setattr(original, "write_clip", flaky)
+    report = generate_dataset(_config(tmp_path / "ds", clips=3))
+    assert [o.status for o in report.outcomes] == ["written", "failed", "written"]
+    assert "No space left" in report.failed[0].error
+    assert sorted(p.name for p in (tmp_path / "ds").iterdir() if p.is_dir()) == ["0_straight", "2_straight"]
+
+
+def test_an_adapter_safety_record_is_used_not_recomputed(tmp_path: Path, monkeypatch):
+    from generate_fakes import FakeSimulator
+
+    import roadscene2vec.generate.produce as produce
+    from roadscene2vec.generate.produce import ClipProducer
+    from roadscene2vec.generate.protocol import ClipRequest
+    from roadscene2vec.generate.risk import safety_record, score_clip
+
+    class ScoringFake(FakeSimulator):
+        def simulate(self, request):
+            simulated = super().simulate(request)
+            clip = simulated.clip
+            assessment = score_clip(clip.frames, collision_frame=clip.labels.collision_frame,
+                                    frame_period_s=clip.frame_period_s)
+            clip = clip.__class__(clip.clip_id, clip.frames, clip.frame_period_s, assessment.labels, clip.metadata)
+            return simulated.__class__(clip=clip, road_map=simulated.road_map,
+                                       scenario_record={**simulated.scenario_record,
+                                                        "safety": safety_record(assessment)})
+
+    def no_second_scoring(*args, **kwargs):
+        raise AssertionError("the clip was scored a second time")
+
+    monkeypatch.setattr(produce, "score_clip", no_second_scoring)
+    producer = ClipProducer(_config(tmp_path / "ds"), ScoringFake())
+    outcome = producer.produce(ClipRequest(clip_number=0, scenario="straight", seed=1, fps_hz=10.0, duration_s=1.0,
+                                           options={"severity": 2}))
+    assert outcome.status == "written"
+    saved = json.loads((tmp_path / "ds" / "0_straight" / "rs2v" / "safety.json").read_text())
+    assert saved["measures"]["risk_score"] == outcome.risk_score and len(saved["per_frame"]) == 10
+
+
+def test_injections_are_checked_before_any_clip_is_made(tmp_path: Path):
+    from roadscene2vec.generate.runner import check_run
+
+    register_simulator("fake-injecting-test", "generate_fakes:InjectingFakeSimulator", replace=True)
+    with pytest.raises(ConfigError, match=r"injects no unsafe behaviour.*\['cut_in'\]"):
+        check_run(_config(tmp_path / "a", injections=("cut_in",)))  # the plain fake has no injections
+    mixed = _config(tmp_path / "b", simulator="fake-injecting-test", scenarios=("straight", "crossing"),
+                    injections=("red_light",))
+    with pytest.raises(ConfigError, match=r"scenario 'straight' .* supports hard_brake, found \['red_light'\]"):
+        generate_dataset(mixed)
+    assert not (tmp_path / "b").exists()
+    check_run(_config(tmp_path / "c", simulator="fake-injecting-test", injections=("hard_brake",)))

@@ -64,11 +64,11 @@ def render(frames: list[Frame], camera: CameraModel | None = None):
 
 
 def write_generated_clip(root: Path, number: int, frames: list[Frame], *, camera: CameraModel | None = None,
-                         risk_mean: float | None = 4.0) -> Path:
+                         risk_mean: float | None = 4.0, collision: bool | None = False) -> Path:
     """A clip folder as the generator writes it: scene_raw, raw_images, rs2v/boxes.json, rs2v/camera.json."""
     camera = camera or CameraModel()
     rendered = render(frames, camera)
-    labels = Labels(risk_mean=risk_mean, risk_count=1) if risk_mean is not None else Labels()
+    labels = Labels(risk_mean=risk_mean, risk_count=1 if risk_mean is not None else 0, collision=collision)
     clip = Clip(f"{number}_highway", tuple(frames), frame_period_s=0.1, labels=labels)
     boxes = {"frames": {str(f.frame_index): [b.to_json() for b in r[1]] for f, r in zip(frames, rendered, strict=True)}}
     return write_clip(clip, root, images={f.frame_index: r[0] for f, r in zip(frames, rendered, strict=True)},

@@ -12,7 +12,12 @@ import pytest
 from roadscene2vec.errors import ConfigError, MissingExtraError, SourceFormatError, ValidationError
 from roadscene2vec.images.boxes_sidecar import parse_boxes, read_boxes
 from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_filter
-from roadscene2vec.images.detectors import DetectorOptions, OracleDetector, PrecomputedDetector, build_detector
+from roadscene2vec.images.detectors import (
+    DetectorOptions,
+    OracleDetector,
+    PrecomputedDetector,
+    build_detector,
+)
 
 
 def test_detections_validate_shapes_and_labels():

@@ -78,3 +78,20 @@ def test_clip_folder_pipeline_and_store_reader(tmp_path, extractor):
     assert clip.frames[0].ego.position_m == (0.0, 0.0, 0.0)
     graphs = extractor.extract_clip(clip)
     assert graphs.num_frames == 3 and set(graphs.node_ids) == ids
+
+
+def test_store_pipeline_extracts_image_clips(tmp_path):
+    """What ``rs2v extract --source images`` runs: the store pipeline with the image reader."""
+    from functools import partial
+
+    from roadscene2vec.store import SceneGraphStore
+    from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset
+
+    root = tmp_path / "data"
+    write_generated_clip(root, 1, traffic_frames(num_frames=2, seed=7, num_vehicles=3))
+    write_generated_clip(root, 2, traffic_frames(num_frames=3, seed=8, num_vehicles=3))
+    config = load_extraction_config()
+    reader = partial(read_image_clip, source=ImageSource("oracle", frames_limit=config.frames_limit))
+    report = extract_dataset(root, tmp_path / "store", config, ExtractOptions(), work_kwargs={"read_clip": reader})
+    assert report.written == 2 and report.frames == 5 and not report.skipped
+    assert SceneGraphStore(tmp_path / "store").manifest.counts()["clips"] == 2

@@ -8,6 +8,7 @@ import torch
 from images_synthetic import render, traffic_frames
 
 from roadscene2vec.errors import ConfigError, SourceFormatError
+from roadscene2vec.images.detections import DETECTION_KINDS, ImageFrame
 from roadscene2vec.images.detector_data import DetectorSample, _sample
 from roadscene2vec.images.detector_training import DetectorTrainConfig, learning_rate_at, train_detector
 from roadscene2vec.images.detectors import (
@@ -20,7 +21,6 @@ from roadscene2vec.images.detectors import (
     save_detector,
 )
 from roadscene2vec.images.detectors.torchvision_detector import guess_arch
-from roadscene2vec.images.detections import DETECTION_KINDS, ImageFrame
 from roadscene2vec.render import CameraModel
 
 pytestmark = pytest.mark.torch

@@ -113,6 +113,19 @@ def test_mrgin_pooling_modules_are_registered_and_saved():
     assert any(n.startswith("pools.0.") for n in names) and any(n.startswith("pools.1.") for n in names)
 
 
+@pytest.mark.parametrize("name", MODELS)
+def test_state_dict_layout_is_stable(name):
+    """Saved checkpoints keep loading: the sub-module names of both models are fixed."""
+    model = build_model(name, num_node_features=NUM_FEATURES, num_relations=NUM_RELATIONS, hidden_dims=(4, 3))
+    tops = {key.split(".")[0] for key in model.state_dict()}
+    pooling = "pool" if name == "mrgcn" else "pools"
+    assert tops == {"frame_proj", "temporal", "classifier", "convs", pooling}
+    assert {key for key in model.state_dict() if key.startswith("convs.1.")} >= (
+        {"convs.1.weight", "convs.1.root", "convs.1.bias"} if name == "mrgcn"
+        else {"convs.1.weight1", "convs.1.bias1", "convs.1.weight2", "convs.1.bias2", "convs.1.eps"}
+    )
+
+
 def _permute_within_frames(batch, generator):
     perm = torch.empty_like(batch.batch)
     for g in range(batch.frame_clip.numel()):

@@ -121,7 +121,10 @@ def test_original_layer_spec_and_nonsense(tmp_path):
     assert loaded.config.task == "collision_prediction"
     assert any("drew seed" in w for w in loaded.warnings)
     for body, pattern in [
-        ("model_configuration:\n  conv_type: GATConv\n", "conv_type"),
+        ("model_configuration:\n  conv_type: GATConv\n", "conv_type: expected FastRGCNConv or RGCNConv, found 'GATConv'"),
+        ("model_configuration:\n  pooling_type: mincut\n", "pooling_type: expected sagpool, topk or none"),
+        ("model_configuration:\n  temporal_type: gru\n", "temporal_type: expected one of"),
+        ("model_configuration:\n  activation: tanh\n", "activation: expected relu or leaky_relu, found 'tanh'"),
         ("model_configuration:\n  num_layers: 0\n", "num_layers"),
         ("model_configuration:\n  nclass: 3\n", "nclass"),
         ("training_configuration:\n  dataset_type: real\n", "dataset_type"),

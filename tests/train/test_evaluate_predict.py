@@ -22,7 +22,8 @@ FAST = ["model.hidden_dims=[16,16]", "model.lstm_input_dim=8", "model.lstm_hidde
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory, risk_store, risk_data):
-    cfg = load_train_config(None, [*FAST, "training.epochs=3"]).config
+    # unequal class weights: the loss evaluate reports must use the training run's weights
+    cfg = load_train_config(None, [*FAST, "training.epochs=3", "data.class_weights=[0.7,1.6]"]).config
     return fit(cfg, output_dir=tmp_path_factory.mktemp("runs") / "risk", data=risk_data)
 
 
@@ -31,6 +32,9 @@ def test_evaluate_on_training_store_reproduces_test_metrics(trained, risk_store,
     assert report.same_store and report.part == "test"
     assert report.metrics["n"] == trained.test_metrics["n"]
     assert report.metrics["roc_auc"] == pytest.approx(trained.test_metrics["roc_auc"])
+    # the loss too: both with the training run's class weights (side by side in transfer tables)
+    assert trained.class_weights == pytest.approx([0.7, 1.6])
+    assert report.metrics["loss"] == pytest.approx(trained.test_metrics["loss"], rel=1e-5)
     assert (tmp_path / "ev" / "roc.png").is_file() and (tmp_path / "ev" / "config.yaml").is_file()
 
 

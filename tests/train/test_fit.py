@@ -106,3 +106,35 @@ def test_graph_classification_uses_frame_labels(tmp_path, frame_data):
     assert cfg.temporal_head == "none"
     result = fit(cfg, output_dir=tmp_path / "graph", data=frame_data, write_report_files=False)
     assert result.val_metrics["level"] == "frame"
+
+
+def test_interrupt_keeps_last_epoch_and_resumes(tmp_path, risk_data, monkeypatch):
+    """Ctrl+C in epoch 2: KeyboardInterrupt (not Lightning's sys.exit), SIGINT restored, resumable."""
+    import signal
+
+    import lightning as L
+
+    from roadscene2vec.train import fit as fit_module
+
+    class CtrlC(L.Callback):
+        def on_train_epoch_start(self, trainer, module):
+            if trainer.current_epoch == 1:
+                raise KeyboardInterrupt
+
+    make = fit_module._trainer
+
+    def trainer_with_ctrl_c(*args, **kwargs):
+        trainer = make(*args, **kwargs)
+        trainer.callbacks.append(CtrlC())
+        return trainer
+
+    monkeypatch.setattr(fit_module, "_trainer", trainer_with_ctrl_c)
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt):
+        fit(_config("training.epochs=3"), output_dir=tmp_path / "run", data=risk_data, write_report_files=False)
+    assert signal.getsignal(signal.SIGINT) is before
+    assert json.loads((tmp_path / "run" / "last" / "state.json").read_text())["loop"]["epoch"] == 1
+    monkeypatch.setattr(fit_module, "_trainer", make)
+    resumed = fit(_config("training.epochs=3"), output_dir=tmp_path / "run", data=risk_data, resume=True,
+                  write_report_files=False)
+    assert [r["epoch"] for r in resumed.history] == [1, 2, 3]

@@ -18,6 +18,7 @@ from roadscene2vec.types import (
     Labels,
     Sign,
     TrafficLight,
+    outcome_class,
 )
 
 EGO = Actor("ego", ActorKind.CAR, (0.0, 0.0, 0.0), 0.0)
@@ -119,3 +120,14 @@ def test_invalid_clips(kwargs, match):
     base.update(kwargs)
     with pytest.raises(ValidationError, match=match):
         Clip(**base)
+
+
+@pytest.mark.parametrize(
+    ("score", "collision", "expected"),
+    [(1.0, False, "safe"), (2.99, None, "safe"), (3.0, False, "risky"), (3.99, False, "risky"),
+     (4.0, False, "near_miss"), (5.0, False, "near_miss"), (1.0, True, "collision"), (None, None, "unrated"),
+     (None, True, "collision")],
+)
+def test_outcome_classes_at_their_bounds(score, collision, expected):
+    labels = Labels(score, 0 if score is None else 1, collision=collision)
+    assert labels.outcome == expected == outcome_class(score, collision)

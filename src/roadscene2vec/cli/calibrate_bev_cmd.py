@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -31,14 +32,14 @@ def parse_segment(name: str, text: str | None) -> tuple[float, float, float, flo
 
 
 def calibrate_bev(
-    image: Path = typer.Argument(..., help="A dash-cam image of a straight, flat road."),
-    left: str | None = typer.Option(None, "--left", help="Two points on the ego lane's left line: x1,y1,x2,y2 [px]."),
-    right: str | None = typer.Option(None, "--right", help="Two points on its right line: x1,y1,x2,y2 [px]."),
-    dash: str | None = typer.Option(None, "--dash", help="Top and bottom end of one dashed marking: x1,y1,x2,y2 [px]."),
-    lane_width_ft: float = typer.Option(12.0, "--lane-width-ft", help="Distance between the two lines [ft]."),
-    dash_length_ft: float = typer.Option(10.0, "--dash-length-ft", help="Length of one dash [ft]."),
-    out: Path = typer.Option(Path("bev.json"), "--out", help="bev.json to write."),
-    preview: Path | None = typer.Option(None, "--preview", help="Also write original | warped side by side (PNG)."),
+    image: Annotated[Path, typer.Argument(help="A dash-cam image of a straight, flat road.")],
+    left: Annotated[str | None, typer.Option("--left", help="Two points on the ego lane's left line: x1,y1,x2,y2 (px).")] = None,
+    right: Annotated[str | None, typer.Option("--right", help="Two points on its right line: x1,y1,x2,y2 (px).")] = None,
+    dash: Annotated[str | None, typer.Option("--dash", help="Top and bottom end of one dashed marking: x1,y1,x2,y2 (px).")] = None,
+    lane_width_ft: Annotated[float, typer.Option("--lane-width-ft", help="Distance between the two lines (ft).")] = 12.0,
+    dash_length_ft: Annotated[float, typer.Option("--dash-length-ft", help="Length of one dash (ft).")] = 10.0,
+    out: Annotated[Path, typer.Option("--out", help="bev.json to write.")] = Path("bev.json"),
+    preview: Annotated[Path | None, typer.Option("--preview", help="Also write original | warped side by side (PNG).")] = None,
 ) -> None:
     """Derive the original bev.json parameters (horizon, proj_ratio, xscale, yscale) from lane lines.
 
@@ -85,8 +86,8 @@ def calibrate_bev(
     table.add_column(justify="right")
     for key, value in result.bev.to_json().items():
         table.add_row(key, str(value))
-    table.add_row("horizon row [px]", f"{result.horizon_row_px:.1f}")
-    table.add_row("warped lines' angle [deg]", f"{result.parallel_error_deg:.2f}")
+    table.add_row("horizon row (px)", f"{result.horizon_row_px:.1f}")
+    table.add_row("warped lines' angle (deg)", f"{result.parallel_error_deg:.2f}")
     Console().print(table)
     if preview is not None:
         Console().print(f"preview: {preview}")

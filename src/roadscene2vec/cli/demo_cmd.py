@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -14,13 +15,13 @@ def register(app: typer.Typer) -> None:
 
 
 def demo(
-    out: Path = typer.Option(Path("demo-output"), "--out", help="Output folder (a rerun resumes)."),
-    clips: int = typer.Option(200, "--clips", min=8, help="Clips to generate with SUMO."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of generation, split and training."),
-    workers: int = typer.Option(2, "--workers", min=1, help="Worker processes."),
-    epochs: int = typer.Option(40, "--epochs", min=1, help="Maximum training epochs."),
-    no_images: bool = typer.Option(False, "--no-images", help="Skip camera rendering (faster)."),
-    retrain: bool = typer.Option(False, "--retrain", help="Train again even if a finished run exists."),
+    out: Annotated[Path, typer.Option("--out", help="Output folder (a rerun resumes).")] = Path("demo-output"),
+    clips: Annotated[int, typer.Option("--clips", min=8, help="Clips to generate with SUMO.")] = 200,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of generation, split and training.")] = 0,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 2,
+    epochs: Annotated[int, typer.Option("--epochs", min=1, help="Maximum training epochs.")] = 40,
+    no_images: Annotated[bool, typer.Option("--no-images", help="Skip camera rendering (faster).")] = False,
+    retrain: Annotated[bool, typer.Option("--retrain", help="Train again even if a finished run exists.")] = False,
 ) -> None:
     """Generate SUMO clips, extract scene graphs, train and evaluate an MRGCN risk model, write a report."""
     from rich.console import Console

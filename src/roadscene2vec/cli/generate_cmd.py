@@ -44,10 +44,12 @@ def generate(
 ) -> None:
     """Generate a dataset of clips with risk and collision labels (original folder layout)."""
     from rich.console import Console
+    from rich.markup import escape
 
     from roadscene2vec.errors import RoadScene2VecError
     from roadscene2vec.generate import GenerateConfig, generate_dataset
     from roadscene2vec.generate.config import parse_image_size
+    from roadscene2vec.generate.runner import check_run
 
     console = Console(stderr=True)
     try:
@@ -65,10 +67,14 @@ def generate(
         elif no_topdown:
             settings["topdown"] = False
         config = GenerateConfig.from_mapping(settings)
+        check_run(config)  # bad settings fail before the progress bar appears
         report = _run(config, console, generate_dataset)
     except RoadScene2VecError as exc:
-        console.print(f"[red]error:[/red] {exc}")
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(code=2) from exc
+    except OSError as exc:
+        console.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(code=1) from exc
     except KeyboardInterrupt:
         console.print("[yellow]interrupted[/yellow]: finished clips are kept; rerun the same command to resume")
         raise typer.Exit(code=130) from None
@@ -95,6 +101,7 @@ def _file_settings(path: Path) -> dict:
 
 
 def _run(config, console, generate_dataset):
+    from rich.markup import escape
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     counts = {"safe": 0, "risky": 0, "near_miss": 0, "collision": 0, "existing": 0, "failed": 0}
@@ -109,7 +116,7 @@ def _run(config, console, generate_dataset):
             text = " ".join(f"{k}={v}" for k, v in counts.items() if v)
             bar.update(task, advance=1, description=text)
             if outcome.status == "failed":
-                console.print(f"[red]clip {outcome.clip_id} failed[/red]: {outcome.error}")
+                console.print(f"[red]clip {outcome.clip_id} failed[/red]: {escape(outcome.error)}")
 
         return generate_dataset(config, progress=on_clip)
 

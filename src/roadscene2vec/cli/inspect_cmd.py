@@ -62,6 +62,7 @@ def _render(summary: dict[str, Any]) -> None:
             escape(f"({name})"), _fmt(stats["mean"]), "-" if stats["max"] is None else str(stats["max"])
         )
     console.print(actors)
+    _render_outcomes(console, summary["outcomes"])
     if summary["ignored"]["clips"]:
         console.print(escape("ignored: " + ", ".join(summary["ignored"]["clips"])))
     if summary["skipped"]:
@@ -74,6 +75,22 @@ def _render(summary: dict[str, Any]) -> None:
     for clip_id, notes in summary["notes"].items():
         for note in notes:
             console.print(escape(f"note: {clip_id}: {note}"))
+
+
+def _render_outcomes(console, outcomes: dict[str, dict[str, int]]) -> None:
+    from rich.markup import escape
+    from rich.table import Table
+
+    if not outcomes["all"] or not any(outcomes["all"].values()):
+        return
+    names = list(outcomes["all"])
+    table = Table(title="Label balance by action (score <3 safe, 3 risky, >=4 near miss)")
+    table.add_column("action")
+    for name in names:
+        table.add_column(name.replace("_", " "), justify="right")
+    for action, counts in outcomes.items():
+        table.add_row(escape(action), *(str(counts[name]) for name in names))
+    console.print(table)
 
 
 def inspect(
@@ -111,6 +128,13 @@ def inspect(
     except (RoadScene2VecError, OSError) as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(code=1) from exc
+    if not load.clips and not load.skipped:
+        typer.echo(
+            f"error: {dataset}: no clip folders found (expected sub-folders named <integer> or "
+            "<integer>_<suffix>, each with scene_raw/ and label.txt)",
+            err=True,
+        )
+        raise typer.Exit(code=1)
     summary = dataset_summary(load)
     if as_json:
         typer.echo(json.dumps(summary, indent=2))

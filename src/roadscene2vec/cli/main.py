@@ -30,6 +30,9 @@ COMMAND_MODULES: tuple[str, ...] = (
     "demo_cmd",
     "train_detector_cmd",
     "calibrate_bev_cmd",
+    "fidelity_cmd",
+    "visualize_cmd",
+    "preprocess_cmd",
 )
 
 

@@ -91,6 +91,10 @@ def train(
         summary = _train(cfg, store, run, resume, console)
     except (RoadScene2VecError, OSError) as exc:
         raise _fail(exc) from exc
+    except KeyboardInterrupt as exc:
+        console.print(f"interrupted: the last finished epoch is saved in {run / 'last'}; "
+                      "rerun the same command with --resume to continue")
+        raise typer.Exit(130) from exc
     if as_json:
         from roadscene2vec.train.report import json_safe
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -46,21 +47,23 @@ def _samples(input_root, simulate, scenario, examples, every, val_fraction, seed
 
 
 def train_detector(
-    out: Path = typer.Option(..., "--out", help="detector.json to write (or a folder for it)."),
-    input_root: Path | None = typer.Option(None, "--input", help="Generated dataset (clip folders with rs2v/boxes.json)."),
-    simulate: int = typer.Option(0, "--simulate", min=0, help="Also simulate and render this many SUMO clips in memory."),
-    scenario: str = typer.Option("highway-lanechange", "--scenario", help="Scenario of --simulate."),
-    examples: int = typer.Option(0, "--examples", min=0, help="Also render this many hand-built example scenes."),
-    every: int = typer.Option(4, "--every", min=1, help="Use every N-th frame of each clip."),
-    val_fraction: float = typer.Option(0.1, "--val-fraction", min=0.0, max=0.5, help="Clips held out for evaluation."),
-    steps: int = typer.Option(2000, "--steps", min=1, help="Optimiser steps."),
-    batch_size: int = typer.Option(4, "--batch-size", min=1, help="Images per step."),
-    learning_rate: float = typer.Option(1e-3, "--lr", help="Peak AdamW learning rate."),
-    arch: str = typer.Option("fasterrcnn_mobilenet_v3_large_fpn", "--arch", help="Torchvision architecture."),
-    seed: int = typer.Option(0, "--seed", min=0, help="Seed of initialisation, sampling and augmentation."),
-    device: str = typer.Option("cpu", "--device", help="cpu, cuda, cuda:N or auto."),
-    threads: int | None = typer.Option(None, "--threads", min=1, help="Torch CPU threads (default: torch's choice)."),
-    score_threshold: float = typer.Option(0.5, "--score-threshold", help="Threshold of the final evaluation."),
+    out: Annotated[Path, typer.Option("--out", help="detector.json to write (or a folder for it).")],
+    input_root: Annotated[Path | None, typer.Option("--input", help="Generated dataset (clip folders with rs2v/boxes.json).")] = None,
+    simulate: Annotated[int, typer.Option("--simulate", min=0, help="Also simulate and render this many SUMO clips in memory.")] = 0,
+    scenario: Annotated[str, typer.Option("--scenario", help="Scenario of --simulate.")] = "highway-lanechange",
+    examples: Annotated[int, typer.Option("--examples", min=0, help="Also render this many hand-built example scenes.")] = 0,
+    every: Annotated[int, typer.Option("--every", min=1, help="Use every N-th frame of each clip.")] = 4,
+    val_fraction: Annotated[float, typer.Option("--val-fraction", min=0.0, max=0.5, help="Clips held out for evaluation.")] = 0.1,
+    steps: Annotated[int, typer.Option("--steps", min=1, help="Optimiser steps.")] = 2000,
+    batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Images per step.")] = 4,
+    learning_rate: Annotated[float, typer.Option("--lr", help="Peak AdamW learning rate.")] = 1e-3,
+    arch: Annotated[str, typer.Option("--arch", help="Torchvision architecture.")] = "fasterrcnn_mobilenet_v3_large_fpn",
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of initialisation, sampling and augmentation.")] = 0,
+    device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
+    threads: Annotated[int | None, typer.Option("--threads", min=1, help="Torch CPU threads (default: torch's choice).")] = None,
+    score_threshold: Annotated[float, typer.Option("--score-threshold", help="Threshold of the final evaluation.")] = 0.5,
+    init: Annotated[Path | None, typer.Option("--init", help="Start from this detector.json (same architecture).")] = None,
+    checkpoint_every: Annotated[int, typer.Option("--checkpoint-every", min=0, help="Write OUT every N steps while training (0: only at the end).")] = 250,
 ) -> None:
     """Train a detector from scratch on rendered images (no pretrained weights are needed).
 
@@ -69,7 +72,14 @@ def train_detector(
     ``rs2v visualize`` and image extraction.
     """
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
     from rich.table import Table
 
     from roadscene2vec.errors import RoadScene2VecError
@@ -96,13 +106,28 @@ def train_detector(
         err.print(f"{len(train)} training images ({sum(len(s.labels) for s in train)} boxes), {len(val)} held out")
         progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                             TimeRemainingColumn(), console=err, transient=True)
+        target = out / "detector.json" if out.suffix != ".json" else out
+        init_state = None
+        if init is not None:
+            from roadscene2vec.images.detectors import load_detector
+
+            start = load_detector(init)
+            if start.spec != config.model_spec():
+                raise typer.BadParameter(f"{init} was built with another architecture: {start.spec}", param_hint="--init")
+            init_state = start.model.state_dict()
+
+        def snapshot(model, step: int, losses: list[float]) -> None:
+            save_detector(model, config.model_spec(), target, training={"partial": True, "step": step,
+                                                                       "losses": [round(v, 5) for v in losses]})
+
         with progress:
             task = progress.add_task("training", total=steps)
 
             def report(step: int, total: int, loss: float) -> None:
                 progress.update(task, completed=step, description=f"training  loss {loss:.3f}")
 
-            result = fit(train, config, progress=report)
+            result = fit(train, config, progress=report, init_state=init_state, checkpoint=snapshot,
+                         checkpoint_every=checkpoint_every)
         scores = {}
         if val:
             detector = TorchvisionDetector(result.model, result.spec, [None, *config.class_names[1:]],
@@ -113,11 +138,11 @@ def train_detector(
             "config": {k: getattr(config, k) for k in ("arch", "steps", "batch_size", "learning_rate", "seed")},
             "images": len(train), "held_out_images": len(val), "seconds": round(result.seconds, 1),
             "losses": [round(v, 5) for v in result.losses], "held_out": scores,
+            "init": None if init is None else str(init),
             "data": {"input": None if input_root is None else str(input_root), "simulate": simulate,
                      "scenario": scenario, "examples": examples, "every": every},
         }
-        path = save_detector(result.model, result.spec, out / "detector.json" if out.suffix != ".json" else out,
-                             training=_finite(training))
+        path = save_detector(result.model, result.spec, target, training=_finite(training))
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None

@@ -7,21 +7,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-#: Outcome classes by risk score: 1-2 safe, 3 risky, 4 near miss, 5 collision.
-OUTCOMES: tuple[str, ...] = ("safe", "risky", "near_miss", "collision")
+from roadscene2vec.types import OUTCOMES, outcome_class
 
-
-def outcome_class(risk_score: float | None, collision: bool | None) -> str:
-    """The outcome class of a clip from its score (1..5) and collision flag."""
-    if collision:
-        return "collision"
-    if risk_score is None:
-        return "unrated"
-    if risk_score >= 4:
-        return "near_miss"
-    if risk_score >= 3:
-        return "risky"
-    return "safe"
+__all__ = ["OUTCOMES", "ClipOutcome", "GenerateReport", "outcome_class"]
 
 
 @dataclass(frozen=True, slots=True)

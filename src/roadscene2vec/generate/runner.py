@@ -20,12 +20,13 @@ import multiprocessing
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
 
 from roadscene2vec import __version__
-from roadscene2vec.errors import ConfigError, RoadScene2VecError
+from roadscene2vec.errors import ConfigError, RoadScene2VecError, SimulationError
 from roadscene2vec.generate.config import GenerateConfig
 from roadscene2vec.generate.produce import ClipProducer, clip_folder_name, existing_clip
 from roadscene2vec.generate.protocol import ClipRequest
@@ -119,10 +120,63 @@ def _safe_produce(producer: ClipProducer, request: ClipRequest) -> ClipOutcome:
     started = time.perf_counter()
     try:
         return producer.produce(request)
-    except RoadScene2VecError as exc:
+    except (RoadScene2VecError, OSError) as exc:  # OSError: the clip could not be written (disk full...)
         return ClipOutcome(request.clip_number, clip_folder_name(request), request.scenario, "failed",
                            int(request.options.get("severity", 0)), seconds=time.perf_counter() - started,
                            error=f"{type(exc).__name__}: {exc}")
+
+
+def check_run(config: GenerateConfig):
+    """Check what can be checked before a run starts; return the simulator adapter.
+
+    Raises:
+        ConfigError: A scenario the simulator lacks, an injection kind a scenario cannot inject,
+            or ``out_dir`` exists and is not a folder.
+        MissingExtraError: The simulator's adapter cannot be imported.
+    """
+    simulator = create_simulator(config.simulator, _simulator_settings(config))
+    unknown = [name for name in config.scenarios if name not in simulator.scenarios()]
+    if unknown:
+        raise ConfigError(
+            f"scenarios: simulator {config.simulator!r} has {', '.join(simulator.scenarios())}, found {unknown}"
+        )
+    _check_injections(config, simulator)
+    if config.out_dir.exists() and not config.out_dir.is_dir():
+        raise ConfigError(f"out_dir: expected a folder (new or from an earlier run), found a file: {config.out_dir}")
+    return simulator
+
+
+def _check_injections(config: GenerateConfig, simulator) -> None:
+    """Every requested injection kind must be one every requested scenario can inject.
+
+    Simulators without an ``injection_kinds(scenario)`` method inject nothing (highway-env's
+    collisions are natural), so asking them for injections is an error rather than ignored.
+    """
+    if not config.injections:
+        return
+    kinds_of = getattr(simulator, "injection_kinds", None)
+    if kinds_of is None:
+        raise ConfigError(
+            f"injections: simulator {config.simulator!r} injects no unsafe behaviour (its risky clips come "
+            f"from its own dynamics), found {list(config.injections)}; drop --injection"
+        )
+    for scenario in config.scenarios:
+        supported = tuple(kinds_of(scenario))
+        unknown = [kind for kind in config.injections if kind not in supported]
+        if unknown:
+            raise ConfigError(
+                f"injections: scenario {scenario!r} of {config.simulator!r} supports "
+                f"{', '.join(supported) or 'none'}, found {unknown}"
+            )
+
+
+def _prepare_out_dir(out_dir: Path) -> None:
+    """Create the dataset folder and remove leftovers of interrupted writes."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(out_dir)
+    except OSError as exc:
+        raise ConfigError(f"out_dir: cannot create or clean the folder {out_dir} ({exc.strerror or exc})") from exc
 
 
 def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | None = None) -> GenerateReport:
@@ -136,19 +190,13 @@ def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | Non
         The run report (outcomes in clip-number order, label balance, timing).
 
     Raises:
-        ConfigError: Invalid settings, a scenario the simulator lacks, or ``out_dir`` holds a run
-            with other settings.
+        ConfigError: Invalid settings, a scenario the simulator lacks, ``out_dir`` is a file or
+            cannot be created, or it holds a run with other settings.
         MissingExtraError: The simulator's adapter cannot be imported.
     """
     started = time.perf_counter()
-    simulator = create_simulator(config.simulator, _simulator_settings(config))
-    unknown = [name for name in config.scenarios if name not in simulator.scenarios()]
-    if unknown:
-        raise ConfigError(
-            f"scenarios: simulator {config.simulator!r} has {', '.join(simulator.scenarios())}, found {unknown}"
-        )
-    config.out_dir.mkdir(parents=True, exist_ok=True)
-    remove_stale_temporaries(config.out_dir)
+    simulator = check_run(config)
+    _prepare_out_dir(config.out_dir)
     _check_manifest(config)
     requests = plan_requests(config)
     outcomes: dict[int, ClipOutcome] = {}
@@ -194,6 +242,11 @@ def _run_pool(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict
                 outcomes[outcome.number] = outcome
                 if progress is not None:
                     progress(outcome)
+    except BrokenProcessPool as exc:  # a worker died (killed, out of memory, simulator crash)
+        executor.shutdown(wait=False, cancel_futures=True)
+        raise SimulationError(
+            f"a worker process died ({exc}); finished clips are kept, rerun the same command to resume"
+        ) from exc
     except BaseException:
         executor.shutdown(wait=False, cancel_futures=True)
         raise

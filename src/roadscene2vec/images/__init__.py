@@ -1,1 +1,55 @@
-"""Image pipeline: detectors, bird's-eye-view projection, calibration, image extraction."""
+"""Image pipeline: detectors, bird's-eye-view projection, calibration, image extraction, fidelity,
+pictures and the CNN baselines' preprocessing. Torch loads only when a learned detector or the
+image dataset (:mod:`roadscene2vec.images.dataset`) is used."""
+
+from roadscene2vec.images.bev_camera import CameraBev
+from roadscene2vec.images.bev_loader import GroundProjection, load_bev
+from roadscene2vec.images.bev_original import OriginalBev
+from roadscene2vec.images.calibrate import CalibrationResult, calibrate
+from roadscene2vec.images.coco import COCO_TO_KIND, kind_from_name
+from roadscene2vec.images.detections import DETECTION_KINDS, Detections, Detector, ImageFrame
+from roadscene2vec.images.detectors import DetectorOptions, build_detector
+from roadscene2vec.images.fidelity import FidelityReport
+from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
+from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
+from roadscene2vec.images.pipeline import (
+    ImageClipResult,
+    ImageSource,
+    extract_image_clip,
+    read_image_clip,
+    run_image_clip,
+)
+from roadscene2vec.images.preprocess import PreprocessConfig, preprocess_dataset
+from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame, detections_to_frames
+
+__all__ = [
+    "COCO_TO_KIND",
+    "DETECTION_KINDS",
+    "CalibrationResult",
+    "CameraBev",
+    "Detections",
+    "Detector",
+    "DetectorOptions",
+    "FidelityOptions",
+    "FidelityReport",
+    "GroundProjection",
+    "ImageClipResult",
+    "ImageFrame",
+    "ImageSource",
+    "LaneLines",
+    "OriginalBev",
+    "PreprocessConfig",
+    "ToFramesConfig",
+    "build_detector",
+    "calibrate",
+    "detections_to_frame",
+    "detections_to_frames",
+    "extract_image_clip",
+    "fidelity_of_clips",
+    "find_lane_lines",
+    "kind_from_name",
+    "load_bev",
+    "preprocess_dataset",
+    "read_image_clip",
+    "run_image_clip",
+]

@@ -33,26 +33,35 @@ def warp_road(image: np.ndarray, bev: OriginalBev) -> np.ndarray:
 
 
 def preview_image(image: np.ndarray, bev: OriginalBev, segments: list[tuple[float, float, float, float]]) -> np.ndarray:
-    """Original | warped, side by side, with ``segments`` (left, right, dash) drawn on both."""
+    """Original | warped, side by side, with ``segments`` (left, right, dash) drawn on both.
+
+    The warped half shows the part of the bird's-eye view around the given lines (a wide-angle
+    camera squeezes the road into a narrow wedge), stretched to the image size.
+    """
     import cv2
 
     h, w = image.shape[:2]
     left = image.copy()
-    top = warp_road(image, bev)
-    # Stretch the squeezed band to the image height so both halves read at the same size.
-    right = cv2.resize(top, (w, h), interpolation=cv2.INTER_LINEAR)
-    sy = h / top.shape[0]
+    ends = [bev.warp_pixels(np.array([[x1, y1], [x2, y2]])) for x1, y1, x2, y2 in segments]
+    points = np.concatenate(ends + [bev.warp_pixels(np.array([[w / 2.0, float(h)]]))])
+    x0, x1 = points[:, 0].min(), points[:, 0].max()
+    pad = max(x1 - x0, 1.0) * 0.5
+    x0, x1 = x0 - pad, x1 + pad
+    y0, y1 = max(points[:, 1].min() - 0.2 * (points[:, 1].max() - points[:, 1].min()), float(bev.height)), points[:, 1].max()
+    window = np.array([[w / (x1 - x0), 0.0, -x0 * w / (x1 - x0)], [0.0, h / (y1 - y0), -y0 * h / (y1 - y0)], [0, 0, 1.0]])
+    c = bev.cropped_height
+    padded = np.zeros((h + c, w, 3), dtype=image.dtype)
+    padded[c:] = image
+    right = cv2.warpPerspective(padded, window @ bev.matrix(), (w, h), flags=cv2.INTER_LINEAR)
     horizon = h - bev.cropped_height
     cv2.line(left, (0, horizon), (w - 1, horizon), (0, 0, 255), 1, cv2.LINE_AA)
-    for seg, colour in zip(segments, COLOURS, strict=False):
-        x1, y1, x2, y2 = seg
-        cv2.line(left, (int(x1), int(y1)), (int(x2), int(y2)), colour, 2, cv2.LINE_AA)
-        (a, b) = bev.warp_pixels(np.array([[x1, y1], [x2, y2]]))
-        pa = (int(a[0]), int((a[1] - bev.height) * sy))
-        pb = (int(b[0]), int((b[1] - bev.height) * sy))
-        cv2.line(right, pa, pb, colour, 2, cv2.LINE_AA)
-    for canvas, text in ((left, "original"), (right, "bird's-eye (original projection)")):
-        cv2.putText(canvas, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 2, cv2.LINE_AA)
+    for seg, (a, b), colour in zip(segments, ends, COLOURS, strict=False):
+        x_1, y_1, x_2, y_2 = seg
+        cv2.line(left, (int(x_1), int(y_1)), (int(x_2), int(y_2)), colour, 2, cv2.LINE_AA)
+        pa, pb = (window @ np.array([*a, 1.0]))[:2], (window @ np.array([*b, 1.0]))[:2]
+        cv2.line(right, (int(pa[0]), int(pa[1])), (int(pb[0]), int(pb[1])), colour, 2, cv2.LINE_AA)
+    for canvas, text in ((left, "original"), (right, "bird's-eye (original projection), around the lines")):
+        cv2.putText(canvas, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
     return np.concatenate([left, np.full((h, 6, 3), 255, dtype=image.dtype), right], axis=1)
 
 

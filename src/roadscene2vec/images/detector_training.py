@@ -123,13 +123,19 @@ def learning_rate_at(step: int, config: DetectorTrainConfig) -> float:
 
 
 def train_detector(samples: Sequence[DetectorSample], config: DetectorTrainConfig, *,
-                   progress: Callable[[int, int, float], None] | None = None) -> TrainedDetector:
+                   progress: Callable[[int, int, float], None] | None = None, init_state: dict | None = None,
+                   checkpoint: Callable[[object, int, list[float]], None] | None = None,
+                   checkpoint_every: int = 0) -> TrainedDetector:
     """Train a detector on ``samples``.
 
     Args:
         samples: Training images and boxes (labels from ``config.class_names``).
         config: Training settings.
         progress: Called after every step with ``(step, steps, loss)``.
+        init_state: Weights to start from (a state dict of the same spec), e.g. to fine-tune.
+        checkpoint: Called every ``checkpoint_every`` steps with ``(model, step, losses)`` (the
+            model is in training mode; the callback must not change it).
+        checkpoint_every: Steps between checkpoints (0: none).
 
     Raises:
         ConfigError: No samples, or a label outside ``config.class_names``.
@@ -147,7 +153,10 @@ def train_detector(samples: Sequence[DetectorSample], config: DetectorTrainConfi
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
     spec = config.model_spec()
-    model = build_model(spec).to(device).train()
+    model = build_model(spec)
+    if init_state is not None:
+        model.load_state_dict(init_state)
+    model = model.to(device).train()
     params = [p for p in model.parameters() if p.requires_grad]
     optimiser = torch.optim.AdamW(params, lr=config.learning_rate, weight_decay=config.weight_decay)
     names = list(config.class_names)
@@ -183,6 +192,8 @@ def train_detector(samples: Sequence[DetectorSample], config: DetectorTrainConfi
         losses.append(value)
         if progress is not None:
             progress(step + 1, config.steps, value)
+        if checkpoint is not None and checkpoint_every and (step + 1) % checkpoint_every == 0 and step + 1 < config.steps:
+            checkpoint(model, step + 1, losses)
     model = model.to("cpu").eval()
     return TrainedDetector(model=model, spec=spec, losses=tuple(losses), seconds=time.perf_counter() - start)
 

@@ -116,7 +116,8 @@ def _timestamps(folder: Path, frames: list[ImageFrame]) -> list[float]:
 
 
 def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, *,
-                   config: ToFramesConfig | None = None, frames_limit: int | None = None) -> ImageClipResult:
+                   config: ToFramesConfig | None = None, frames_limit: int | None = None,
+                   every: int = 1, max_frames: int | None = None) -> ImageClipResult:
     """Detect, project and (with an extractor) build the graphs of one clip folder.
 
     Args:
@@ -127,11 +128,13 @@ def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, 
         config: Placement options.
         frames_limit: Keep at most this many frames (the original's subsampling); ``None``
             uses the extractor config's ``frames_limit``.
+        every: Then keep every ``every``-th frame (previews).
+        max_frames: Then keep at most this many (previews).
     """
     folder = Path(folder)
     if frames_limit is None and extractor is not None:
         frames_limit = extractor.config.frames_limit
-    frames = list_image_frames(folder, frames_limit)
+    frames = list_image_frames(folder, frames_limit)[::every][:max_frames]
     t0 = time.perf_counter()
     detections, lines = detect_frames(detector, frames, lanes_bev=lanes_bev_for(bev, config))
     t1 = time.perf_counter()

@@ -19,7 +19,7 @@ from typing import Any, Literal
 
 from roadscene2vec.errors import RoadScene2VecError, SourceFormatError, ValidationError
 from roadscene2vec.sources.original.reader import read_clip_with_info
-from roadscene2vec.types import CLIP_ID_PATTERN, ActorKind, Clip
+from roadscene2vec.types import CLIP_ID_PATTERN, OUTCOMES, ActorKind, Clip
 from roadscene2vec.util.atomic import is_temporary
 
 OnError = Literal["raise", "skip"]
@@ -173,6 +173,17 @@ def _per_frame(counts: list[int]) -> dict[str, float | None]:
     return {"mean": stats["mean"], "max": None if stats["max"] is None else int(stats["max"])}
 
 
+def _outcome_balance(clips: list[Clip]) -> dict[str, dict[str, int]]:
+    """Action (folder suffix, ``"-"`` for none) and ``"all"`` -> outcome class -> clips."""
+    names = (*OUTCOMES, "unrated")
+    table: dict[str, Counter] = {"all": Counter()}
+    for clip in clips:
+        outcome = clip.labels.outcome
+        table["all"][outcome] += 1
+        table.setdefault(clip.action or "-", Counter())[outcome] += 1
+    return {action: {name: counts.get(name, 0) for name in names} for action, counts in sorted(table.items())}
+
+
 def dataset_summary(load: DatasetLoad) -> dict[str, Any]:
     """Counts describing a loaded dataset (what ``rs2v inspect`` shows), JSON-compatible.
 
@@ -180,8 +191,10 @@ def dataset_summary(load: DatasetLoad) -> dict[str, Any]:
     ``frame_rate_hz`` (rate -> number of clips), ``layouts`` (layout -> clips),
     ``actors_per_frame`` (kind and ``all`` -> mean/max over every frame, ego excluded),
     ``lights_per_frame``, ``signs_per_frame``, ``labels`` (risky/safe/unrated clips and the
-    thresholds used), ``collisions`` (yes/no/unknown), ``ignored`` (count and ids), ``skipped``
-    (clip id, path, reason) and ``notes``.
+    thresholds used), ``outcomes`` (action -> safe/risky/near_miss/collision/unrated clips, see
+    :data:`~roadscene2vec.types.OUTCOMES`; the action is the folder suffix, e.g. the scenario),
+    ``collisions`` (yes/no/unknown), ``ignored`` (count and ids), ``skipped`` (clip id, path,
+    reason) and ``notes``.
     """
     clips = load.clips
     frames = [frame for clip in clips for frame in clip.frames]
@@ -213,6 +226,7 @@ def dataset_summary(load: DatasetLoad) -> dict[str, Any]:
             "unrated": risky.count(None),
             "risky_thresholds": sorted({clip.labels.risky_threshold for clip in clips}),
         },
+        "outcomes": _outcome_balance(clips),
         "collisions": {
             "yes": collision.count(True),
             "no": collision.count(False),

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import torch
+
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train import checkpoint as ckpt
 from roadscene2vec.train.config import config_to_yaml, validate_config
@@ -123,7 +125,10 @@ def _evaluate(folder, store, model, meta, config, part, batch_size, threshold, o
     if not indices:
         raise ConfigError(f"{store.root}: no usable clips in part {chosen!r}")
     loader = data.loader(indices, batch_size=batch_size or config.data.batch_size, shuffle=False)
-    pred = collect_predictions(model, loader, task=config.task)
+    # The loss with the training run's class weights, so that it compares with the checkpoint's metrics.
+    recorded = (meta.extra or {}).get("class_weights")
+    weights = torch.tensor(recorded, dtype=torch.float32) if recorded else None
+    pred = collect_predictions(model, loader, task=config.task, class_weights=weights)
     thr = config.training.threshold if threshold is None else threshold
     metrics = score_predictions(pred, threshold=thr, frame_period_s=data.frame_period_s,
                                 lead_time_rule=config.training.lead_time_rule)

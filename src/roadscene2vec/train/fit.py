@@ -109,6 +109,26 @@ def _trainer(config: TrainConfig, loggers: list, callback: SelectionCallback, ma
     )
 
 
+def _fit_interruptible(trainer, module, train_loader, val_loader) -> None:
+    """``trainer.fit``, with Ctrl+C surfacing as ``KeyboardInterrupt`` (the last epoch is saved).
+
+    Lightning answers Ctrl+C with a graceful shutdown, then ``sys.exit(1)`` with SIGINT left
+    ignored; a library must neither exit its caller's process nor disable its Ctrl+C.
+    """
+    import signal
+
+    handler = signal.getsignal(signal.SIGINT)
+    try:
+        trainer.fit(module, train_loader, val_loader)
+    except SystemExit as exc:
+        if not trainer.interrupted:
+            raise
+        raise KeyboardInterrupt("training interrupted") from exc
+    finally:
+        if handler is not None:
+            signal.signal(signal.SIGINT, handler)
+
+
 def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data: ClipData | None = None,
         split: Split | None = None, resume: bool = False, run_name: str = "train",
         write_report_files: bool = True) -> FitResult:
@@ -190,7 +210,7 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
             L.seed_everything(config.seed + start, workers=True, verbose=False)
             train_loader = data.loader(train_idx, batch_size=config.data.batch_size, shuffle=True, seed=config.seed + start)
             val_loader = data.loader(split.val, batch_size=config.data.batch_size, shuffle=False)
-            trainer.fit(module, train_loader, val_loader)
+            _fit_interruptible(trainer, module, train_loader, val_loader)
         finish_loggers(loggers)
         if not (out / "best" / ckpt.META_FILE).is_file():
             notes.append("the monitored metric was never defined: the last model is kept as best")

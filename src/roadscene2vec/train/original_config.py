@@ -40,6 +40,14 @@ def _where(source: str, section: str, key: str) -> str:
     return f"{source}: {section}.{key}"
 
 
+def _lookup(table: dict[str, str], value: Any, where: str, expected: str) -> str:
+    """Our name for the original's ``value`` (case-insensitive), or a ConfigError naming ``where``."""
+    ours = table.get(str(value).lower())
+    if ours is None:
+        raise ConfigError(f"{where}: expected {expected}, found {value!r}")
+    return ours
+
+
 def _model(section: dict[str, Any], source: str, notes: list[str]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     sec = "model_configuration"
@@ -51,29 +59,17 @@ def _model(section: dict[str, Any], source: str, notes: list[str]) -> dict[str, 
         elif key == "model":
             out["name"] = str(value).lower()
         elif key == "conv_type":
-            conv = _CONV.get(str(value).lower())
-            if conv is None:
-                raise ConfigError(f"{where}: expected FastRGCNConv or RGCNConv, found {value!r}")
-            out["conv"] = conv
-            if conv == "fast_rgcn":
+            out["conv"] = _lookup(_CONV, value, where, "FastRGCNConv or RGCNConv")
+            if out["conv"] == "fast_rgcn":
                 notes.append(f"{where}: FastRGCNConv is 15-20x slower than RGCNConv on a CPU")
         elif key == "pooling_type":
-            pool = _POOL.get(str(value if value is not None else "none").lower())
-            if pool is None:
-                raise ConfigError(f"{where}: expected sagpool, topk or none, found {value!r}")
-            out["pooling"] = pool
+            out["pooling"] = _lookup(_POOL, "none" if value is None else value, where, "sagpool, topk or none")
         elif key == "readout_type":
             out["readout"] = value
         elif key == "temporal_type":
-            head = str(value).lower()
-            if head not in _TEMPORAL:
-                raise ConfigError(f"{where}: expected one of {list(_TEMPORAL)}, found {value!r}")
-            out["temporal"] = head
+            out["temporal"] = _lookup({t: t for t in _TEMPORAL}, value, where, f"one of {list(_TEMPORAL)}")
         elif key == "activation":
-            act = _ACTIVATION.get(str(value).lower())
-            if act is None:
-                raise ConfigError(f"{where}: expected relu or leaky_relu, found {value!r}")
-            out["activation"] = act
+            out["activation"] = _lookup(_ACTIVATION, value, where, "relu or leaky_relu")
         elif key == "lstm_output_dim":
             out["lstm_hidden_dim"] = value
         elif key in ("lstm_input_dim", "dropout", "pooling_ratio"):

@@ -53,8 +53,18 @@ def is_store(path: str | Path) -> bool:
 
 
 def extract_to_store(dataset_root: str | Path, meta: ckpt.CheckpointMeta, out: str | Path, *,
-                     on_error: str = "skip") -> tuple[Path, list[str]]:
+                     on_error: str = "skip", chunk_clips: int = 32) -> tuple[Path, list[str]]:
     """Extract a raw dataset's clips with the checkpoint's extraction config into a store.
+
+    Every clip folder is processed as by ``rs2v extract`` (each clip records its own folder as
+    ``source_path``), except that clips flagged in ``ignore.txt`` are kept.
+
+    Args:
+        dataset_root: Dataset folder of clip folders.
+        meta: Checkpoint metadata (its extraction config and feature spec are used).
+        out: Store folder to write.
+        on_error: ``"skip"`` bad clips (listed in the notes) or ``"raise"``.
+        chunk_clips: Clips per written part.
 
     Returns:
         ``(store folder, notes)``; notes list skipped clips.
@@ -62,10 +72,10 @@ def extract_to_store(dataset_root: str | Path, meta: ckpt.CheckpointMeta, out: s
     Raises:
         ConfigError: The checkpoint records no extraction config.
     """
-    from roadscene2vec.extract import GraphExtractor
     from roadscene2vec.extract.loader import validate_config as validate_extraction
-    from roadscene2vec.sources import load_dataset
-    from roadscene2vec.store import ExtractedClip, ExtractionInfo, FeatureSpec, StoreWriter
+    from roadscene2vec.store import ExtractionInfo, FeatureSpec, StoreWriter
+    from roadscene2vec.store.pipeline import list_clip_folders
+    from roadscene2vec.store.workers import process_folder
 
     config_json = meta.extraction.get("config")
     if not config_json:
@@ -74,14 +84,22 @@ def extract_to_store(dataset_root: str | Path, meta: ckpt.CheckpointMeta, out: s
     notes = []
     if meta.extraction.get("sha256") and config.sha256 != meta.extraction["sha256"]:
         notes.append("the rebuilt extraction config hashes differently from the recorded one")
-    loaded = load_dataset(Path(dataset_root), on_error=on_error)
-    notes += [f"skipped {s.clip_id}: {s.reason}" for s in loaded.skipped]
-    extractor = GraphExtractor(config)
     info = ExtractionInfo.from_config(config)
-    with StoreWriter.open(out, extraction=info, feature_spec=FeatureSpec.from_json(meta.feature_spec)) as writer:
+    spec = FeatureSpec.from_json(meta.feature_spec)
+    source = {"root": str(Path(dataset_root).resolve()), "name": Path(dataset_root).name}
+    with StoreWriter.open(out, extraction=info, feature_spec=spec, source=source) as writer:
         clips = []
-        for clip in loaded.clips:
-            clips.append(ExtractedClip.from_clip(clip, extractor.extract_clip(clip), source_path=str(dataset_root)))
+        for folder in list_clip_folders(Path(dataset_root)):
+            # The same per-folder work as `rs2v extract` (each clip records its own folder), but
+            # keeping clips flagged in ignore.txt: a prediction needs no label.
+            outcome = process_folder(str(folder.resolve()), config, include_ignored=True, skip_errors=on_error == "skip")
+            if outcome.skip is not None:
+                notes.append(f"skipped {outcome.skip.clip_id}: {outcome.skip.reason}")
+            elif outcome.clip is not None:
+                clips.append(outcome.clip)
+            if len(clips) >= chunk_clips:  # a part at a time: memory stays bounded
+                writer.write(clips)
+                clips = []
         if clips:
             writer.write(clips)
     return Path(out), notes

@@ -1,7 +1,14 @@
 """The data model: frozen, validated classes with SI units, numpy and the standard library only."""
 
 from roadscene2vec.types.actor import Actor, Signals
-from roadscene2vec.types.clip import CLIP_ID_PATTERN, DEFAULT_RISKY_THRESHOLD, Clip, Labels
+from roadscene2vec.types.clip import (
+    CLIP_ID_PATTERN,
+    DEFAULT_RISKY_THRESHOLD,
+    OUTCOMES,
+    Clip,
+    Labels,
+    outcome_class,
+)
 from roadscene2vec.types.frame import Frame
 from roadscene2vec.types.kinds import ActorKind, LaneMarking, LightState, SignKind
 from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Waypoint
@@ -9,6 +16,7 @@ from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Wayp
 __all__ = [
     "CLIP_ID_PATTERN",
     "DEFAULT_RISKY_THRESHOLD",
+    "OUTCOMES",
     "Actor",
     "ActorKind",
     "Clip",
@@ -23,4 +31,5 @@ __all__ = [
     "Signals",
     "TrafficLight",
     "Waypoint",
+    "outcome_class",
 ]

@@ -19,6 +19,24 @@ CLIP_ID_PATTERN = re.compile(r"^(?P<number>\d+)(?:_(?P<suffix>[^/\\]+))?$")
 #: The original binarisation: a mean rating of at least 3 ("neutral") counts as risky.
 DEFAULT_RISKY_THRESHOLD = 3.0
 
+#: Outcome classes of rated clips, by risk score: below 3 safe, 3 up to 4 risky, from 4 near
+#: miss, and any ego collision (whatever the score). Unrated clips without a collision are
+#: ``"unrated"``.
+OUTCOMES: tuple[str, ...] = ("safe", "risky", "near_miss", "collision")
+
+
+def outcome_class(risk_score: float | None, collision: bool | None) -> str:
+    """The outcome class of a clip (see :data:`OUTCOMES`) from its 1..5 score and collision flag."""
+    if collision:
+        return "collision"
+    if risk_score is None:
+        return "unrated"
+    if risk_score >= 4:
+        return "near_miss"
+    if risk_score >= 3:
+        return "risky"
+    return "safe"
+
 
 @dataclass(frozen=True, slots=True)
 class Labels:
@@ -82,6 +100,11 @@ class Labels:
         if self.risk_mean is None:
             return None
         return self.risk_mean >= self.risky_threshold
+
+    @property
+    def outcome(self) -> str:
+        """Outcome class: ``"safe"``, ``"risky"``, ``"near_miss"``, ``"collision"`` or ``"unrated"``."""
+        return outcome_class(self.risk_mean, self.collision)
 
     @property
     def centred_mean(self) -> float | None:

@@ -1,11 +1,16 @@
-"""Categorical vocabularies of the data model, as ``str`` enums so they serialise as plain text."""
+"""Categorical vocabularies of the data model, as ``str`` enums so they serialise as plain text.
+
+They stay ``(str, Enum)`` (the project convention) rather than ``StrEnum``: ``StrEnum`` would
+change what ``str()`` and f-strings give for a member (``"car"`` instead of ``"ActorKind.CAR"``)
+under code of every later stage; JSON and ``.value`` are the same either way.
+"""
 
 from __future__ import annotations
 
 from enum import Enum
 
 
-class ActorKind(str, Enum):
+class ActorKind(str, Enum):  # noqa: UP042 (see the module docstring)
     """Kind of a road user. The ego is an actor of one of these kinds (usually ``CAR``)."""
 
     CAR = "car"
@@ -21,7 +26,7 @@ class ActorKind(str, Enum):
         return self is not ActorKind.PEDESTRIAN
 
 
-class LightState(str, Enum):
+class LightState(str, Enum):  # noqa: UP042 (see the module docstring)
     """State of a traffic light as seen by the approaching road user."""
 
     RED = "red"
@@ -31,7 +36,7 @@ class LightState(str, Enum):
     UNKNOWN = "unknown"
 
 
-class SignKind(str, Enum):
+class SignKind(str, Enum):  # noqa: UP042 (see the module docstring)
     """Kind of a traffic sign."""
 
     STOP = "stop"
@@ -40,7 +45,7 @@ class SignKind(str, Enum):
     OTHER = "other"
 
 
-class LaneMarking(str, Enum):
+class LaneMarking(str, Enum):  # noqa: UP042 (see the module docstring)
     """Painted marking on one side of a lane (CARLA's names, lower-cased)."""
 
     SOLID = "solid"

@@ -130,7 +130,9 @@ def test_records_are_json(safe_clip):
     json.dumps(safe_clip.clip.metadata, allow_nan=False)
     json.dumps(safe_clip.scenario_record, allow_nan=False)
     assert safe_clip.clip.metadata["simulator"] == "highway-env"
-    assert safe_clip.scenario_record["safety"]["risk_score"] == safe_clip.clip.labels.risk_mean
+    safety = safe_clip.scenario_record["safety"]
+    assert safety["measures"]["risk_score"] == safe_clip.clip.labels.risk_mean
+    assert [f["frame"] for f in safety["per_frame"]] == [f.frame_index for f in safe_clip.clip.frames]
     assert safe_clip.road_map.lanes and len(safe_clip.road_map.lanes) == 4
 
 

@@ -27,6 +27,9 @@ def test_implements_the_protocol(simulator):
         _run(simulator, "moon", 1)
     with pytest.raises(ConfigError, match="red_light"):
         _run(simulator, "highway-lanechange", 1, severity=2, injection="red_light")
+    assert "red_light" in simulator.injection_kinds("urban")
+    assert "red_light" not in simulator.injection_kinds("highway-lanechange")
+    assert "cut_in" in simulator.injection_kinds("highway-lanechange") and simulator.injection_kinds("moon") == ()
 
 
 @pytest.mark.parametrize("scenario", ["highway-lanechange", "urban"])

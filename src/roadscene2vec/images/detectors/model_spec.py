@@ -138,8 +138,8 @@ def build_model(spec: ModelSpec):
         builder = getattr(detection, spec.arch)
         return builder(weights=None, weights_backbone=None, num_classes=spec.num_classes, **common)
     from torch import nn
-    from torchvision.models.detection.anchor_utils import AnchorGenerator
     from torchvision.models import mobilenet_v3_large
+    from torchvision.models.detection.anchor_utils import AnchorGenerator
     from torchvision.models.detection.backbone_utils import BackboneWithFPN
     from torchvision.models.detection.faster_rcnn import FastRCNNPredictor, TwoMLPHead
 

@@ -2,30 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from roadscene2vec.models._checks import (
-    check_bool,
-    check_choice,
-    check_dims,
-    check_fraction,
-    check_optional_int,
-)
-from roadscene2vec.models.base import SpatioTemporalModel
-from roadscene2vec.models.gnn.mrgcn import POOLINGS, build_pooling
-from roadscene2vec.models.gnn.readout import READOUTS, GraphReadout
-from roadscene2vec.models.gnn.rgcn_conv import CONV_TYPES
+from roadscene2vec.models.gnn.relational_model import RelationalGraphModel
 from roadscene2vec.models.gnn.rgin_conv import RelationalGINConv
 from roadscene2vec.models.output import FrameEncoding
 from roadscene2vec.models.registry import register_model
 
 
 @register_model("mrgin")
-class MRGIN(SpatioTemporalModel):
+class MRGIN(RelationalGraphModel):
     r"""Multi-relational GIN of roadscene2vec: one GIN per relation, summed, read out after every layer.
 
     Per frame graph, for every layer :math:`l`: relational GIN convolution, activation, dropout;
@@ -68,73 +56,15 @@ class MRGIN(SpatioTemporalModel):
         ValidationError: Any argument outside what it accepts (the message names it).
     """
 
-    def __init__(
-        self,
-        num_node_features: int,
-        num_relations: int,
-        num_classes: int = 2,
-        hidden_dims: Sequence[int] = (64, 64),
-        conv: str = "rgcn",
-        num_bases: int | None = None,
-        activation: str = "relu",
-        dropout: float = 0.1,
-        pooling: str = "sagpool",
-        pooling_ratio: float = 0.5,
-        readout: str = "add",
-        temporal: str = "lstm_attn",
-        lstm_input_dim: int = 50,
-        lstm_hidden_dim: int = 20,
-        concat_layers: bool = True,
-    ) -> None:
-        dims = check_dims("hidden_dims", hidden_dims)
-        check_bool("concat_layers", concat_layers)
-        super().__init__(
-            num_node_features,
-            num_relations,
-            frame_dim=sum(dims) if concat_layers else dims[-1],
-            num_classes=num_classes,
-            temporal=temporal,
-            lstm_input_dim=lstm_input_dim,
-            lstm_hidden_dim=lstm_hidden_dim,
-            activation=activation,
-        )
-        self.hidden_dims = dims
-        self.conv_type = check_choice("conv", conv, CONV_TYPES)
-        self.num_bases = check_optional_int("num_bases", num_bases)
-        self.dropout = check_fraction("dropout", dropout, low=0.0, high=1.0, low_open=False, high_open=True)
-        self.pooling = check_choice("pooling", pooling, POOLINGS)
-        self.pooling_ratio = check_fraction(
-            "pooling_ratio", pooling_ratio, low=0.0, high=1.0, low_open=True, high_open=False
-        )
-        self.concat_layers = concat_layers
-        widths = (num_node_features, *dims)
+    def build_layers(self) -> None:
+        """Relational GIN layers ``convs`` and one pooling module per read-out layer ``pools``."""
+        widths = self.layer_widths()
         self.convs = nn.ModuleList(
-            RelationalGINConv(widths[i], widths[i + 1], num_relations) for i in range(len(dims))
+            RelationalGINConv(widths[i], widths[i + 1], self.num_relations) for i in range(len(self.hidden_dims))
         )
         # Only layers whose readout is used get a pooling module, so every parameter is trained.
-        read_out = dims if concat_layers else dims[-1:]
-        pools = [
-            build_pooling(pooling, w, num_relations, self.pooling_ratio, conv, num_bases) for w in read_out
-        ]
-        self.pools = nn.ModuleList(p for p in pools if p is not None)
-        self.readout = GraphReadout(check_choice("readout", readout, READOUTS))
-        self.hparams = {
-            "num_node_features": num_node_features,
-            "num_relations": num_relations,
-            "num_classes": num_classes,
-            "hidden_dims": list(dims),
-            "conv": conv,
-            "num_bases": num_bases,
-            "activation": activation,
-            "dropout": self.dropout,
-            "pooling": pooling,
-            "pooling_ratio": self.pooling_ratio,
-            "readout": readout,
-            "temporal": temporal,
-            "lstm_input_dim": lstm_input_dim,
-            "lstm_hidden_dim": lstm_hidden_dim,
-            "concat_layers": concat_layers,
-        }
+        read_out = self.hidden_dims if self.concat_layers else self.hidden_dims[-1:]
+        self.pools = nn.ModuleList(p for p in map(self.make_pooling, read_out) if p is not None)
 
     def embed_frames(
         self, x: Tensor, edge_index: Tensor, edge_type: Tensor, batch: Tensor, num_graphs: int

@@ -288,7 +288,7 @@ class _Run:
         return self.finish(frames)
 
     def finish(self, frames: list[Frame]) -> SimulatedClip:
-        from roadscene2vec.generate.risk import score_clip
+        from roadscene2vec.generate.risk import safety_record, score_clip
 
         ego_hits = [e for e in self.collisions if e["involves_ego"]]
         collision_frame = ego_hits[0]["frame"] if ego_hits else None
@@ -309,7 +309,7 @@ class _Run:
             "trucks": sorted(self.ids[i] for i, kind in self.kinds.items() if kind is ActorKind.TRUCK),
             "lane_change": dict(self.lane_change),
             "collisions": list(self.collisions),
-            "safety": {k: (round(v, 4) if math.isfinite(v) else None) for k, v in assessment.measures.items()},
+            "safety": safety_record(assessment),  # the sidecar as is: the clip is not scored twice
             "config": self.cfg.to_dict(),
         }
         metadata = {

@@ -20,7 +20,8 @@ present it is used and the original keys are ignored.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from typing import Any
 
 from roadscene2vec.errors import ValidationError
@@ -80,6 +81,30 @@ def _exact_actor(where: Where, extra: Mapping[str, Any]) -> tuple[Actor, int | N
     return actor, f.optional_integer(*opt("index"))
 
 
+@contextmanager
+def _located(where: Where) -> Iterator[None]:
+    """Turn the data model's :class:`ValidationError` into a :class:`SourceFormatError` at ``where``."""
+    try:
+        yield
+    except ValidationError as exc:
+        raise where.error(str(exc)) from exc
+
+
+def _exact_record(where: Where, record: Mapping[str, Any]) -> tuple[Where, Mapping[str, Any]] | None:
+    """The ``rs2v`` object of a record written by roadscene2vec (``None`` for original records)."""
+    if "rs2v" not in record:
+        return None
+    extra_where, extra = f.field(where, record, "rs2v")
+    return extra_where, f.obj(extra_where, extra)
+
+
+def _placement(where: Where, record: Mapping[str, Any]) -> tuple[tuple[float, float, float], float]:
+    """World position [m] and heading [rad] of an original record (``location``, yaw of ``rotation``)."""
+    position = carla_to_world(f.vector(*f.field(where, record, "location")))
+    yaw = f.vector(*f.field(where, record, "rotation"))[0]
+    return position, yaw_deg_to_heading_rad(yaw)
+
+
 def decode_actor(where: Where, value: Any, actor_id: str, bucket: str) -> tuple[Actor, int | None]:
     """Decode one road-user record found under ``bucket`` (``ego``, ``actors``, ``pedestrians``).
 
@@ -87,19 +112,20 @@ def decode_actor(where: Where, value: Any, actor_id: str, bucket: str) -> tuple[
         The actor and its position in the frame's actor list when the record says (ours), else None.
     """
     record = f.obj(where, value)
-    try:
-        if "rs2v" in record:
-            extra_where, extra = f.field(where, record, "rs2v")
-            return _exact_actor(extra_where, f.obj(extra_where, extra))
+    with _located(where):
+        exact = _exact_record(where, record)
+        if exact is not None:
+            return _exact_actor(*exact)
         name_where, name = f.field(where, record, "name")
         kind = actor_kind_from_name(name, name_where, bucket=bucket)
-        yaw, roll, pitch = f.vector(*f.field(where, record, "rotation"))
+        position, heading = _placement(where, record)
+        _, roll, pitch = f.vector(*f.field(where, record, "rotation"))
         omega = f.optional_vector(*f.field(where, record, "ang_velocity", None))
         actor = Actor(
             actor_id=actor_id,
             kind=kind,
-            position_m=carla_to_world(f.vector(*f.field(where, record, "location"))),
-            heading_rad=yaw_deg_to_heading_rad(yaw),
+            position_m=position,
+            heading_rad=heading,
             velocity_mps=carla_to_world(f.vector(*f.field(where, record, "velocity"))),
             size_m=DEFAULT_SIZE_M[kind],
             pitch_rad=pitch_deg_to_rad(pitch),
@@ -111,16 +137,14 @@ def decode_actor(where: Where, value: Any, actor_id: str, bucket: str) -> tuple[
             name=name,
         )
         return actor, None
-    except ValidationError as exc:
-        raise where.error(str(exc)) from exc
 
 
 def _light(where: Where, value: Any, light_id: str) -> TrafficLight:
     record = f.obj(where, value)
-    try:
-        if "rs2v" in record:
-            ew, extra = f.field(where, record, "rs2v")
-            extra = f.obj(ew, extra)
+    with _located(where):
+        exact = _exact_record(where, record)
+        if exact is not None:
+            ew, extra = exact
             return TrafficLight(
                 light_id=light_id,
                 position_m=f.vector(*f.field(ew, extra, "position_m")),
@@ -128,23 +152,17 @@ def _light(where: Where, value: Any, light_id: str) -> TrafficLight:
                 heading_rad=f.number(*f.field(ew, extra, "heading_rad")),
                 name=f.string(*f.field(ew, extra, "name")),
             )
-        yaw = f.vector(*f.field(where, record, "rotation"))[0]
-        return TrafficLight(
-            light_id=light_id,
-            position_m=carla_to_world(f.vector(*f.field(where, record, "location"))),
-            heading_rad=yaw_deg_to_heading_rad(yaw),
-            name=f.string(*f.field(where, record, "name", "Traffic Light")),
-        )
-    except ValidationError as exc:
-        raise where.error(str(exc)) from exc
+        position, heading = _placement(where, record)
+        name = f.string(*f.field(where, record, "name", "Traffic Light"))
+        return TrafficLight(light_id=light_id, position_m=position, heading_rad=heading, name=name)
 
 
 def _sign(where: Where, value: Any, sign_id: str) -> Sign:
     record = f.obj(where, value)
-    try:
-        if "rs2v" in record:
-            ew, extra = f.field(where, record, "rs2v")
-            extra = f.obj(ew, extra)
+    with _located(where):
+        exact = _exact_record(where, record)
+        if exact is not None:
+            ew, extra = exact
             return Sign(
                 sign_id=sign_id,
                 position_m=f.vector(*f.field(ew, extra, "position_m")),
@@ -155,17 +173,8 @@ def _sign(where: Where, value: Any, sign_id: str) -> Sign:
             )
         name = f.string(*f.field(where, record, "name"))
         kind, number = sign_kind_from_name(name)
-        yaw = f.vector(*f.field(where, record, "rotation"))[0]
-        return Sign(
-            sign_id=sign_id,
-            position_m=carla_to_world(f.vector(*f.field(where, record, "location"))),
-            kind=kind,
-            value=number,
-            heading_rad=yaw_deg_to_heading_rad(yaw),
-            name=name,
-        )
-    except ValidationError as exc:
-        raise where.error(str(exc)) from exc
+        position, heading = _placement(where, record)
+        return Sign(sign_id=sign_id, position_m=position, kind=kind, value=number, heading_rad=heading, name=name)
 
 
 def _road_users(where: Where, record: Mapping[str, Any]) -> tuple[Actor, ...]:
@@ -212,7 +221,7 @@ def decode_frame(where: Where, frame_index: int, value: Any, timestamp_s: float)
         _sign(signs_where.child(key), item, key) for key, item in _entries(signs_where, signs_value).items()
     )
     lanes = decode_lanes(where.child("lane"), record["lane"], ego)
-    try:
+    with _located(where):
         return Frame(
             frame_index=frame_index,
             timestamp_s=timestamp_s,
@@ -224,5 +233,3 @@ def decode_frame(where: Where, frame_index: int, value: Any, timestamp_s: float)
             ego_orig_lane_index=orig,
             ego_invading_lane=invading,
         )
-    except ValidationError as exc:
-        raise where.error(str(exc)) from exc

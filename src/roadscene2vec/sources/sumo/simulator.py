@@ -67,6 +67,11 @@ class SumoSimulator:
         """Names of the scenarios."""
         return tuple(SCENARIOS)
 
+    def injection_kinds(self, scenario: str) -> tuple[str, ...]:
+        """Kinds of unsafe behaviour ``scenario`` can inject (empty for an unknown scenario)."""
+        cls = SCENARIOS.get(scenario)
+        return tuple(cls.injection_kinds) if cls is not None else ()
+
     def simulate(self, request: ClipRequest) -> SimulatedClip:
         """Run one clip (deterministic for a given request).
 

@@ -1,0 +1,125 @@
+"""``rs2v fidelity``: image extraction against the ground-truth graphs of generated clips."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``fidelity`` command to ``app``."""
+    app.command("fidelity")(fidelity)
+
+
+def _num(value, percent: bool = True) -> str:
+    if value is None or value != value:
+        return "-"
+    return f"{100 * value:.1f}" if percent else f"{value:.2f}"
+
+
+def print_reports(console, reports: list[dict]) -> None:
+    """Rich tables of :meth:`FidelityReport.to_json` summaries, one column group per detector."""
+    from rich.table import Table
+
+    names = [r["detector"] for r in reports]
+    sections = (
+        ("nodes", "kind", ("precision", "recall"), True, "count"),
+        ("edges", "relation", ("precision", "recall", "f1"), True, "count"),
+        ("position_error_m", "distance band", ("median", "p90"), False, "count"),
+    )
+    titles = {"nodes": "nodes: precision P / recall R (%)", "edges": "relation edges: precision P / recall R / F1 (%)",
+              "position_error_m": "position error of matched nodes (m): median / 90th percentile"}
+    short = {"precision": "P", "recall": "R", "f1": "F1", "median": "median", "p90": "p90"}
+    for key, label, fields, percent, count in sections:
+        table = Table(title=titles[key], title_justify="left")
+        table.add_column(label)
+        table.add_column("n (truth)", justify="right")
+        for name in names:
+            for f in fields:
+                table.add_column(f"{name}\n{short[f]}", justify="right", overflow="fold")
+        rows = []
+        for r in reports:
+            rows += [k for k in r[key] if k not in rows]
+        if "all" in rows:
+            rows = [k for k in rows if k != "all"] + ["all"]
+        for row in rows:
+            counts = [r[key][row][count] for r in reports if row in r[key]]
+            cells = [str(max(counts) if counts else 0)]
+            for r in reports:
+                entry = r[key].get(row, {})
+                cells += [_num(entry.get(f), percent) for f in fields]
+            table.add_row(row, *cells, style="bold" if row == "all" else None)
+        console.print(table)
+    for r in reports:
+        console.print(f"{r['detector']}: {r['frames']} frames; {r.get('seconds', {})}", highlight=False)
+
+
+def fidelity(
+    input_root: Annotated[Path, typer.Option("--input", help="Generated dataset (scene_raw, raw_images, rs2v/boxes.json).")],
+    detectors: Annotated[list[str] | None, typer.Option(
+        "--detector", help="oracle (default), detector.json, precomputed:FILE, yolo:FILE, torchvision:ARCH; "
+                           "repeat to compare several.")] = None,
+    bev: Annotated[Path | None, typer.Option("--bev", help="BEV file (default: each clip's rs2v/camera.json).")] = None,
+    config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML (both sides use it).")] = None,
+    rules: Annotated[str | None, typer.Option("--rules", help="Rule set: default or compat.")] = None,
+    lanes: Annotated[str, typer.Option("--lanes", help="auto (lane lines where a camera model exists) or offsets.")] = "auto",
+    every: Annotated[int, typer.Option("--every", min=1, help="Compare every N-th frame.")] = 1,
+    limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clips.")] = None,
+    score_threshold: Annotated[float, typer.Option("--score-threshold", help="Minimum detection confidence.")] = 0.5,
+    device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
+    batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Images per forward pass.")] = 8,
+    json_out: Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")] = None,
+) -> None:
+    """Compare image extraction with ground-truth extraction on the same frames.
+
+    Prints node precision/recall by kind, position error by distance band and relation-edge
+    precision/recall/F1 by relation, for every --detector. The oracle (ground-truth boxes)
+    isolates the error of the projection and lane estimation from the detector's.
+    """
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from roadscene2vec.errors import RoadScene2VecError
+
+    err = Console(stderr=True, soft_wrap=True)
+    reports = []
+    try:
+        from roadscene2vec.cli.train_detector_cmd import clip_folders
+        from roadscene2vec.extract import GraphExtractor, load_extraction_config
+        from roadscene2vec.images.bev_loader import load_bev
+        from roadscene2vec.images.detectors import DetectorOptions, build_detector
+        from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
+        from roadscene2vec.images.to_frames import ToFramesConfig
+        from roadscene2vec.util.atomic import write_json
+
+        extractor = GraphExtractor(load_extraction_config(config, rules=rules))  # type: ignore[arg-type]
+        folders = clip_folders(input_root)[:limit]
+        if not folders:
+            raise FileNotFoundError(f"{input_root}: no clip folders")
+        projection = load_bev(bev) if bev is not None else None
+        placement = ToFramesConfig(lanes=lanes)
+        for spec in detectors or ["oracle"]:
+            detector = build_detector(spec, DetectorOptions(score_threshold, device, batch_size))
+            progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                                TimeElapsedColumn(), console=err, transient=True)
+            with progress:
+                task = progress.add_task(f"{spec}", total=len(folders))
+
+                def advance(done: int, total: int, name: str, bar=progress, task=task, spec=spec) -> None:
+                    bar.update(task, completed=done, description=f"{spec} {name}")
+
+                run = fidelity_of_clips(folders, detector, extractor, bev=projection,
+                                        options=FidelityOptions(every=every), to_frames_config=placement,
+                                        progress=advance)
+            summary = run.report.to_json()
+            summary["detector"] = spec if spec != detector.name and not spec.startswith("oracle") else detector.name
+            summary["seconds"] = {k: round(v, 2) for k, v in run.seconds.items()}
+            reports.append(summary)
+        if json_out is not None:
+            write_json(json_out, {"input": str(input_root), "clips": len(folders), "every": every, "reports": reports})
+    except (RoadScene2VecError, OSError) as exc:
+        err.print(f"[red]error:[/red] {exc}", highlight=False)
+        raise typer.Exit(code=2) from None
+    print_reports(Console(), reports)

@@ -1,0 +1,100 @@
+"""Base class of the image baselines: a CNN per frame, then the graph models' temporal heads.
+
+``forward(x, edge_index, edge_type, batch, frame_clip, num_clips)`` - the call the trainer makes
+for every model, with ``x`` the padded frames ``[C, T, ch, H, W]`` and no graph tensors - encodes
+the real frames of every clip (``frame_clip`` gives the clip lengths) with a shared CNN (:meth:`ImageSequenceModel.embed_images`), projects them to the temporal head's width
+and runs the same temporal heads as the scene-graph models (``mean``, ``lstm_last``,
+``lstm_seq`` ...), so the trainer, metrics and checkpoints treat both alike. Per-frame heads
+(``lstm_seq``, ``none``) give collision-prediction logits; ``lstm_seq`` keeps the temporal
+context the original's collision mode lost (it fed each frame as its own length-1 sequence).
+Inputs are expected normalised (:func:`roadscene2vec.images.dataset.collate_image_clips`).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from roadscene2vec.errors import ValidationError
+from roadscene2vec.models._checks import ACTIVATIONS, check_choice, check_int
+from roadscene2vec.models.output import ModelOutput
+from roadscene2vec.models.sequence import ClipLayout
+from roadscene2vec.models.temporal import TEMPORAL_HEADS, build_temporal_head
+
+
+class ImageSequenceModel(nn.Module):
+    """Frames -> CNN vector per frame -> temporal head -> raw class logits.
+
+    Args:
+        frame_dim: Width ``D`` of the vectors :meth:`embed_images` returns.
+        num_classes: Output classes (at least 2).
+        temporal: One of :data:`~roadscene2vec.models.temporal.TEMPORAL_HEADS`.
+        lstm_input_dim: Width of the temporal head's input (``D`` keeps the CNN vector as is).
+        lstm_hidden_dim: Width of the temporal head's output.
+        activation: Activation of the projection and of the ``mean``/``none`` heads.
+        dropout: Dropout before the classifier.
+
+    Shapes:
+        - **input:** ``x [C, T, ch, H, W]`` float; ``frame_clip [G]`` (clip of every real frame,
+          clip-major, a clip's frames first in its row) and ``num_clips`` = ``C``, or
+          ``lengths [C]`` int64 (``1..T``); ``edge_index``, ``edge_type``, ``batch`` unused (``None``)
+        - **output:** :class:`~roadscene2vec.models.output.ModelOutput`, logits ``[C, K]`` or
+          ``[G, K]`` (``G = lengths.sum()``) for per-frame heads
+    """
+
+    def __init__(self, frame_dim: int, num_classes: int = 2, temporal: str = "lstm_last", lstm_input_dim: int = 50,
+                 lstm_hidden_dim: int = 20, activation: str = "relu", dropout: float = 0.1) -> None:
+        super().__init__()
+        check_int("frame_dim", frame_dim)
+        self.num_classes = check_int("num_classes", num_classes, minimum=2)
+        check_choice("temporal", temporal, TEMPORAL_HEADS)
+        self.act = ACTIVATIONS[check_choice("activation", activation, tuple(ACTIVATIONS))]
+        check_int("lstm_input_dim", lstm_input_dim)
+        self.frame_proj = nn.Identity() if lstm_input_dim == frame_dim else nn.Linear(frame_dim, lstm_input_dim)
+        self.temporal = build_temporal_head(temporal, lstm_input_dim, lstm_hidden_dim, activation)
+        self.dropout = nn.Dropout(float(dropout))
+        self.classifier = nn.Linear(self.temporal.output_dim, num_classes)
+
+    @property
+    def per_frame(self) -> bool:
+        """True when the logits have one row per frame."""
+        return self.temporal.per_frame
+
+    def reset_parameters(self) -> None:
+        """Re-initialise every sub-module that has ``reset_parameters``."""
+        for module in self.modules():
+            if module is not self and hasattr(module, "reset_parameters"):
+                module.reset_parameters()
+
+    def embed_images(self, images: Tensor) -> Tensor:  # pragma: no cover - abstract
+        """``[G, ch, H, W]`` -> ``[G, frame_dim]`` (subclasses implement this)."""
+        raise NotImplementedError
+
+    def forward(self, x: Tensor, edge_index: Tensor | None = None, edge_type: Tensor | None = None,
+                batch: Tensor | None = None, frame_clip: Tensor | None = None, num_clips: int | None = None, *,
+                lengths: Tensor | None = None) -> ModelOutput:
+        """Run the model on a padded batch of clips (see the class docstring)."""
+        frames = x
+        if frames.dim() != 5:
+            raise ValidationError(f"x: expected frames [C, T, ch, H, W], found {list(frames.shape)}")
+        c, t = frames.shape[:2]
+        if lengths is None:
+            if frame_clip is None:
+                raise ValidationError("forward: give frame_clip (and num_clips) or lengths")
+            lengths = torch.bincount(frame_clip.cpu(), minlength=num_clips or c)
+        lengths = torch.as_tensor(lengths, dtype=torch.long).cpu()
+        if lengths.shape != (c,) or int(lengths.min()) < 1 or int(lengths.max()) > t:
+            raise ValidationError(f"lengths: expected {c} values in 1..{t}, found {lengths.tolist()}")
+        valid = torch.arange(t)[None, :] < lengths[:, None]  # [C, T]
+        images = frames[valid.to(frames.device)]  # [G, ch, H, W], clip-major, time order
+        frame_clip = torch.repeat_interleave(torch.arange(c), lengths).to(frames.device)
+        layout = ClipLayout.from_frame_clip(frame_clip, c)
+        vectors = self.act(self.frame_proj(self.embed_images(images)))
+        head = self.temporal(vectors, layout)
+        return ModelOutput(
+            logits=self.classifier(self.dropout(head.features)),
+            per_frame=self.temporal.per_frame,
+            frame_embeddings=vectors,
+            clip_embeddings=head.clip_features,
+            temporal_weights=head.weights,
+        )

@@ -1,0 +1,97 @@
+"""The image baselines: shapes, heads, weights files, and training through the project's trainer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from roadscene2vec.errors import ConfigError, ValidationError
+from roadscene2vec.models import build_model
+from roadscene2vec.models.cnn import CNNLSTM, ResNet50Baseline, load_backbone_weights
+
+pytestmark = pytest.mark.torch
+
+
+def _batch(lengths, size=(24, 40), channels=3, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return torch.randn(len(lengths), max(lengths), channels, *size, generator=g), torch.tensor(lengths)
+
+
+def test_registered_and_built_with_the_trainer_arguments():
+    model = build_model("cnn_lstm", num_node_features=11, num_relations=16, num_classes=2, temporal="lstm_attn")
+    assert isinstance(model, CNNLSTM)
+    with pytest.raises(ConfigError, match="accepted arguments"):
+        build_model("cnn_lstm", hidden_dims=[64])
+
+
+@pytest.mark.parametrize("temporal, per_frame", [("lstm_last", False), ("lstm_seq", True), ("mean", False), ("none", True)])
+def test_cnn_lstm_heads(temporal, per_frame):
+    x, lengths = _batch([4, 2, 3])
+    out = CNNLSTM(temporal=temporal).eval()(x, lengths=lengths)
+    assert out.per_frame is per_frame
+    assert out.logits.shape == ((9, 2) if per_frame else (3, 2))
+    assert out.frame_embeddings.shape == (9, 50)
+
+
+def test_the_trainer_call_signature_and_padding_do_not_leak():
+    torch.manual_seed(0)
+    model = CNNLSTM(temporal="lstm_seq").eval()
+    x, lengths = _batch([3, 2])
+    frame_clip = torch.tensor([0, 0, 0, 1, 1])
+    a = model(x, None, None, None, frame_clip, 2)
+    x2 = x.clone()
+    x2[1, 2] = 1e3  # garbage in the padding of clip 1
+    b = model(x2, lengths=lengths)
+    assert torch.allclose(a.logits, b.logits, atol=1e-6)
+    # causal: frame 0 of clip 0 does not depend on later frames
+    x3 = x.clone()
+    x3[0, 2] += 5.0
+    c = model(x3, lengths=lengths)
+    assert torch.allclose(a.logits[:2], c.logits[:2], atol=1e-6) and not torch.allclose(a.logits[2], c.logits[2])
+    with pytest.raises(ValidationError, match="lengths"):
+        model(x, lengths=torch.tensor([4, 1]))
+
+
+def test_resnet50_features_grey_input_and_frozen_backbone():
+    model = ResNet50Baseline(temporal="lstm_last", in_channels=1, freeze_backbone=True, lstm_input_dim=64,
+                             lstm_hidden_dim=16).eval()
+    x, lengths = _batch([2, 1], size=(32, 32), channels=1)
+    out = model(x, lengths=lengths)
+    assert out.logits.shape == (2, 2) and out.frame_embeddings.shape == (3, 64)
+    assert not any(p.requires_grad for p in model.backbone.parameters())
+
+
+def test_resnet50_loads_a_local_weights_file(tmp_path):
+    from torchvision.models import resnet50
+
+    source = resnet50(weights=None)
+    path = tmp_path / "resnet50-imagenet.pth"
+    torch.save(source.state_dict(), path)
+    model = ResNet50Baseline(weights_path=str(path))
+    assert torch.equal(model.backbone.conv1.weight, source.conv1.weight)
+    torch.save(torch.nn.Linear(2, 2), tmp_path / "module.pth")  # a pickled module, not a state dict
+    with pytest.raises(ValidationError, match="weights_only"):
+        load_backbone_weights(resnet50(weights=None), tmp_path / "module.pth")
+    with pytest.raises(ValidationError, match="no such"):
+        ResNet50Baseline(weights_path=str(tmp_path / "none.pth"))
+
+
+def test_cnn_lstm_learns_a_tiny_task():
+    torch.manual_seed(0)
+    # clips whose frames are bright (label 1) or dark (label 0)
+    labels = torch.tensor([0, 1] * 4)
+    x = torch.randn(8, 2, 3, 12, 20) * 0.3 + (labels.float() * 2 - 1).view(-1, 1, 1, 1, 1)
+    lengths = torch.full((8,), 2)
+    model = CNNLSTM(temporal="lstm_last", dropout=0.0)
+    opt = torch.optim.Adam(model.parameters(), lr=5e-3)
+    losses = []
+    for _ in range(15):
+        opt.zero_grad()
+        loss = torch.nn.functional.cross_entropy(model(x, lengths=lengths).logits, labels)
+        loss.backward()
+        opt.step()
+        losses.append(float(loss))
+    assert np.mean(losses[-3:]) < 0.5 * np.mean(losses[:3])
+    model.eval()
+    assert (model(x, lengths=lengths).logits.argmax(1) == labels).all()
