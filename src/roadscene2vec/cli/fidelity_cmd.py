@@ -19,6 +19,14 @@ def _num(value, percent: bool = True) -> str:
     return f"{100 * value:.1f}" if percent else f"{value:.2f}"
 
 
+def _label(spec: str) -> str:
+    """A short column name for a detector spec (``trained/detector.json`` -> ``trained``)."""
+    path = Path(spec)
+    if ":" in spec or spec == "oracle" or not path.suffix:
+        return spec if len(spec) <= 24 else "..." + spec[-21:]
+    return path.parent.name or path.stem if path.name == "detector.json" else path.stem
+
+
 def print_reports(console, reports: list[dict]) -> None:
     """Rich tables of :meth:`FidelityReport.to_json` summaries, one column group per detector."""
     from rich.table import Table
@@ -114,7 +122,7 @@ def fidelity(
                                         options=FidelityOptions(every=every), to_frames_config=placement,
                                         progress=advance)
             summary = run.report.to_json()
-            summary["detector"] = spec if spec != detector.name and not spec.startswith("oracle") else detector.name
+            summary["detector"] = _label(spec)
             summary["seconds"] = {k: round(v, 2) for k, v in run.seconds.items()}
             reports.append(summary)
         if json_out is not None:

@@ -68,9 +68,12 @@ def detections_panel(image: np.ndarray, detections: Detections) -> np.ndarray:
                                               detections.scores.tolist(), strict=True):
         colour = KIND_BGR.get(label, (255, 255, 255))
         cv2.rectangle(out, (int(x0), int(y0)), (int(x1), int(y1)), colour, 2, cv2.LINE_AA)
-        text = f"{label} {score:.2f}"
-        cv2.putText(out, text, (int(x0), max(int(y0) - 4, 10)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(out, text, (int(x0), max(int(y0) - 4, 10)), cv2.FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv2.LINE_AA)
+        if x1 - x0 < 14 and y1 - y0 < 14:
+            continue  # no label on tiny boxes: it would hide its neighbours
+        text = label.replace("traffic_light", "light") + ("" if score >= 0.995 else f" {score:.2f}")
+        org = (int(x0), max(int(y0) - 3, 10))
+        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.38, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.38, colour, 1, cv2.LINE_AA)
     return _fit(out)
 
 
