@@ -10,7 +10,7 @@ generated dataset with ``--input``), then runs the image pipeline stage by stage
 * **graphs**: the extractor on all frames at once.
 
 Prints frames/s of each stage and of the whole pipeline, and the batched/unbatched ratio of the
-detector. Without ``--detector`` a randomly initialised detector of the default architecture is
+detector (each timed ``--repeats`` times, interleaved, best run kept: the machine is shared). Without ``--detector`` a randomly initialised detector of the default architecture is
 timed (the cost of a forward pass does not depend on the weights, but the number of boxes it
 outputs does; pass the trained detector.json for representative projection and graph times).
 Run: ``python benchmarks/bench_images.py --detector detector.json`` (``--quick`` for 16 frames).
@@ -58,6 +58,7 @@ def main() -> None:
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     count = 16 if args.quick else args.frames
@@ -91,9 +92,13 @@ def main() -> None:
         return TorchvisionDetector(build_model(spec), spec, [None, *DETECTION_KINDS], options, "untrained")
 
     batched, single = detector(args.batch_size), detector(1)
-    batched.detect_images(images[:2])  # warm-up (allocator, MKL-DNN primitives)
-    detections, t_batched = timed(lambda: batched.detect_images(images))
-    _, t_single = timed(lambda: single.detect_images(images))
+    batched.detect_images(images[:args.batch_size])  # warm-up (allocator, MKL-DNN primitives)
+    single.detect_images(images[:1])
+    t_batched = t_single = float("inf")
+    for _ in range(1 if args.quick else args.repeats):
+        detections, t = timed(lambda: batched.detect_images(images))
+        t_batched = min(t_batched, t)
+        t_single = min(t_single, timed(lambda: single.detect_images(images))[1])
     lines, t_lines = timed(lambda: [find_lane_lines(i, bev, d.boxes_xyxy_px) for i, d in zip(images, detections, strict=True)])
     frames, t_project = timed(lambda: detections_to_frames(detections, bev, list(range(len(images))), None, None, lines))
     graphs, t_graphs = timed(lambda: extractor.extract_frames(frames))

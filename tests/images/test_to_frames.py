@@ -90,7 +90,7 @@ def test_lights_and_signs_are_ranged_by_their_height():
 
 
 def test_frame_contents_and_filters():
-    boxes = [box_of(20.0, 0.0, 4.5, 1.8), box_of(40.0, 3.6, 12.0, 2.5), [10, 20, 30, 40],
+    boxes = [box_of(20.0, 0.0, 4.5, 1.8), box_of(40.0, 3.6, 12.0, 2.55, z1=3.2), [10, 20, 30, 40],
              box_of(200.0, 0.0, 4.5, 1.8), box_of(30.0, 5.0, 0.28, 0.34, 2.55, 3.45)]
     d = Detections(np.array(boxes, dtype=np.float32), ("car", "bus", "pedestrian", "car", "traffic_light"),
                    [0.9, 0.8, 0.7, 0.6, 0.5], (640, 360), ids=("a", "b", "c", "d", "e"))
@@ -113,3 +113,22 @@ def test_hood_filter_and_original_bev_skip_hanging_objects():
     placed = place_detections(d, bev, ToFramesConfig(hood_margin_px=100))
     assert placed.kept.tolist() == [False, True, False]
     assert math.isnan(placed.xy_ego_m[2, 0])
+
+
+def test_box_fit_beats_the_bottom_edge_on_noisy_far_boxes():
+    rng = np.random.default_rng(0)
+    truth = np.column_stack([rng.uniform(40.0, 90.0, 40), rng.choice([-3.66, 0.0, 3.66], 40)])
+    boxes = np.array([box_of(x, y, 4.5, 1.8) for x, y in truth]) + rng.normal(0.0, 0.6, (40, 4))
+    d = dets(boxes, ["car"] * 40)
+    fitted = place_detections(d, BEV, ToFramesConfig()).xy_ego_m
+    bottom_only = place_detections(d, BEV, ToFramesConfig(box_fit=False)).xy_ego_m
+    both = np.isfinite(fitted[:, 0]) & np.isfinite(bottom_only[:, 0])  # far ones may fall beyond 100 m
+    assert both.sum() >= 30
+
+    def error(xy):
+        return np.abs(xy[both, 0] - truth[both, 0]).mean()
+
+    assert error(fitted) < 0.8 * error(bottom_only), (error(fitted), error(bottom_only))
+    exact = place_detections(dets(np.array([box_of(x, y, 4.5, 1.8) for x, y in truth]), ["car"] * 40), BEV,
+                             ToFramesConfig()).xy_ego_m
+    assert exact == pytest.approx(truth, abs=0.05)

@@ -77,7 +77,7 @@ def fidelity(
     limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clips.")] = None,
     score_threshold: Annotated[float, typer.Option("--score-threshold", help="Minimum detection confidence.")] = 0.5,
     device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
-    batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Images per forward pass.")] = 8,
+    batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Images per forward pass (1 is fastest on a CPU; more on a GPU).")] = 1,
     json_out: Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")] = None,
 ) -> None:
     """Compare image extraction with ground-truth extraction on the same frames.

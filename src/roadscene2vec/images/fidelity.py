@@ -4,10 +4,12 @@ Per frame:
 
 1. **Reference**: the ground-truth frame restricted to what the camera can see - actors, lights
    and signs with a ground-truth box that is less than ``max_occlusion`` hidden, at most
-   ``max_truncation`` outside the image and at least ``min_box_px`` large, within the placement's ``max_distance_m`` - extracted with the same
-   config. (Objects behind the ego, or hidden,
-   cannot be asked of a camera.)
+   ``max_truncation`` outside the image and at least ``min_box_px`` large, within the
+   placement's ``max_distance_m`` - extracted with the same config. (Objects behind the ego, or
+   hidden, cannot be asked of a camera.)
 2. **Matching**: detections are matched to ground-truth boxes greedily by score at IoU >= 0.5.
+   The frames of a clip are then placed together, as image extraction does (tracking and
+   smoothing see the boxes only; the matched ids just name the nodes).
    A matched detection takes the actor's id, so its node id equals the reference's when the kind
    is right. A detection matching a box outside the reference (hidden or tiny) is ignored, as
    KITTI's "don't care" regions; the rest are false positives.
@@ -233,12 +235,11 @@ def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: Fide
                     min_box_px: float = 4.0, iou_threshold: float = 0.5) -> FidelityReport:
     """Add the comparison of ``items`` (one clip, usually) to ``report``."""
     from roadscene2vec.images.detections import DETECTION_KINDS
-    from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame, ego_lane_offset
+    from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frames
 
     to_frames_config = to_frames_config or ToFramesConfig()
     config = extractor.config
-    refs, preds = [], []
-    previous = None  # the ego's lane offset in the previous frame (consecutive items of a clip)
+    refs, named = [], []
     for item in items:
         visible = [b for b in item.boxes if keep_box(b.kind, b.xyxy_px, b.occlusion, kinds=DETECTION_KINDS,
                                                      min_box_px=min_box_px, max_occlusion=max_occlusion,
@@ -252,14 +253,13 @@ def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: Fide
             keep.append(d)
             ids.append(item.boxes[g].actor_id if g >= 0 else f"fp{d}")
         dets = item.detections.select(np.array(keep, dtype=np.int64))
-        dets = replace(dets, ids=tuple(ids))
+        named.append(replace(dets, ids=tuple(ids)))
         refs.append(reference_frame(item.truth, visible_ids, to_frames_config.max_distance_m))
-        pred = detections_to_frame(dets, bev, item.truth.frame_index, item.truth.timestamp_s, to_frames_config,
-                                   lane_lines=item.lane_lines, previous_offset_m=previous)
-        previous = ego_lane_offset(pred)
-        preds.append(pred)
     if not refs:
         return report
+    # The whole clip at once, as image extraction does (tracks, smoothing); the ids only name nodes.
+    preds = detections_to_frames(named, bev, [i.truth.frame_index for i in items], [i.truth.timestamp_s for i in items],
+                                 to_frames_config, [i.lane_lines for i in items])
     truth_graphs = extractor.extract_frames(refs).to_frame_graphs()
     pred_graphs = extractor.extract_frames(preds).to_frame_graphs()
     truth_lanes, pred_lanes = ego_lanes(extractor, refs), ego_lanes(extractor, preds)

@@ -175,7 +175,7 @@ class ImageSource:
     bev: str | None = None
     score_threshold: float = 0.5
     device: str = "cpu"
-    batch_size: int = 8
+    batch_size: int = 1
     frames_limit: int | None = None
 
 

@@ -23,6 +23,9 @@ world coordinates *are* ego coordinates (``x`` ahead, ``y`` left, metres).
   the camera model (:class:`CameraBev`). With the original's ``bev.json`` they are skipped.
 * Detections whose bottom-centre lies above the horizon, beyond ``max_distance_m``, or (like the
   original's hood filter) whose top edge is within ``hood_margin_px`` of the bottom are dropped.
+* Over a clip (:func:`detections_to_frames`) detections are tracked by box overlap and each
+  track's positions are smoothed over ``smooth_frames`` frames either side (:mod:`.tracking`);
+  without ids from the detector, nodes are named by track (``car_t12``), stable across frames.
 """
 
 from __future__ import annotations
@@ -69,6 +72,11 @@ class ToFramesConfig:
             out of view (the next lane's centre).
         lanes: ``"auto"`` (lane lines when a camera model gives them, else offsets),
             ``"markings"`` (the same; kept for explicitness) or ``"offsets"`` (never lane lines).
+        box_fit: With a camera model, refine each road user's position by fitting its typical
+            3-D box to the box edges (:mod:`.box_fit`).
+        smooth_frames: Frames before and after each one used to smooth a track's positions
+            (0: no smoothing).
+        track_min_iou: Box overlap that continues a track from one frame to the next.
     """
 
     footprint_correction: bool = True
@@ -79,6 +87,9 @@ class ToFramesConfig:
     ego_size_m: tuple[float, float, float] = (4.6, 1.9, 1.5)
     adjacent_lane_m: float = 3.6
     lanes: str = "auto"
+    box_fit: bool = True
+    smooth_frames: int = 2
+    track_min_iou: float = 0.3
 
     def __post_init__(self) -> None:
         if self.lanes not in ("auto", "markings", "offsets"):
@@ -171,8 +182,9 @@ class Placement:
     kept: np.ndarray
 
 
-def place_detections(detections: Detections, bev, config: ToFramesConfig) -> Placement:
-    """Ground positions of every detection (see the module docstring)."""
+def place_detections(detections: Detections, bev, config: ToFramesConfig, heading_rad: float = 0.0) -> Placement:
+    """Ground positions of every detection (see the module docstring); ``heading_rad`` is the
+    road's direction relative to the ego (for the box fit)."""
     n = len(detections)
     xy = np.full((n, 2), np.nan)
     if n == 0:
@@ -182,8 +194,13 @@ def place_detections(detections: Detections, bev, config: ToFramesConfig) -> Pla
     if road_user.any():
         dets = detections.select(road_user)
         if config.footprint_correction:
-            sizes = np.array([config.sizes_m[k][:2] for k in dets.labels], dtype=np.float64).reshape(-1, 2)
-            xy[road_user] = footprint_centres(dets, bev, sizes, config.adjacent_lane_m)
+            sizes = np.array([config.sizes_m[k] for k in dets.labels], dtype=np.float64).reshape(-1, 3)
+            start = footprint_centres(dets, bev, sizes[:, :2], config.adjacent_lane_m)
+            if config.box_fit and isinstance(bev, CameraBev):
+                from roadscene2vec.images.box_fit import fit_boxes
+
+                start = fit_boxes(dets.boxes_xyxy_px, dets.image_size_px, bev, sizes, start, heading_rad)
+            xy[road_user] = start
         else:
             xy[road_user] = np.asarray(bev.ground_offset_m(dets.bottom_centres_px()), dtype=np.float64)
     hanging = ~road_user
@@ -198,7 +215,7 @@ def place_detections(detections: Detections, bev, config: ToFramesConfig) -> Pla
 
 def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp_s: float = 0.0,
                         config: ToFramesConfig | None = None, *, lane_lines=None,
-                        previous_offset_m: float | None = None) -> Frame:
+                        previous_offset_m: float | None = None, placement: Placement | None = None) -> Frame:
     """One :class:`Frame` from the detections of one image.
 
     Args:
@@ -210,6 +227,7 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
         config: Placement options.
         lane_lines: The image's :class:`~roadscene2vec.images.lane_markings.LaneLines`, if found.
         previous_offset_m: The ego's lane offset in the previous frame (for the invading lane).
+        placement: Positions computed beforehand (smoothed over the clip); default: placed here.
 
     Raises:
         ValidationError: Two detections share an id.
@@ -217,7 +235,9 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
     from roadscene2vec.images.lane_markings import assign_from_lines
 
     config = config or ToFramesConfig()
-    placement = place_detections(detections, bev, config)
+    use_lines = lane_lines is not None and config.lanes != "offsets"
+    if placement is None:
+        placement = place_detections(detections, bev, config, lane_lines.road_heading_rad if use_lines else 0.0)
     ids = detections.ids or tuple(str(i) for i in range(len(detections)))
     if len(set(ids)) != len(ids):
         raise ValidationError(f"frame {frame_index}: detections share ids {sorted(ids)}")
@@ -225,7 +245,7 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
     users = [i for i in kept if detections.labels[i] in ACTOR_KINDS]
     lanes = heading = ego_lane = invading = None
     lane_of: dict[int, int | None] = {}
-    if lane_lines is not None and config.lanes != "offsets":
+    if use_lines:
         assignment = assign_from_lines(lane_lines, placement.xy_ego_m[users], previous_offset_m=previous_offset_m)
         lanes, ego_lane, invading = assignment.layout, assignment.layout.ego_lane_index, assignment.invading_lane
         lane_of = dict(zip(users, assignment.actor_lanes, strict=True))
@@ -257,17 +277,32 @@ def ego_lane_offset(frame: Frame) -> float | None:
 def detections_to_frames(detections: Sequence[Detections], bev, frame_indices: Sequence[int],
                          timestamps_s: Sequence[float] | None = None, config: ToFramesConfig | None = None,
                          lane_lines: Sequence | None = None) -> list[Frame]:
-    """:func:`detections_to_frame` for every image of a clip, in order (the ego's lane offset of
-    each frame informs the next one's invading lane)."""
+    """:func:`detections_to_frame` for every image of a clip, in order: positions are smoothed
+    along tracks, nodes named by track when the detector gives no ids, and the ego's lane offset
+    of each frame informs the next one's invading lane."""
+    from dataclasses import replace
+
+    from roadscene2vec.images.tracking import smooth_tracks, track_detections
+
+    config = config or ToFramesConfig()
     n = len(frame_indices)
     if len(detections) != n or (lane_lines is not None and len(lane_lines) != n):
         raise ValidationError(f"{len(detections)} detections (and lane lines) for {n} frames")
-    stamps = timestamps_s if timestamps_s is not None else [0.0] * n
+    stamps = list(timestamps_s) if timestamps_s is not None else [0.1 * k for k in range(n)]
+    lines = list(lane_lines) if lane_lines is not None else [None] * n
+    use = config.lanes != "offsets"
+    placements = [place_detections(d, bev, config, ll.road_heading_rad if (use and ll is not None) else 0.0)
+                  for d, ll in zip(detections, lines, strict=True)]
+    tracks = track_detections(detections, config.track_min_iou)
+    smoothed = smooth_tracks([p.xy_ego_m for p in placements], tracks, stamps, config.smooth_frames)
     frames, previous = [], None
     for k in range(n):
-        frame = detections_to_frame(detections[k], bev, frame_indices[k], stamps[k], config,
-                                    lane_lines=None if lane_lines is None else lane_lines[k],
-                                    previous_offset_m=previous)
+        det = detections[k]
+        if det.ids is None:
+            det = replace(det, ids=tuple(f"t{t}" for t in tracks[k].tolist()))
+        placement = Placement(np.where(placements[k].kept[:, None], smoothed[k], np.nan), placements[k].kept)
+        frame = detections_to_frame(det, bev, frame_indices[k], stamps[k], config, lane_lines=lines[k],
+                                    previous_offset_m=previous, placement=placement)
         previous = ego_lane_offset(frame)
         frames.append(frame)
     return frames

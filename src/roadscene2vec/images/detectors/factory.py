@@ -32,7 +32,7 @@ class DetectorOptions:
 
     score_threshold: float = 0.5
     device: str = "cpu"
-    batch_size: int = 8
+    batch_size: int = 1
     arch: str | None = None
 
 

@@ -40,12 +40,13 @@ class InferenceOptions:
     Attributes:
         score_threshold: Detections below this confidence are dropped (the original: 0.5).
         device: ``"cpu"``, ``"cuda"``, ``"cuda:1"`` or ``"auto"`` (CUDA when available).
-        batch_size: Images per forward pass.
+        batch_size: Images per forward pass. On a CPU one image at a time is as fast or faster
+            (benchmarks/bench_images.py: batches of 8 ran at 0.8-0.9x); batch on a GPU.
     """
 
     score_threshold: float = 0.5
     device: str = "cpu"
-    batch_size: int = 8
+    batch_size: int = 1
 
     def __post_init__(self) -> None:
         if not 0.0 <= float(self.score_threshold) <= 1.0:

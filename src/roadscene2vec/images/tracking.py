@@ -1,0 +1,83 @@
+"""Follow detections through a clip and smooth their ground positions over time.
+
+Far away one pixel of box error is metres of distance error (:mod:`.box_fit`), but a road user
+moves smoothly: fitting a straight line to its positions over a few neighbouring frames (a
+constant relative velocity) averages the per-frame noise out. Tracks come from the boxes alone:
+a detection continues the track of the previous frame's detection of the same kind it overlaps
+most (IoU >= ``min_iou``, greedy by score), else it starts a new track. Track ids also give image
+extraction node ids that are stable across frames (``car_t12``), which the original's per-frame
+detection indices were not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from roadscene2vec.images.detections import Detections
+
+
+def track_detections(detections: Sequence[Detections], min_iou: float = 0.3) -> list[np.ndarray]:
+    """Track id of every detection of every frame (int64 ``[D_f]`` per frame)."""
+    from roadscene2vec.images.fidelity import iou_matrix
+
+    out: list[np.ndarray] = []
+    previous: Detections | None = None
+    previous_ids = np.zeros(0, dtype=np.int64)
+    next_id = 0
+    for det in detections:
+        ids = np.full(len(det), -1, dtype=np.int64)
+        if previous is not None and len(det) and len(previous):
+            iou = iou_matrix(det.boxes_xyxy_px, previous.boxes_xyxy_px)
+            same = np.array(det.labels, dtype=object)[:, None] == np.array(previous.labels, dtype=object)[None, :]
+            iou = np.where(same, iou, 0.0)
+            taken = np.zeros(len(previous), dtype=bool)
+            for d in np.argsort(-det.scores, kind="stable").tolist():
+                scores = np.where(taken, -1.0, iou[d])
+                p = int(np.argmax(scores))
+                if scores[p] >= min_iou:
+                    ids[d], taken[p] = previous_ids[p], True
+        for d in np.flatnonzero(ids < 0).tolist():
+            ids[d], next_id = next_id, next_id + 1
+        out.append(ids)
+        previous, previous_ids = det, ids
+    return out
+
+
+def smooth_tracks(xy_m: Sequence[np.ndarray], track_ids: Sequence[np.ndarray], timestamps_s: Sequence[float],
+                  half_window: int = 2) -> list[np.ndarray]:
+    """Positions refitted with a straight line over each track's neighbouring frames.
+
+    Args:
+        xy_m: Per frame, ``[D_f, 2]`` positions (NaN for dropped detections, which are skipped).
+        track_ids: Per frame, ``[D_f]`` track ids.
+        timestamps_s: Time of each frame [s].
+        half_window: Frames before and after used for each fit (0 disables smoothing).
+
+    Returns:
+        Per frame, ``[D_f, 2]`` smoothed positions (a track seen once keeps its position).
+    """
+    out = [np.array(xy, dtype=np.float64, copy=True) for xy in xy_m]
+    if half_window <= 0:
+        return out
+    samples: dict[int, list[tuple[int, int]]] = {}
+    for f, ids in enumerate(track_ids):
+        for d, tid in enumerate(ids.tolist()):
+            if np.isfinite(xy_m[f][d]).all():
+                samples.setdefault(tid, []).append((f, d))
+    for points in samples.values():
+        if len(points) < 3:
+            continue
+        frames = np.array([f for f, _ in points])
+        t = np.array([timestamps_s[f] for f in frames], dtype=np.float64)
+        xy = np.array([xy_m[f][d] for f, d in points], dtype=np.float64)
+        for k, (f, d) in enumerate(points):
+            near = np.abs(frames - f) <= half_window
+            if near.sum() < 3:
+                continue
+            tt = t[near] - t[k]
+            design = np.column_stack([np.ones_like(tt), tt])
+            coef, *_ = np.linalg.lstsq(design, xy[near], rcond=None)
+            out[f][d] = coef[0]  # the line's value at this frame's time
+    return out
