@@ -36,6 +36,26 @@ def box_of(x, y, length, width, z0=0.0, z1=1.5):
     return np.array([*px.min(axis=0), *px.max(axis=0)])
 
 
+def visible_box_of(x, y, length, width, height=1.5, samples=400):
+    """The in-image bounds of an aligned 3-D box (as the renderer's boxes: clipped to the image)."""
+    corners = np.array([[x + sx * length / 2, y + sy * width / 2, z] for sx in (-1, 1) for sy in (-1, 1)
+                        for z in (0.0, height)])
+    edges = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
+    t = np.linspace(0.0, 1.0, samples)[:, None]
+    points = np.concatenate([corners[i] + t * (corners[j] - corners[i]) for i, j in edges])
+    px, depth = CAMERA.project(EGO, points)
+    w, h = CAMERA.width_px, CAMERA.height_px
+    inside = (depth > CAMERA.near_m) & (px[:, 0] >= 0) & (px[:, 0] <= w - 1) & (px[:, 1] >= 0) & (px[:, 1] <= h - 1)
+    outside_left = ((depth > CAMERA.near_m) & (px[:, 0] < 0)).any()
+    outside_right = ((depth > CAMERA.near_m) & (px[:, 0] > w - 1)).any()
+    box = np.array([*px[inside].min(axis=0), *px[inside].max(axis=0)])
+    if outside_left:
+        box[0] = 0.0
+    if outside_right:
+        box[2] = w - 1.0
+    return box
+
+
 def dets(boxes, labels):
     return Detections(np.asarray(boxes, dtype=np.float32).reshape(-1, 4), tuple(labels), np.ones(len(labels)),
                       (CAMERA.width_px, CAMERA.height_px))
@@ -68,6 +88,15 @@ def test_vehicle_cut_by_the_side_uses_its_far_corner():
     cut[2] = CAMERA.width_px - 1  # the right edge leaves the image
     out = footprint_centres(dets([cut], ["car"]), BEV, np.array([[4.5, 1.8]]))[0]
     assert out == pytest.approx([7.0, -3.6], abs=0.02)
+
+
+@pytest.mark.parametrize("x, y", [(3.5, 3.66), (5.0, -3.66), (4.0, 3.66), (6.5, -3.66)])
+def test_vehicle_whose_near_face_is_out_of_view_is_placed_from_its_side(x, y):
+    box = visible_box_of(x, y, 4.5, 1.8)
+    assert box[0] <= 1.0 or box[2] >= CAMERA.width_px - 2  # cut by the border
+    assert box[3] < CAMERA.height_px - 2  # its bottom is in view
+    out = footprint_centres(dets([box], ["car"]), BEV, np.array([[4.5, 1.8]]))[0]
+    assert out == pytest.approx([x, y], abs=0.25)
 
 
 def test_vehicle_beside_the_ego_gets_the_next_lane():

@@ -119,3 +119,23 @@ def test_config_checks_and_schedule():
     with pytest.raises(ConfigError, match="not in class_names"):
         train_detector([DetectorSample(np.zeros((8, 8, 3), np.uint8), np.zeros((1, 4), np.float32), ("dog",))],
                        DetectorTrainConfig(steps=1))
+
+
+def test_threshold_recommendation_is_used_unless_overridden(tmp_path):
+    import json
+
+    from roadscene2vec.images.detections import Detections
+    from roadscene2vec.images.detector_eval import best_threshold
+
+    truth = [DetectorSample(np.zeros((20, 20, 3), np.uint8), np.array([[2, 2, 10, 10]], np.float32), ("car",))]
+    found = [Detections(np.array([[2, 2, 10, 10], [12, 12, 18, 18]], np.float32), ("car", "car"), [0.95, 0.6],
+                        (20, 20))]
+    assert best_threshold(truth, found) == (0.7, 1.0)  # 0.7 drops the false positive (0.6)
+    spec = tiny_config().model_spec()
+    path = save_detector(build_model(spec), spec, tmp_path / "detector.json", training={"recommended_score_threshold": 0.8})
+    assert build_detector(str(path)).options.score_threshold == 0.8
+    assert build_detector(str(path), DetectorOptions(score_threshold=0.3)).options.score_threshold == 0.3
+    data = json.loads(path.read_text())
+    data["training"] = {}
+    path.write_text(json.dumps(data))
+    assert build_detector(str(path)).options.score_threshold == 0.5

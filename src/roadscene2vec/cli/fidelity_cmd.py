@@ -42,16 +42,18 @@ def print_reports(console, reports: list[dict]) -> None:
     short = {"precision": "P", "recall": "R", "f1": "F1", "median": "median", "p90": "p90"}
     for key, label, fields, percent, count in sections:
         table = Table(title=titles[key], title_justify="left")
-        table.add_column(label)
+        table.add_column(label, no_wrap=True)
         table.add_column("n (truth)", justify="right")
         for name in names:
             for f in fields:
                 table.add_column(f"{name}\n{short[f]}", justify="right", overflow="fold")
         rows = []
         for r in reports:
-            rows += [k for k in r[key] if k not in rows]
-        if "all" in rows:
-            rows = [k for k in rows if k != "all"] + ["all"]
+            rows += [k for k in r[key] if k not in rows and k != "all"]
+        if key != "position_error_m":  # bands keep their order; kinds and relations by frequency
+            rows.sort(key=lambda k: -max(r[key].get(k, {}).get(count) or 0 for r in reports))
+        if any("all" in r[key] for r in reports):
+            rows.append("all")
         for row in rows:
             counts = [r[key][row][count] for r in reports if row in r[key]]
             cells = [str(max(counts) if counts else 0)]
@@ -75,7 +77,8 @@ def fidelity(
     lanes: Annotated[str, typer.Option("--lanes", help="auto (lane lines where a camera model exists) or offsets.")] = "auto",
     every: Annotated[int, typer.Option("--every", min=1, help="Compare every N-th frame.")] = 1,
     limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clips.")] = None,
-    score_threshold: Annotated[float, typer.Option("--score-threshold", help="Minimum detection confidence.")] = 0.5,
+    score_threshold: Annotated[float | None, typer.Option(
+        "--score-threshold", help="Minimum detection confidence (default: the detector's recommended one, else 0.5).")] = None,
     device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Images per forward pass (1 is fastest on a CPU; more on a GPU).")] = 1,
     json_out: Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")] = None,

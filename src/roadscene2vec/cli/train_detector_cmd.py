@@ -61,7 +61,8 @@ def train_detector(
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of initialisation, sampling and augmentation.")] = 0,
     device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
     threads: Annotated[int | None, typer.Option("--threads", min=1, help="Torch CPU threads (default: torch's choice).")] = None,
-    score_threshold: Annotated[float, typer.Option("--score-threshold", help="Threshold of the final evaluation.")] = 0.5,
+    score_threshold: Annotated[float | None, typer.Option(
+        "--score-threshold", help="Threshold of the final evaluation (default: the best F1 on the held-out images).")] = None,
     init: Annotated[Path | None, typer.Option("--init", help="Start from this detector.json (same architecture).")] = None,
     checkpoint_every: Annotated[int, typer.Option("--checkpoint-every", min=0, help="Write OUT every N steps while training (0: only at the end).")] = 250,
 ) -> None:
@@ -91,7 +92,7 @@ def train_detector(
     try:
         import torch
 
-        from roadscene2vec.images.detector_eval import detection_scores
+        from roadscene2vec.images.detector_eval import best_threshold, detection_scores
         from roadscene2vec.images.detector_training import DetectorTrainConfig, smoothed
         from roadscene2vec.images.detector_training import train_detector as fit
         from roadscene2vec.images.detectors import InferenceOptions, save_detector
@@ -128,16 +129,21 @@ def train_detector(
 
             result = fit(train, config, progress=report, init_state=init_state, checkpoint=snapshot,
                          checkpoint_every=checkpoint_every)
-        scores = {}
+        scores, recommended = {}, None
         if val:
             detector = TorchvisionDetector(result.model, result.spec, [None, *config.class_names[1:]],
-                                           InferenceOptions(score_threshold, device), "trained")
-            scores = detection_scores(val, detector.detect_images([s.image for s in val]))
+                                           InferenceOptions(0.3, device), "trained")
+            found = detector.detect_images([s.image for s in val])
+            recommended, _ = best_threshold(val, found)
+            score_threshold = recommended if score_threshold is None else score_threshold
+            scores = detection_scores(val, [d.select(d.scores >= score_threshold) for d in found])
+        score_threshold = 0.5 if score_threshold is None else score_threshold
         curve = smoothed(result.losses, 50)
         training = {
             "config": {k: getattr(config, k) for k in ("arch", "steps", "batch_size", "learning_rate", "seed")},
             "images": len(train), "held_out_images": len(val), "seconds": round(result.seconds, 1),
             "losses": [round(v, 5) for v in result.losses], "held_out": scores,
+            "recommended_score_threshold": recommended, "held_out_threshold": score_threshold,
             "init": None if init is None else str(init),
             "data": {"input": None if input_root is None else str(input_root), "simulate": simulate,
                      "scenario": scenario, "examples": examples, "every": every},
@@ -161,7 +167,8 @@ def train_detector(
         for kind, row in scores.items():
             held.add_row(kind, _pct(row["precision"]), _pct(row["recall"]), str(int(row["boxes"])))
         console.print(held)
-    console.print(f"trained {steps} steps in {result.seconds:.0f} s on {len(train)} images")
+    console.print(f"trained {steps} steps in {result.seconds:.0f} s on {len(train)} images"
+                  + (f"; recommended score threshold {recommended} (best held-out F1)" if recommended is not None else ""))
 
 
 def _pct(value: float) -> str:

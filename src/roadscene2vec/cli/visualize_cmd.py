@@ -21,11 +21,13 @@ def visualize(
     config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML.")] = None,
     every: Annotated[int, typer.Option("--every", min=1, help="Draw every N-th frame.")] = 1,
     max_frames: Annotated[int | None, typer.Option("--max-frames", min=1, help="Draw at most N frames.")] = None,
+    frames: Annotated[list[int] | None, typer.Option("--frame", help="Draw only this frame number (repeatable).")] = None,
     gif: Annotated[Path | None, typer.Option("--gif", help="Also write the frames as an animated GIF.")] = None,
     mp4: Annotated[Path | None, typer.Option("--mp4", help="Also write them as an MP4 video.")] = None,
     fps: Annotated[float, typer.Option("--fps", help="Frame rate of the animation.")] = 5.0,
     lanes: Annotated[str, typer.Option("--lanes", help="auto (lane lines where a camera model exists) or offsets.")] = "auto",
-    score_threshold: Annotated[float, typer.Option("--score-threshold", help="Minimum detection confidence.")] = 0.5,
+    score_threshold: Annotated[float | None, typer.Option(
+        "--score-threshold", help="Minimum detection confidence (default: the detector's recommended one, else 0.5).")] = None,
     device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
 ) -> None:
     """Draw input, detections, bird's-eye projection and scene graph of each frame (headless)."""
@@ -50,7 +52,8 @@ def visualize(
         projection = load_bev(bev if bev is not None else clip)
         with err.status("detecting"):
             result = run_image_clip(clip, build_detector(detector, DetectorOptions(score_threshold, device)), projection,
-                                    extractor, config=ToFramesConfig(lanes=lanes), every=every, max_frames=max_frames)
+                                    extractor, config=ToFramesConfig(lanes=lanes), every=every, max_frames=max_frames,
+                                    only_frames=set(frames) if frames else None)
         assert result.graphs is not None
         graphs = result.graphs.to_frame_graphs()
         pictures = []

@@ -8,7 +8,11 @@ with the road) best matches the left, right and bottom edges of the detection in
 least-squares sense (Gauss-Newton, a few steps from the footprint estimate). The top edge is not
 used: heights vary within a kind (a van detected as a car) and a wrong height would pull the
 distance far off. Boxes cut by the image border, or whose 3-D box reaches behind the camera,
-keep their footprint estimate. Needs the full camera model (:class:`CameraBev`).
+keep their footprint estimate, and so does a fit that contradicts the bottom edge: one that moves
+the object by more than ``max_bottom_px`` pixels' worth of bottom-edge error (the distance change
+one pixel of the bottom row makes there, ``d² / (f·h)``, plus ``slack_m``). That happens when
+the box is not the box of an aligned vehicle of that size: a car crossing the road is two and a
+half times wider, and its width says nothing about its distance. Needs the full camera model (:class:`CameraBev`).
 """
 
 from __future__ import annotations
@@ -50,7 +54,7 @@ def project_boxes(bev: CameraBev, centres_xy: np.ndarray, sizes: np.ndarray, hea
 
 def fit_boxes(boxes_xyxy_px: np.ndarray, image_size_px: tuple[int, int], bev: CameraBev, sizes: np.ndarray,
               initial_xy: np.ndarray, heading_rad: float = 0.0, *, iterations: int = 6,
-              max_shift_m: float = 0.5) -> np.ndarray:
+              max_shift_m: float = 0.5, max_bottom_px: float = 6.0, slack_m: float = 0.3) -> np.ndarray:
     """Least-squares footprint centres ``[D, 2]`` [m] (see the module docstring).
 
     Args:
@@ -63,6 +67,8 @@ def fit_boxes(boxes_xyxy_px: np.ndarray, image_size_px: tuple[int, int], bev: Ca
         heading_rad: Road heading relative to the ego [rad].
         iterations: Gauss-Newton steps.
         max_shift_m: Largest step as a fraction of the distance (keeps far boxes from running away).
+        max_bottom_px: Largest accepted move, in pixels of bottom-edge error.
+        slack_m: Added to that move [m].
 
     Returns:
         Refined centres; a box keeps its initial centre when fewer than three edges are usable or
@@ -101,5 +107,8 @@ def fit_boxes(boxes_xyxy_px: np.ndarray, image_size_px: tuple[int, int], bev: Ca
         xy = xy + delta
         r = residual(xy)
     cost = np.nansum(r * r, axis=1)
-    better = ok & np.isfinite(cost) & (cost <= cost0) & np.isfinite(xy).all(axis=1)
+    depth = np.maximum(start[:, 0] - sizes[:, 0] / 2 - bev.mount_forward_m, 1.0)
+    per_px = depth * depth / (bev.fy_px * bev.mount_height_m)  # distance change of one bottom-row pixel
+    consistent = np.abs(xy[:, 0] - start[:, 0]) <= max_bottom_px * per_px + slack_m
+    better = ok & np.isfinite(cost) & (cost <= cost0) & np.isfinite(xy).all(axis=1) & consistent
     return np.where(better[:, None], xy, start)

@@ -47,3 +47,20 @@ def detection_scores(samples: Sequence[DetectorSample], detections: Sequence[Det
     out["all"] = {"precision": total_tp / total_pred if total_pred else float("nan"),
                   "recall": total_tp / total_gt if total_gt else float("nan"), "boxes": float(total_gt)}
     return out
+
+
+def best_threshold(samples: Sequence[DetectorSample], detections: Sequence[Detections],
+                   candidates: Sequence[float] = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)) -> tuple[float, float]:
+    """The score threshold with the highest detection F1 (all kinds pooled) and that F1.
+
+    ``detections`` must have been made with a threshold at most ``min(candidates)``.
+    """
+    best = (0.5, -1.0)
+    for threshold in candidates:
+        kept = [d.select(d.scores >= threshold) for d in detections]
+        row = detection_scores(samples, kept)["all"]
+        p, r = row["precision"], row["recall"]
+        f1 = 2 * p * r / (p + r) if p == p and r == r and p + r > 0 else 0.0
+        if f1 > best[1] + 1e-9:
+            best = (float(threshold), float(f1))
+    return best

@@ -117,7 +117,8 @@ def _timestamps(folder: Path, frames: list[ImageFrame]) -> list[float]:
 
 def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, *,
                    config: ToFramesConfig | None = None, frames_limit: int | None = None,
-                   every: int = 1, max_frames: int | None = None) -> ImageClipResult:
+                   every: int = 1, max_frames: int | None = None,
+                   only_frames: set[int] | None = None) -> ImageClipResult:
     """Detect, project and (with an extractor) build the graphs of one clip folder.
 
     Args:
@@ -130,11 +131,16 @@ def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, 
             uses the extractor config's ``frames_limit``.
         every: Then keep every ``every``-th frame (previews).
         max_frames: Then keep at most this many (previews).
+        only_frames: Then keep only these frame numbers (pictures of chosen moments).
     """
     folder = Path(folder)
     if frames_limit is None and extractor is not None:
         frames_limit = extractor.config.frames_limit
     frames = list_image_frames(folder, frames_limit)[::every][:max_frames]
+    if only_frames is not None:
+        frames = [f for f in frames if f.frame_index in only_frames]
+        if not frames:
+            raise SourceFormatError(f"none of the frames {sorted(only_frames)} is in the clip", path=folder)
     t0 = time.perf_counter()
     detections, lines = detect_frames(detector, frames, lanes_bev=lanes_bev_for(bev, config))
     t1 = time.perf_counter()
@@ -165,7 +171,7 @@ class ImageSource:
         detector: Detector name or path (:func:`~roadscene2vec.images.detectors.build_detector`).
         bev: BEV file or clip-relative camera sidecar; ``None`` reads each clip's own
             ``rs2v/camera.json``.
-        score_threshold: Minimum detection confidence.
+        score_threshold: Minimum detection confidence (``None``: the detector's recommended one).
         device: Inference device.
         batch_size: Images per forward pass.
         frames_limit: Subsample before detecting (the extractor's ``frames_limit``).
@@ -173,7 +179,7 @@ class ImageSource:
 
     detector: str
     bev: str | None = None
-    score_threshold: float = 0.5
+    score_threshold: float | None = None
     device: str = "cpu"
     batch_size: int = 1
     frames_limit: int | None = None

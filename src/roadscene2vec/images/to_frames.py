@@ -129,9 +129,12 @@ def footprint_centres(detections: Detections, bev, sizes_m: np.ndarray, adjacent
     Pitch-0 pinhole geometry: the box's bottom row is the depth ``d`` of the nearest footprint
     edge; a box column ``u`` at that row projects to the lateral position ``y(u)``; the far
     corners (depth ``d + length``) project ``(d + length) / d`` times closer to the camera line.
-    A box cut by the image bottom *and* by its outer side is a vehicle beside the ego, whose near
-    edge is out of view: it is put ``adjacent_lane_m`` to the side (the next lane) and its depth
-    comes from the inner edge, which is then its front corner.
+    A box cut by its outer side may hide the near face: then (the near corner on the inner side
+    would lie outside the image) the box's bottom corner on the border lies on the vehicle's inner
+    side line, which gives the lateral position, and the inner edge is the front corner, which gives
+    the distance. A box cut by the image bottom *and* by its outer side is a vehicle beside the ego
+    whose bottom is out of view too: it is put ``adjacent_lane_m`` to the side (the next lane) and
+    its depth comes from the inner edge.
     """
     boxes = detections.boxes_xyxy_px.astype(np.float64)
     width_px, height_px = detections.image_size_px
@@ -155,6 +158,14 @@ def footprint_centres(detections: Detections, bev, sizes_m: np.ndarray, adjacent
     y = np.where(on_left, np.where(cut_left, yr * far + width / 2, yl - width / 2), y)
     y = np.where(on_right, np.where(cut_right, yl * far - width / 2, yr + width / 2), y)
     x = x_near + length / 2.0
+    # Near face out of view (its inner corner, found as above, would be outside the border): the
+    # bottom corner on the border is on the inner side line, the inner edge is the front corner.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        side_l = on_left & cut_left & ~cut_bottom & (yr * far > yl)
+        side_r = on_right & cut_right & ~cut_bottom & (yl * far < yr)
+        y = np.where(side_l, yl + width / 2, np.where(side_r, yr - width / 2, y))
+        x = np.where(side_l, cam_x + depth * yl / yr - length / 2,
+                     np.where(side_r, cam_x + depth * yr / yl - length / 2, x))
     # Beside the ego: lateral from the lane prior, depth of the front corner from the inner edge
     # (its lateral-per-depth ratio is the one of the projected bottom corner on that column).
     beside_left = cut_bottom & cut_left & ~cut_right

@@ -24,13 +24,14 @@ class DetectorOptions:
     """Options shared by the learned detectors.
 
     Attributes:
-        score_threshold: Minimum confidence kept.
+        score_threshold: Minimum confidence kept; ``None``: the threshold ``rs2v train-detector``
+            recommended for that detector (chosen on its held-out images), else 0.5 (the original's).
         device: ``cpu``, ``cuda``, ``cuda:N`` or ``auto``.
         batch_size: Images per forward pass.
         arch: Architecture of a ``.pth`` file (guessed from its name when ``None``).
     """
 
-    score_threshold: float = 0.5
+    score_threshold: float | None = None
     device: str = "cpu"
     batch_size: int = 1
     arch: str | None = None
@@ -54,21 +55,43 @@ def build_detector(spec: str, options: DetectorOptions | None = None) -> Detecto
     if spec.startswith("precomputed:"):
         from roadscene2vec.images.detectors.precomputed import PrecomputedDetector
 
-        return PrecomputedDetector(spec.split(":", 1)[1], score_threshold=options.score_threshold)
+        return PrecomputedDetector(spec.split(":", 1)[1], score_threshold=options.score_threshold or 0.0)
     if spec.startswith("yolo:"):
         from roadscene2vec.images.detectors.yolo import YoloDetector
 
-        return YoloDetector(spec.split(":", 1)[1], score_threshold=options.score_threshold, device=options.device,
+        return YoloDetector(spec.split(":", 1)[1], score_threshold=_or_default(options.score_threshold), device=options.device,
                             batch_size=options.batch_size)
     from roadscene2vec.images.detectors.torchvision_detector import InferenceOptions, load_detector
 
-    inference = InferenceOptions(options.score_threshold, options.device, options.batch_size)
     if spec.startswith("torchvision:"):
-        return load_detector(spec, options=inference)
+        return load_detector(spec, options=InferenceOptions(_or_default(options.score_threshold), options.device,
+                                                            options.batch_size))
     path = Path(spec)
     if not path.exists():
         raise ConfigError(
             f"detector: {spec!r} is neither oracle, precomputed:FILE, yolo:FILE, torchvision:ARCH nor an existing "
             "file or folder (train one with `rs2v train-detector`)"
         )
-    return load_detector(path, arch=options.arch, options=inference)
+    threshold = options.score_threshold
+    if threshold is None:
+        threshold = recommended_threshold(path)
+    return load_detector(path, arch=options.arch,
+                         options=InferenceOptions(_or_default(threshold), options.device, options.batch_size))
+
+
+def _or_default(threshold: float | None) -> float:
+    return 0.5 if threshold is None else float(threshold)
+
+
+def recommended_threshold(path: Path) -> float | None:
+    """The score threshold recorded by ``rs2v train-detector`` in a detector's JSON, if any."""
+    import json
+
+    json_path = path / "detector.json" if path.is_dir() else path
+    if json_path.suffix != ".json":
+        return None
+    try:
+        value = json.loads(json_path.read_text()).get("training", {}).get("recommended_score_threshold")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return float(value) if isinstance(value, int | float) and 0.0 <= value <= 1.0 else None
