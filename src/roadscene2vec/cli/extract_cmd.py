@@ -1,10 +1,22 @@
-"""``rs2v extract``: clip folders -> scene-graph store (resumable; local processes or Dask)."""
+"""``rs2v extract``: clip folders -> scene-graph store (resumable; local processes or Dask).
+
+Two sources of frames, one kind of store:
+
+* ``--source scenes`` (default): the clips' ground-truth scene files (``scene_raw/``);
+* ``--source images``: the clips' camera images (``raw_images/``) through ``--detector``
+  (``oracle``, ``precomputed:FILE``, ``yolo:FILE``, ``torchvision:ARCH`` or a folder made by
+  ``rs2v train-detector``) and a bird's-eye projection (``--bev``: the original's ``bev.json`` or a
+  camera model; default each clip's ``rs2v/camera.json``); graphs by the same rules.
+
+The store's manifest records the source kind (and detector, BEV, threshold, lanes); appending to a
+store made another way is refused.
+"""
 
 from __future__ import annotations
 
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -29,10 +41,17 @@ def extract(
     kinematic_features: Annotated[
         bool, typer.Option("--kinematic-features", help="Save a feature spec with ego-relative kinematics (default: one-hot kinds).")
     ] = False,
+    source: Annotated[str, typer.Option("--source", help="scenes: ground-truth scene files; images: camera images through --detector.")] = "scenes",
+    detector: Annotated[str | None, typer.Option("--detector", help="With --source images: oracle, precomputed:FILE, yolo:FILE, torchvision:ARCH, or a detector.json/folder from rs2v train-detector.")] = None,
+    bev: Annotated[Path | None, typer.Option("--bev", help="With --source images: bev.json (original parameters or a camera model); default: each clip's rs2v/camera.json.")] = None,
+    score_threshold: Annotated[float | None, typer.Option("--score-threshold", min=0.0, max=1.0, help="With --source images: minimum detection confidence (default: the detector's recommended one, else 0.5).")] = None,
+    device: Annotated[str | None, typer.Option("--device", help="With --source images: cpu (default), cuda, cuda:N or auto.")] = None,
+    batch_size: Annotated[int | None, typer.Option("--batch-size", min=1, help="With --source images: images per forward pass (default 1, fastest on a CPU).")] = None,
+    lanes: Annotated[str | None, typer.Option("--lanes", help="With --source images: auto (lane lines where a camera model exists, default), offsets or markings.")] = None,
 ) -> None:
-    """Extract scene graphs from every clip of a dataset into a store.
+    """Extract scene graphs from every clip of a dataset into a store, from ground-truth scenes or (--source images) from camera images.
 
-    Rerunning the same command after an interruption or a failure resumes: clips already in the store are not extracted again.
+    Rerunning the same command after an interruption or a failure resumes: clips already in the store are not extracted again. A store records its source (scenes, or images with the detector and BEV); appending to a store made another way is refused.
     """  # noqa: E501 (one line: Typer keeps docstring line breaks)
     from rich.console import Console
 
@@ -52,6 +71,9 @@ def extract(
             workers=workers, scheduler=scheduler, on_error=on_error, include_ignored=include_ignored,  # type: ignore[arg-type]
             limit=limit, chunk_clips=chunk_clips, overwrite=overwrite, kinematic_features=kinematic_features,
         )  # fmt: skip
+        image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold, "device": device,
+                         "batch_size": batch_size, "lanes": lanes}
+        work_kwargs, source_info = _source_setup(source, image_options, cfg)
         folders = list_clip_folders(input_root, limit)
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
@@ -63,7 +85,8 @@ def extract(
             bar.update(task, completed=done, total=total, description=f"extracting {clip_id}")
 
         try:
-            report = extract_dataset(input_root, output, cfg, options, folders=folders, progress=advance)
+            report = extract_dataset(input_root, output, cfg, options, folders=folders, progress=advance,
+                                     work_kwargs=work_kwargs, source_info=source_info)
         except KeyboardInterrupt:
             bar.stop()
             _interrupted(err, output)
@@ -78,6 +101,55 @@ def extract(
             err.print(f"[red]error:[/red] {exc}", highlight=False)
             raise typer.Exit(code=2) from None
     _summary(Console(), report)
+
+
+def _source_setup(source: str, image_options: dict[str, Any], cfg) -> tuple[dict[str, Any] | None, dict[str, Any]]:
+    """``(work_kwargs, source_info)`` of ``extract_dataset`` for ``--source``, the image options checked.
+
+    The BEV file is read and the detector built here, so a bad one stops the run before any clip.
+
+    Raises:
+        ConfigError: A bad --source, image options with scenes, no --detector with images, or a
+            detector/BEV that cannot be used (the message names the option and the file).
+    """
+    from roadscene2vec.errors import ConfigError, RoadScene2VecError
+
+    if source not in ("scenes", "images"):
+        raise ConfigError(f"--source: expected 'scenes' or 'images', found {source!r}")
+    given = [f"--{name.replace('_', '-')}" for name, value in image_options.items() if value is not None]
+    if source == "scenes":
+        if given:
+            raise ConfigError(f"{', '.join(given)}: only used with --source images (this run reads ground-truth scenes)")
+        return None, {"kind": "scenes"}
+    if image_options["detector"] is None:
+        raise ConfigError("--source images needs --detector: oracle (generated clips), precomputed:FILE.json, "
+                          "yolo:FILE.pt, torchvision:ARCH, or a detector folder from `rs2v train-detector`")
+    from functools import partial
+
+    from roadscene2vec.images.bev_camera import CameraBev
+    from roadscene2vec.images.bev_loader import load_bev
+    from roadscene2vec.images.pipeline import ImageSource, detector_for, read_image_clip
+
+    bev, lanes = image_options["bev"], image_options["lanes"] or "auto"
+    if lanes not in ("auto", "offsets", "markings"):
+        raise ConfigError(f"--lanes: expected auto, offsets or markings, found {lanes!r}")
+    image_source = ImageSource(
+        image_options["detector"], bev=None if bev is None else str(bev), score_threshold=image_options["score_threshold"],
+        device=image_options["device"] or "cpu", batch_size=image_options["batch_size"] or 1,
+        frames_limit=cfg.frames_limit, lanes=lanes,
+    ).resolved()  # fmt: skip
+    if bev is not None:
+        try:
+            projection = load_bev(bev)
+        except (RoadScene2VecError, OSError) as exc:
+            raise ConfigError(f"--bev {bev}: {exc}") from exc
+        if image_source.lanes == "markings" and not isinstance(projection, CameraBev):
+            raise ConfigError(f"--lanes markings needs a camera-model BEV; --bev {bev} holds the original's parameters")
+    try:
+        detector_for(image_source)  # built once here (reused in this process; workers build their own)
+    except (RoadScene2VecError, OSError) as exc:
+        raise ConfigError(f"--detector {image_options['detector']}: {exc}") from exc
+    return {"read_clip": partial(read_image_clip, source=image_source)}, image_source.provenance()
 
 
 @contextmanager

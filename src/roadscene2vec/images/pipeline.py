@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from roadscene2vec.errors import SourceFormatError
+from roadscene2vec.errors import ConfigError, SourceFormatError
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.detections import Detections, Detector, ImageFrame
 from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
@@ -96,8 +96,6 @@ def lanes_bev_for(bev, config: ToFramesConfig | None) -> CameraBev | None:
     config = config or ToFramesConfig()
     if config.lanes == "offsets" or not isinstance(bev, CameraBev):
         if config.lanes == "markings" and not isinstance(bev, CameraBev):
-            from roadscene2vec.errors import ConfigError
-
             raise ConfigError("lanes='markings' needs a camera model BEV (a camera JSON), not the original bev.json")
         return None
     return bev
@@ -175,6 +173,11 @@ class ImageSource:
         device: Inference device.
         batch_size: Images per forward pass.
         frames_limit: Subsample before detecting (the extractor's ``frames_limit``).
+        lanes: Lane assignment (:attr:`ToFramesConfig.lanes`): ``"auto"``, ``"markings"`` or
+            ``"offsets"``.
+
+    Raises:
+        ConfigError: A field out of range (named in the message).
     """
 
     detector: str
@@ -183,12 +186,74 @@ class ImageSource:
     device: str = "cpu"
     batch_size: int = 1
     frames_limit: int | None = None
+    lanes: str = "auto"
+
+    def __post_init__(self) -> None:
+        ToFramesConfig(lanes=self.lanes)  # validates lanes
+        if self.score_threshold is not None and not 0.0 <= float(self.score_threshold) <= 1.0:
+            raise ConfigError(f"score_threshold: expected a value in [0, 1], found {self.score_threshold!r}")
+        if self.batch_size < 1:
+            raise ConfigError(f"batch_size: expected >= 1, found {self.batch_size!r}")
+
+    def resolved(self) -> ImageSource:
+        """Copy with the detector's and the BEV's file paths made absolute (workers may run elsewhere)."""
+        from dataclasses import replace
+
+        spec = self.detector
+        prefix, sep, rest = spec.partition(":")
+        if sep and prefix in ("precomputed", "yolo"):
+            spec = f"{prefix}:{Path(rest).resolve()}"
+        elif not sep and spec != "oracle" and Path(spec).exists():
+            spec = str(Path(spec).resolve())
+        bev = None if self.bev is None else str(Path(self.bev).resolve())
+        return replace(self, detector=spec, bev=bev)
+
+    def provenance(self) -> dict[str, object]:
+        """What a store records about the images' extraction (``manifest.json`` ``sources``).
+
+        Device and batch size are left out: they do not change the graphs. Files (detector,
+        BEV) are recorded with their content hash, so a retrained detector or a recalibrated
+        BEV counts as another source.
+        """
+        prefix, sep, rest = self.detector.partition(":")
+        detector_file = Path(rest) if sep and prefix in ("precomputed", "yolo") else (
+            None if sep or self.detector == "oracle" else Path(self.detector))
+        return {
+            "kind": "images",
+            "detector": self.detector,
+            "detector_sha256": _file_sha256(detector_file),
+            "bev": self.bev,
+            "bev_sha256": _file_sha256(None if self.bev is None else Path(self.bev)),
+            "score_threshold": self.score_threshold,
+            "lanes": self.lanes,
+        }
+
+
+def _file_sha256(path: Path | None) -> str | None:
+    """Content hash of a file (of ``detector.json`` / ``rs2v/camera.json`` for a folder); ``None`` if unreadable."""
+    import hashlib
+
+    if path is None:
+        return None
+    if path.is_dir():
+        path = next((p for p in (path / "detector.json", path / "rs2v" / "camera.json") if p.is_file()), path)
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
 
 
 _DETECTORS: dict[ImageSource, Detector] = {}
 
 
-def _detector_for(source: ImageSource) -> Detector:
+def detector_for(source: ImageSource) -> Detector:
+    """The detector of ``source``, built once per process (later calls with the same source reuse it).
+
+    Raises:
+        ConfigError: An unknown detector form.
+        SourceFormatError: Unreadable detector files.
+        MissingExtraError: A detector whose optional dependency is missing.
+    """
     from roadscene2vec.images.detectors import DetectorOptions, build_detector
 
     if source not in _DETECTORS:  # one model per process
@@ -196,6 +261,9 @@ def _detector_for(source: ImageSource) -> Detector:
         _DETECTORS[source] = build_detector(source.detector, DetectorOptions(source.score_threshold, source.device,
                                                                             source.batch_size))
     return _DETECTORS[source]
+
+
+_detector_for = detector_for
 
 
 def read_image_clip(folder: Path, source: ImageSource) -> Clip:
@@ -215,7 +283,8 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
 
     folder = Path(folder)
     bev = load_bev(source.bev if source.bev is not None else folder)
-    result = run_image_clip(folder, _detector_for(source), bev, None, frames_limit=source.frames_limit)
+    result = run_image_clip(folder, detector_for(source), bev, None, config=ToFramesConfig(lanes=source.lanes),
+                            frames_limit=source.frames_limit)
     record = read_clip_record(folder)
     labels = label_files.read_labels(folder, **({"risky_threshold": record.risky_threshold} if record else {}))
     if record is not None and record.collision is not None:

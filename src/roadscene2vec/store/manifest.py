@@ -22,6 +22,17 @@ from roadscene2vec.util import atomic
 
 MANIFEST_NAME = "manifest.json"
 FORMAT_NAME = "roadscene2vec-store"
+#: Keys of a ``sources`` entry that say where clips came from; the others say how they were
+#: made (``kind``: ``"scenes"`` for ground truth, ``"images"`` with the detector, BEV, ...).
+SOURCE_LOCATION_KEYS = ("root", "name")
+
+
+def source_provenance(source: Mapping[str, Any]) -> dict[str, Any]:
+    """How a source's clips were made: its entry without :data:`SOURCE_LOCATION_KEYS`.
+
+    Entries written before sources had a ``kind`` are ground truth (``"kind": "scenes"``).
+    """
+    return {"kind": "scenes", **{k: v for k, v in source.items() if k not in SOURCE_LOCATION_KEYS}}
 
 
 def utc_now() -> str:
@@ -128,7 +139,8 @@ class Manifest:
     Attributes:
         extraction: Config, hash and vocabularies.
         feature_spec: Default node features of the store.
-        sources: Source datasets clips came from (``{"root": ..., "name": ...}``), in order of use.
+        sources: Source datasets clips came from (``{"root": ..., "name": ..., "kind": ...}``, plus
+            the detector, BEV and threshold for ``"kind": "images"``), in order of use.
         parts: Committed parts, in write order.
         skipped: Clips not written, with reasons (a clip written later leaves this list).
         schema_version: :data:`SCHEMA_VERSION` of the writer.

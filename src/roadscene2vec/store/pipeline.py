@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -126,6 +126,7 @@ def extract_dataset(
     progress: ProgressFn | None = None,
     client: Any = None,
     work_kwargs: dict[str, Any] | None = None,
+    source_info: Mapping[str, Any] | None = None,
 ) -> ExtractReport:
     """Extract every clip of a dataset into a store (creating, appending to or resuming it).
 
@@ -139,20 +140,24 @@ def extract_dataset(
         client: A ``dask.distributed.Client`` to run on (instead of ``options.scheduler``).
         work_kwargs: Extra keyword arguments of :func:`~roadscene2vec.store.workers.process_folder`
             (``read_clip``, ``extractor_factory``; module-level functions).
+        source_info: How the clips become frames, recorded in the manifest's ``sources``
+            (default ``{"kind": "scenes"}``: ground truth); e.g. ``{"kind": "images",
+            "detector": ..., "bev": ..., "score_threshold": ...}`` with an image ``read_clip``.
+            A store made from another kind of source (or another detector ...) is not appended to.
 
     Returns:
         The run report.
 
     Raises:
         ExtractionFailedError: A clip failed with ``on_error="raise"`` (earlier clips are kept).
-        ConfigError: The output holds a store made with another config.
+        ConfigError: The output holds a store made with another config or ``source_info``.
     """
     started = time.perf_counter()
     input_root = Path(input_root)
     listed = list(folders) if folders is not None else list_clip_folders(input_root, options.limit)
     info = ExtractionInfo.from_config(config)
     spec_factory = FeatureSpec.with_kinematics if options.kinematic_features else FeatureSpec.one_hot
-    source = {"root": str(input_root.resolve()), "name": input_root.name}
+    source = {"root": str(input_root.resolve()), "name": input_root.name, "kind": "scenes", **(source_info or {})}
     writer = StoreWriter.open(
         output, extraction=info, feature_spec=spec_factory(info.node_kinds), source=source, overwrite=options.overwrite
     )

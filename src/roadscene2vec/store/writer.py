@@ -33,6 +33,7 @@ from roadscene2vec.store.manifest import (
     PartRecord,
     manifest_path,
     read_manifest,
+    source_provenance,
     utc_now,
     write_manifest,
 )
@@ -126,12 +127,14 @@ class StoreWriter:
             root: Store folder (created if missing; must be empty or a store).
             extraction: Config and vocabularies; an existing store must have the same hash.
             feature_spec: Default node features; an existing store must have the same spec.
-            source: Source dataset description, added to ``manifest.sources`` if new.
+            source: Source dataset description, added to ``manifest.sources`` if new; what is
+                not its location (``source_provenance``) must match the store's sources.
             overwrite: Delete an existing store at ``root`` first.
 
         Raises:
-            ConfigError: ``root`` holds a store made with another config/feature spec, or a
-                non-store folder that is not empty.
+            ConfigError: ``root`` holds a store made with another config/feature spec or from
+                another kind of source (images vs scenes, another detector ...), or a non-store
+                folder that is not empty.
             SchemaVersionError: ``root`` holds a store of another schema version.
         """
         root = Path(root)
@@ -149,9 +152,12 @@ class StoreWriter:
             if manifest_path(root).is_file():
                 manifest = read_manifest(root)
                 _check_same_config(root, manifest, extraction, feature_spec)
+                if source is not None:
+                    _check_same_provenance(root, manifest, source)
             else:
                 manifest = Manifest(extraction=extraction, feature_spec=feature_spec)
-            if source is not None and dict(source) not in [dict(s) for s in manifest.sources]:
+            known = [{"kind": "scenes", **s} for s in manifest.sources]
+            if source is not None and {"kind": "scenes", **source} not in known:
                 manifest = manifest.touched(sources=manifest.sources + (dict(source),))
             for table in TABLES:
                 (root / table).mkdir(exist_ok=True)
@@ -276,6 +282,23 @@ def _check_same_config(root: Path, manifest: Manifest, extraction: ExtractionInf
         raise ConfigError(
             f"{root}: the store's feature spec differs from this run's: {'; '.join(problems)}; "
             "rerun with the store's choice of --kinematic-features, another --output, or --overwrite"
+        )
+
+
+def _check_same_provenance(root: Path, manifest: Manifest, source: Mapping[str, Any]) -> None:
+    wanted = source_provenance(source)
+    for known in manifest.sources:
+        have = source_provenance(known)
+        if have == wanted:
+            continue
+        differ = [f"{k}: store {have.get(k)!r}, this run {wanted.get(k)!r}"
+                  for k in sorted(set(have) | set(wanted)) if k != "kind" and have.get(k) != wanted.get(k)]
+        how = (f"this run extracts from {wanted['kind']}" if have["kind"] != wanted["kind"]
+               else f"this run differs in {'; '.join(differ)}")
+        raise ConfigError(
+            f"{root}: the store holds graphs extracted from {have['kind']} (of {known.get('name', '?')}), {how}; "
+            "appending would mix graphs made two ways. Use the store's --source/--detector/--bev/"
+            "--score-threshold/--lanes, another --output, or --overwrite"
         )
 
 
