@@ -57,7 +57,7 @@ def test_saved_detector_loads_and_gives_the_same_boxes(tmp_path, tiny_samples):
     model = build_model(spec).eval()
     path = save_detector(model, spec, tmp_path / "det" / "detector.json", training={"losses": [1.0]})
     assert path.is_file() and path.with_suffix(".safetensors").is_file()
-    options = InferenceOptions(score_threshold=0.0, batch_size=2)
+    options = InferenceOptions(score_threshold=0.0, batch_size=2, cross_kind_iou=None)
     loaded = load_detector(tmp_path / "det", options=options)
     assert loaded.spec == spec and loaded.name.startswith("rs2v:")
     images = [s.image for s in tiny_samples[:3]]
@@ -65,7 +65,8 @@ def test_saved_detector_loads_and_gives_the_same_boxes(tmp_path, tiny_samples):
         direct = model([torch.from_numpy(np.ascontiguousarray(i[:, :, ::-1].transpose(2, 0, 1))).float() / 255
                         for i in images])
     batched = loaded.detect([ImageFrame(k, image=i) for k, i in enumerate(images)])
-    single = load_detector(path, options=InferenceOptions(score_threshold=0.0, batch_size=1)).detect_images(images)
+    single = load_detector(path, options=InferenceOptions(score_threshold=0.0, batch_size=1, cross_kind_iou=None)
+                           ).detect_images(images)
     for out, b, s in zip(direct, batched, single, strict=True):
         keep = [NAMES[int(i)] for i in out["labels"]]
         assert len(b) == len(keep) == len(s)
@@ -139,3 +140,35 @@ def test_threshold_recommendation_is_used_unless_overridden(tmp_path):
     data["training"] = {}
     path.write_text(json.dumps(data))
     assert build_detector(str(path)).options.score_threshold == 0.5
+
+
+class _FixedOutput(torch.nn.Module):
+    """Returns the same raw detections for every image (as torchvision's detectors do: per class NMS only)."""
+
+    def __init__(self, boxes, labels, scores):
+        super().__init__()
+        self.out = {"boxes": torch.tensor(boxes, dtype=torch.float32), "labels": torch.tensor(labels),
+                    "scores": torch.tensor(scores)}
+
+    def forward(self, images):
+        return [dict(self.out) for _ in images]
+
+
+def test_one_vehicle_detected_as_two_kinds_is_kept_once():
+    from roadscene2vec.images.detectors.torchvision_detector import TorchvisionDetector
+
+    car, truck, bicycle, pedestrian = (NAMES.index(k) for k in ("car", "truck", "bicycle", "pedestrian"))
+    boxes = [[10, 10, 60, 50], [12, 11, 61, 52],  # one vehicle: car 0.9 and truck 0.7
+             [100, 10, 120, 40], [101, 8, 121, 40],  # a cyclist: bicycle and person, both real
+             [70, 10, 90, 30]]  # another car
+    model = _FixedOutput(boxes, [car, truck, bicycle, pedestrian, car], [0.9, 0.7, 0.8, 0.85, 0.6])
+    spec = tiny_config().model_spec()
+    image = np.zeros((96, 160, 3), dtype=np.uint8)
+    merged = TorchvisionDetector(model, spec, [None, *NAMES[1:]], InferenceOptions(0.5), "t").detect_images([image])[0]
+    assert sorted(merged.labels) == ["bicycle", "car", "car", "pedestrian"]
+    assert 0.7 not in np.round(merged.scores, 3).tolist()
+    kept_all = TorchvisionDetector(model, spec, [None, *NAMES[1:]], InferenceOptions(0.5, cross_kind_iou=None),
+                                   "t").detect_images([image])[0]
+    assert sorted(kept_all.labels) == ["bicycle", "car", "car", "pedestrian", "truck"]
+    with pytest.raises(ConfigError, match="cross_kind_iou"):
+        InferenceOptions(0.5, cross_kind_iou=0.0)

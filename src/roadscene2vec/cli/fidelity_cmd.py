@@ -22,9 +22,11 @@ def _num(value, percent: bool = True) -> str:
 def _label(spec: str) -> str:
     """A short column name for a detector spec (``trained/detector.json`` -> ``trained``)."""
     path = Path(spec)
-    if ":" in spec or spec == "oracle" or not path.suffix:
+    if ":" in spec or spec == "oracle":
         return spec if len(spec) <= 24 else "..." + spec[-21:]
-    return path.parent.name or path.stem if path.name == "detector.json" else path.stem
+    if path.name == "detector.json":
+        return path.parent.name or path.stem
+    return path.stem if path.suffix else path.name  # a detector folder: its name
 
 
 def print_reports(console, reports: list[dict]) -> None:

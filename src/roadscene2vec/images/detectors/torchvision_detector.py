@@ -29,6 +29,9 @@ from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_fil
 from roadscene2vec.images.detectors.model_spec import TORCHVISION_ARCHS, ModelSpec, build_model
 from roadscene2vec.util.atomic import atomic_path, write_json
 
+#: Kinds one vehicle can be confused between (a person on a bicycle is two objects, so not those).
+VEHICLE_KINDS = frozenset({"car", "truck", "bus", "motorcycle", "bicycle"})
+
 DETECTOR_FORMAT = "roadscene2vec.detector"
 DETECTOR_VERSION = 1
 
@@ -42,11 +45,16 @@ class InferenceOptions:
         device: ``"cpu"``, ``"cuda"``, ``"cuda:1"`` or ``"auto"`` (CUDA when available).
         batch_size: Images per forward pass. On a CPU one image at a time is as fast or faster
             (benchmarks/bench_images.py: batches of 8 ran at 0.8-0.9x); batch on a GPU.
+        cross_kind_iou: Torchvision's non-maximum suppression works within a class, so one
+            vehicle can come out as both a car and a truck; of vehicle boxes (car, truck, bus, motorcycle, bicycle) of different
+            kinds overlapping by more than this IoU only the most confident is kept (``None``:
+            keep all).
     """
 
     score_threshold: float = 0.5
     device: str = "cpu"
     batch_size: int = 1
+    cross_kind_iou: float | None = 0.6
 
     def __post_init__(self) -> None:
         if not 0.0 <= float(self.score_threshold) <= 1.0:
@@ -55,6 +63,8 @@ class InferenceOptions:
             raise ConfigError(f"batch_size: expected a positive integer, found {self.batch_size!r}")
         if not (self.device in ("cpu", "cuda", "auto") or self.device.startswith("cuda:")):
             raise ConfigError(f"device: expected cpu, cuda, cuda:N or auto, found {self.device!r}")
+        if self.cross_kind_iou is not None and not 0.0 < float(self.cross_kind_iou) <= 1.0:
+            raise ConfigError(f"cross_kind_iou: expected a value in (0, 1] or None, found {self.cross_kind_iou!r}")
 
 
 def resolve_device(name: str):
@@ -118,9 +128,23 @@ class TorchvisionDetector:
                 masks = None
                 if "masks" in out:
                     masks = (out["masks"][:, 0] > 0.5).cpu().numpy()
+                kinds = self._suppress_cross_kind(out, kinds)
                 results.append(sort_and_filter(out["boxes"].cpu().numpy(), kinds, out["scores"].cpu().numpy(),
                                                (w, h), self.options.score_threshold, masks))
         return results
+
+    def _suppress_cross_kind(self, out: dict, kinds: list[str | None]) -> list[str | None]:
+        """``kinds`` with ``None`` for vehicle boxes that NMS across vehicle kinds removes."""
+        import torch
+        from torchvision.ops import nms
+
+        vehicles = [i for i, k in enumerate(kinds) if k in VEHICLE_KINDS]
+        if self.options.cross_kind_iou is None or len(vehicles) < 2:
+            return kinds
+        index = torch.as_tensor(vehicles, dtype=torch.long)
+        kept = nms(out["boxes"].cpu()[index].float(), out["scores"].cpu()[index].float(), float(self.options.cross_kind_iou))
+        survivors = {vehicles[j] for j in kept.tolist()}
+        return [k if (i in survivors or k not in VEHICLE_KINDS) else None for i, k in enumerate(kinds)]
 
     def detect(self, frames: Sequence[ImageFrame]) -> list[Detections]:
         """Detections of every frame (images decoded as needed)."""
