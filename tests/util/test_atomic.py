@@ -66,3 +66,23 @@ def test_remove_stale_temporaries(tmp_path):
     assert sorted(p.name for p in removed) == sorted([stale_dir.name, stale_file.name])
     assert [p.name for p in tmp_path.iterdir()] == ["3_clip"]
     assert atomic.is_temporary(stale_dir) and not atomic.is_temporary(keep)
+
+
+def test_outputs_get_the_modes_open_and_mkdir_would_give(tmp_path):
+    # mkstemp/mkdtemp create private entries; outputs must follow the umask like any other file.
+    import os
+    import stat
+
+    from roadscene2vec.util.atomic import DIR_MODE, FILE_MODE, atomic_dir, atomic_path, write_text
+
+    mask = os.umask(0)
+    os.umask(mask)
+    assert FILE_MODE == 0o666 & ~mask and DIR_MODE == 0o777 & ~mask
+    write_text(tmp_path / "a.txt", "x")
+    with atomic_path(tmp_path / "b.bin") as tmp:
+        tmp.write_bytes(b"y")
+    with atomic_dir(tmp_path / "clip") as folder:
+        (folder / "f").write_text("z")
+    assert stat.S_IMODE((tmp_path / "a.txt").stat().st_mode) == FILE_MODE
+    assert stat.S_IMODE((tmp_path / "b.bin").stat().st_mode) == FILE_MODE
+    assert stat.S_IMODE((tmp_path / "clip").stat().st_mode) == DIR_MODE

@@ -18,11 +18,27 @@ from typing import Any
 TMP_MARKER = ".tmp-"
 
 
+def _read_umask() -> int:
+    mask = os.umask(0o022)  # the only portable way to read it; set back at once (at import, one thread)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+#: Modes of the final files and folders: what ``open``/``mkdir`` would give (``mkstemp`` and
+#: ``mkdtemp`` make private 0600/0700 entries, which would hide outputs from other users).
+FILE_MODE = 0o666 & ~_UMASK
+DIR_MODE = 0o777 & ~_UMASK
+
+
 def _tmp_sibling(path: Path, *, directory: bool) -> Path:
     prefix = f".{path.name}{TMP_MARKER}"
     if directory:
-        return Path(tempfile.mkdtemp(prefix=prefix, dir=path.parent))
+        folder = Path(tempfile.mkdtemp(prefix=prefix, dir=path.parent))
+        os.chmod(folder, DIR_MODE)
+        return folder
     fd, name = tempfile.mkstemp(prefix=prefix, dir=path.parent)
+    os.fchmod(fd, FILE_MODE)
     os.close(fd)
     return Path(name)
 
@@ -63,10 +79,13 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(prefix=f".{path.stem}{TMP_MARKER}", suffix=path.suffix, dir=path.parent)
+    os.fchmod(fd, FILE_MODE)  # writers that replace the file (not reopen it) lose this; see below
     os.close(fd)
     tmp = Path(name)
     try:
         yield tmp
+        if tmp.exists():
+            os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
