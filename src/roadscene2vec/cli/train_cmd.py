@@ -3,6 +3,10 @@
     rs2v train --store STORE --config configs/train-risk.yaml --out runs/risk training.epochs=5
     rs2v evaluate --checkpoint runs/risk --store OTHER_STORE --out runs/risk/transfer
     rs2v predict --checkpoint runs/risk --input DATASET_OR_STORE --out predictions.jsonl
+
+``--store`` may also be a preprocessed image dataset (``rs2v preprocess``) for the image
+baselines (``model.name: resnet50 | cnn_lstm``): the clips are loaded with
+``images.dataset.load_image_clip_data`` and go through the same trainer, checkpoints and reports.
 """
 
 from __future__ import annotations
@@ -54,13 +58,75 @@ def _table(title: str, columns: dict[str, dict[str, Any]]):
     return table
 
 
+def _is_image_dataset(path: Path) -> bool:
+    from roadscene2vec.images.dataset import is_image_dataset
+
+    return is_image_dataset(path)
+
+
+def _check_model_reads(cfg, image_data: bool, store: Path) -> None:
+    """Refuse an image model on scene graphs and a graph model on image tensors."""
+    from roadscene2vec.errors import ConfigError
+    from roadscene2vec.models import get_model
+
+    reads = getattr(get_model(cfg.model.name), "input_kind", "scene-graphs")
+    found = "image-tensors" if image_data else "scene-graphs"
+    if reads != found:
+        hint = ("a preprocessed image dataset (`rs2v preprocess`)" if reads == "image-tensors"
+                else "a scene-graph store (`rs2v extract`)")
+        raise ConfigError(f"model.name: {cfg.model.name!r} reads {reads}, but {store} holds {found}; "
+                          f"train it on {hint}, or pick a model for {found}")
+
+
+def _image_data(root: Path, cfg, *, for_prediction: bool = False):
+    """``ClipData`` of a preprocessed image dataset, labelled for ``cfg`` (all clips, as safe, for prediction)."""
+    from roadscene2vec.images.dataset import ImageClipDataset, load_image_clip_data
+    from roadscene2vec.train.data import ClipData
+
+    root = root.resolve()  # recorded in checkpoints: evaluate recognises the training data by it
+    if not for_prediction:
+        return load_image_clip_data(root, cfg)
+    dataset = ImageClipDataset(root, task="collision" if cfg.per_frame else "risk", unrated="safe",
+                               include_ignored=True)
+    return ClipData.from_items(dataset.items, dataset.collate, per_frame=cfg.per_frame,
+                               feature_spec=dataset.feature_spec(), relations=(),
+                               num_node_features=dataset.channels, frame_period_s=dataset.frame_period_s,
+                               store={"root": str(root), "kind": "image-tensors"})
+
+
+def _checkpoint_image_data(checkpoint: Path, root: Path, *, for_prediction: bool = False):
+    """The image dataset at ``root`` loaded for the checkpoint's task, after a format check."""
+    from roadscene2vec.images.dataset import ImageFeatureSpec
+    from roadscene2vec.images.preprocess import read_manifest
+    from roadscene2vec.train import checkpoint as ckpt
+    from roadscene2vec.train.config import validate_config
+
+    meta = ckpt.read_meta(checkpoint)
+    manifest = read_manifest(root)
+    spec = ImageFeatureSpec(int(manifest["channels"]), int(manifest["config"]["height_px"]),
+                            int(manifest["config"]["width_px"]), str(manifest["config"]["color"]))
+    ckpt.check_compatible(meta, spec, (), store=str(root))  # before reading every clip
+    config = validate_config(meta.training, f"{checkpoint / ckpt.META_FILE}: training")
+    return _image_data(root, config, for_prediction=for_prediction)
+
+
+def _evaluate_any(checkpoint: Path, store: Path, **kwargs):
+    """``evaluate_checkpoint`` on a scene-graph store or a preprocessed image dataset."""
+    from roadscene2vec.train.evaluate import evaluate_checkpoint
+
+    if _is_image_dataset(store):
+        data = _checkpoint_image_data(checkpoint, store)
+        return evaluate_checkpoint(checkpoint, data=data, data_name=str(store), **kwargs)
+    return evaluate_checkpoint(checkpoint, store, **kwargs)
+
+
 def _checkpoint_dir(path: Path) -> Path:
     """A run folder means its ``best/`` checkpoint."""
     return path / "best" if (path / "best" / "checkpoint.json").is_file() else path
 
 
 def train(
-    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store to train on (default: data.store of the config).")] = None,
+    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store, or a preprocessed image dataset for resnet50/cnn_lstm (default: data.store of the config).")] = None,
     config: Annotated[Path | None, typer.Option("--config", "-c", help="Training YAML (ours, or the original's graph_learning_config.yaml).")] = None,
     overrides: Annotated[list[str] | None, typer.Argument(help="Dotted overrides: training.epochs=5 model.hidden_dims=[32,32]")] = None,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Run folder (default: output_dir of the config, else runs/<task>).")] = None,
@@ -107,19 +173,24 @@ def train(
 def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]:
     import shutil
 
-    from roadscene2vec.train.evaluate import evaluate_checkpoint
     from roadscene2vec.train.fit import cross_validate, fit
 
+    image = _is_image_dataset(store)
+    _check_model_reads(cfg, image, store)
+    data = None
+    if image:
+        with console.status(f"loading image clips from {store}"):
+            data = _image_data(store, cfg)
     if not resume and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
         shutil.rmtree(run)
     if cfg.training.n_folds > 1:
         with console.status(f"{cfg.training.n_folds}-fold cross-validation"):
-            cv = cross_validate(cfg, store, output_dir=run)
+            cv = cross_validate(cfg, store, output_dir=run, data=data)
         return {"output_dir": str(run), "report": str(run / "report" / "report.md"),
                 "metrics": {"fold mean": cv.mean, "pooled": cv.pooled},
                 "best_epochs": [f.best_epoch for f in cv.folds]}
     with console.status(f"training {cfg.model.name} for up to {cfg.training.epochs} epochs"):
-        result = fit(cfg, store, output_dir=run, resume=resume)
+        result = fit(cfg, store, output_dir=run, resume=resume, data=data)
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")
     metrics = {"validation": result.val_metrics}
@@ -129,7 +200,7 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
                "report": str(run / "report" / "report.md"), "best_epoch": result.best_epoch,
                "epochs_run": result.epochs_run, "stopped_early": result.stopped_early, "metrics": metrics}
     if cfg.data.transfer_store:
-        report = evaluate_checkpoint(result.best_checkpoint, cfg.data.transfer_store, output_dir=run / "transfer")
+        report = _evaluate_any(result.best_checkpoint, Path(cfg.data.transfer_store), output_dir=run / "transfer")
         metrics["transfer"] = report.metrics
         summary["transfer_report"] = str(run / "transfer" / "report.md")
     return summary
@@ -137,7 +208,7 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
 
 def evaluate(
     checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
-    store: Annotated[Path, typer.Option("--store", help="Store to evaluate on (any store with the same features).")],
+    store: Annotated[Path, typer.Option("--store", help="Store to evaluate on (any store with the same features), or a preprocessed image dataset.")],
     part: Annotated[str, typer.Option("--part", help="auto (test clips of the training store, else all) | all | train | val | test.")] = "auto",
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write metrics.json, roc/pr/confusion PNGs and report.md here.")] = None,
     threshold: Annotated[float | None, typer.Option("--threshold", help="Decision threshold (default: the training config's).")] = None,
@@ -146,12 +217,10 @@ def evaluate(
     """Evaluate a checkpoint on a store: original vs transfer metrics side by side (no adaptation)."""
     from rich.console import Console
 
-    from roadscene2vec.train.evaluate import evaluate_checkpoint
-
     if part not in ("auto", "all", "train", "val", "test"):
         raise _fail(ValueError(f"--part: expected auto, all, train, val or test, found {part!r}"), 2)
     try:
-        report = evaluate_checkpoint(_checkpoint_dir(checkpoint), store, part=part, threshold=threshold, output_dir=out)
+        report = _evaluate_any(_checkpoint_dir(checkpoint), store, part=part, threshold=threshold, output_dir=out)
     except (RoadScene2VecError, OSError) as exc:
         raise _fail(exc) from exc
     if as_json:
@@ -168,7 +237,7 @@ def evaluate(
 
 def predict(
     checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
-    source: Annotated[Path, typer.Option("--input", "-i", help="A scene-graph store, or a raw dataset (graphs extracted on the fly).")],
+    source: Annotated[Path, typer.Option("--input", "-i", help="A scene-graph store, a raw dataset (graphs extracted on the fly), or a preprocessed image dataset.")],
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write one JSON line per clip here.")] = None,
     threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold (default: the training config's).")] = None,
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Clips per forward pass.")] = 32,
@@ -185,8 +254,16 @@ def predict(
     if on_error not in ("skip", "raise"):
         raise _fail(ValueError(f"--on-error: expected 'skip' or 'raise', found {on_error!r}"), 2)
     try:
-        predictions, notes = run_predict(_checkpoint_dir(checkpoint), source, batch_size=batch_size,
-                                         threshold=threshold, on_error=on_error)
+        folder = _checkpoint_dir(checkpoint)
+        if _is_image_dataset(source):
+            from roadscene2vec.train.predict import predict_clip_data
+
+            data = _checkpoint_image_data(folder, source, for_prediction=True)
+            predictions, notes = predict_clip_data(folder, data, name=str(source), batch_size=batch_size,
+                                                   threshold=threshold)
+        else:
+            predictions, notes = run_predict(folder, source, batch_size=batch_size, threshold=threshold,
+                                             on_error=on_error)
     except (RoadScene2VecError, OSError) as exc:
         raise _fail(exc) from exc
     lines = "".join(json.dumps(p.to_json()) + "\n" for p in predictions)

@@ -1,13 +1,16 @@
 """Models by name: ``@register_model("name")`` on a class, ``build_model("name", **kwargs)`` to build one.
 
-Built-in models (``mrgcn``, ``mrgin``) register when :mod:`roadscene2vec.models` is imported.
-Models in other installed packages register through the ``roadscene2vec.models`` entry-point
+Built-in models (``mrgcn``, ``mrgin``) register when :mod:`roadscene2vec.models` is imported;
+the image baselines (``resnet50``, ``cnn_lstm``) live in :mod:`roadscene2vec.models.cnn`, which is
+imported the first time one of their names is asked for (:data:`LAZY_BUILTINS`), so importing the
+models stays light. Models in other installed packages register through the ``roadscene2vec.models`` entry-point
 group (``my_model = "my_pkg.models:MyModel"``), loaded the first time a name is not found.
 See ``docs/custom-model.md`` for the template.
 """
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import re
 from collections.abc import Callable
@@ -22,6 +25,11 @@ ENTRY_POINT_GROUP = "roadscene2vec.models"
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _REGISTRY: dict[str, type[nn.Module]] = {}
 _entry_points_loaded = False
+#: Built-in model name -> module that registers it when imported.
+LAZY_BUILTINS: dict[str, str] = {
+    "resnet50": "roadscene2vec.models.cnn",
+    "cnn_lstm": "roadscene2vec.models.cnn",
+}
 
 ModelClass = TypeVar("ModelClass", bound=type[nn.Module])
 
@@ -85,10 +93,17 @@ def _load_entry_points() -> None:
             register_model(entry.name)(target)
 
 
+def _load_builtin(name: str) -> None:
+    """Import the module of a lazily registered built-in model (no-op for other names)."""
+    module = LAZY_BUILTINS.get(name) if isinstance(name, str) else None
+    if module is not None and name not in _REGISTRY:
+        importlib.import_module(module)
+
+
 def available_models() -> list[str]:
-    """Names of all registered models, sorted."""
+    """Names of all registered models (built-in, lazily imported built-in, plugins), sorted."""
     _load_entry_points()
-    return sorted(_REGISTRY)
+    return sorted(set(_REGISTRY) | set(LAZY_BUILTINS))
 
 
 def get_model(name: str) -> type[nn.Module]:
@@ -97,6 +112,8 @@ def get_model(name: str) -> type[nn.Module]:
     Raises:
         ConfigError: Unknown name; the message lists the registered ones.
     """
+    if name not in _REGISTRY:
+        _load_builtin(name)
     if name not in _REGISTRY:
         _load_entry_points()
     try:

@@ -9,8 +9,9 @@ Layout of a checkpoint folder::
     optimizer.safetensors  optional: optimizer tensors (``last/`` checkpoints, for resuming)
     state.json             optional: optimizer hyper-parameters and the training-loop state
 
-A checkpoint refuses a store whose feature spec or relation vocabulary differs from the one it
-was trained on (:func:`check_compatible`).
+A checkpoint refuses data whose feature spec or relation vocabulary differs from the one it was
+trained on, and data of another kind (scene graphs vs preprocessed image tensors) outright
+(:func:`check_compatible`).
 """
 
 from __future__ import annotations
@@ -242,19 +243,75 @@ def load_training_state(path: str | Path, optimizer: torch.optim.Optimizer | Non
     return dict(state.get("loop", {}))
 
 
+#: ``feature_spec["kind"]`` of data that is not scene graphs; graph feature specs carry no kind.
+GRAPH_KIND = "scene-graphs"
+_REMEDY = {
+    GRAPH_KIND: "a scene-graph store (`rs2v extract`)",
+    "image-tensors": "a preprocessed image dataset (`rs2v preprocess`)",
+}
+
+
+def data_kind(feature_spec: Any) -> str:
+    """What a feature spec (object or JSON) describes: ``"scene-graphs"`` or its ``kind``."""
+    spec = feature_spec if isinstance(feature_spec, Mapping) else feature_spec.to_json()
+    return str(spec.get("kind", GRAPH_KIND))
+
+
+def _kind_mismatch(saved: str, found: str, store: str) -> FeatureSpecMismatchError:
+    return FeatureSpecMismatchError(
+        f"{store}: this checkpoint was trained on {saved} and cannot read {found}; evaluate or predict it on "
+        f"{_REMEDY.get(saved, saved + ' data')}, or train a model on this data"
+    )
+
+
+def _tensor_spec_problems(saved: Mapping[str, Any], found: Mapping[str, Any]) -> list[str]:
+    return [f"{key}: expected {saved.get(key)!r}, found {found.get(key)!r}"
+            for key in sorted(set(saved) | set(found)) if saved.get(key) != found.get(key)]
+
+
+def _tensor_remedy(saved: Mapping[str, Any]) -> str:
+    if saved.get("kind") == "image-tensors":
+        return (f"re-run `rs2v preprocess --size {saved.get('width_px')}x{saved.get('height_px')} --color "
+                f"{saved.get('color')}` on the clips (the checkpoint's frame format), or retrain on this dataset")
+    return f"prepare the data as recorded in checkpoint.json ({json.dumps(dict(saved), sort_keys=True)}), or retrain on it"
+
+
 def check_compatible(meta: CheckpointMeta, feature_spec: Any, relations: list[str] | tuple[str, ...],
                      *, store: str = "store") -> None:
-    """Refuse a store whose features or relation vocabulary differ from the checkpoint's.
+    """Refuse data whose features or relation vocabulary differ from the checkpoint's.
+
+    Scene-graph checkpoints compare ``FeatureSpec`` s (node kinds, kinematic columns) and the
+    relation vocabulary; checkpoints of other data (``feature_spec["kind"]``, e.g. the image
+    baselines' ``"image-tensors"``: channels, frame size, colour order, normalisation) compare
+    the recorded JSON field by field. Data of another kind is refused outright.
 
     Args:
         meta: Checkpoint metadata.
-        feature_spec: The store's ``FeatureSpec`` (or its JSON dict).
-        relations: The store's relation vocabulary.
+        feature_spec: The data's ``FeatureSpec`` / ``ImageFeatureSpec`` (or its JSON dict).
+        relations: The data's relation vocabulary (empty for images).
         store: Name for messages.
 
     Raises:
         FeatureSpecMismatchError: Listing every difference.
     """
+    saved_kind, found_kind = data_kind(meta.feature_spec), data_kind(feature_spec)
+    if saved_kind != found_kind:
+        raise _kind_mismatch(saved_kind, found_kind, store)
+    if saved_kind != GRAPH_KIND:
+        found = feature_spec if isinstance(feature_spec, Mapping) else feature_spec.to_json()
+        problems = _tensor_spec_problems(meta.feature_spec, found)
+        if problems:
+            raise FeatureSpecMismatchError(
+                f"{store}: its {'frames' if found_kind == 'image-tensors' else found_kind} do not fit this checkpoint "
+                "(trained on another format):\n  "
+                + "\n  ".join(problems) + "\n" + _tensor_remedy(meta.feature_spec)
+            )
+        return
+    _check_graph_features(meta, feature_spec, relations, store)
+
+
+def _check_graph_features(meta: CheckpointMeta, feature_spec: Any, relations: list[str] | tuple[str, ...],
+                          store: str) -> None:
     from roadscene2vec.store.feature_spec import FeatureSpec
 
     saved = FeatureSpec.from_json(meta.feature_spec)

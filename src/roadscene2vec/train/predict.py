@@ -2,7 +2,8 @@
 
 The input is a scene-graph store, or a raw clip-folder dataset whose graphs are extracted on the
 fly with the extraction config recorded in the checkpoint (written to a temporary store, then
-read back exactly as at training time). Labels are not needed.
+read back exactly as at training time). Labels are not needed. Pre-loaded clips (the image
+baselines' preprocessed datasets) go through :func:`predict_clip_data`.
 """
 
 from __future__ import annotations
@@ -125,6 +126,10 @@ def predict(checkpoint: str | Path, source: str | Path, *, batch_size: int = 32,
     from roadscene2vec.store import SceneGraphStore
 
     meta = ckpt.read_meta(checkpoint)
+    kind = ckpt.data_kind(meta.feature_spec)
+    if kind != ckpt.GRAPH_KIND:
+        raise ConfigError(f"{checkpoint}: the model reads {kind}, not scene graphs; predict on its preprocessed "
+                          "dataset with `rs2v predict --input DATASET` or `predict_clip_data`")
     config = validate_config(meta.training, "checkpoint.json: training")
     thr = config.training.threshold if threshold is None else threshold
     notes: list[str] = []
@@ -143,16 +148,50 @@ def predict(checkpoint: str | Path, source: str | Path, *, batch_size: int = 32,
             return _run(model, store, config, batch_size, thr), notes
 
 
-@torch.no_grad()
+def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = None, batch_size: int = 32,
+                      threshold: float | None = None) -> tuple[list[ClipPrediction], list[str]]:
+    """Predict every clip of pre-loaded data (e.g. a preprocessed image dataset for the CNN baselines).
+
+    Args:
+        checkpoint: Checkpoint folder.
+        data: A ``ClipData`` (labels are not used: load unrated clips as safe to keep them all).
+        name: Name of the data in messages (default: its recorded root).
+        batch_size: Clips per forward pass.
+        threshold: Alarm / risky threshold (default: the training config's).
+
+    Returns:
+        ``(predictions in clip order, notes)``.
+
+    Raises:
+        FeatureSpecMismatchError: Data of another kind or format than the checkpoint's.
+    """
+    meta = ckpt.read_meta(checkpoint)
+    config = validate_config(meta.training, "checkpoint.json: training")
+    thr = config.training.threshold if threshold is None else threshold
+    ckpt.check_compatible(meta, data.feature_spec, data.relations, store=name or str(data.store.get("root", "data")))
+    if len(data) == 0:
+        return [], list(data.notes) + ["no clips to predict"]
+    model, _ = ckpt.load_checkpoint(checkpoint)
+    with run_settings(config):
+        batches = (data.collate(data.items[s:s + batch_size]) for s in range(0, len(data), batch_size))
+        return _predict_batches(model, batches, thr), list(data.notes)
+
+
 def _run(model, store, config, batch_size: int, thr: float) -> list[ClipPrediction]:
     from roadscene2vec.tensorize import SceneGraphDataset, collate_clips
 
     task = "collision" if config.per_frame else "risk"
     dataset = SceneGraphDataset(store, store.feature_spec, task, unrated="safe", frame_label_mode="clip").preload()
+    batches = (collate_clips([dataset[i] for i in range(start, min(start + batch_size, len(dataset)))])
+               for start in range(0, len(dataset), batch_size))
+    return _predict_batches(model, batches, thr)
+
+
+@torch.no_grad()
+def _predict_batches(model, batches, thr: float) -> list[ClipPrediction]:
     out: list[ClipPrediction] = []
     model.eval()
-    for start in range(0, len(dataset), batch_size):
-        batch = collate_clips([dataset[i] for i in range(start, min(start + batch_size, len(dataset)))])
+    for batch in batches:
         output = forward(model, batch)
         prob = output.logits.softmax(dim=-1)[:, 1].numpy().astype(np.float64)
         for c, clip_id in enumerate(batch.clip_ids):

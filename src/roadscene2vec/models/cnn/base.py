@@ -12,6 +12,8 @@ Inputs are expected normalised (:func:`roadscene2vec.images.dataset.collate_imag
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import torch
 from torch import Tensor, nn
 
@@ -20,6 +22,17 @@ from roadscene2vec.models._checks import ACTIVATIONS, check_choice, check_int
 from roadscene2vec.models.output import ModelOutput
 from roadscene2vec.models.sequence import ClipLayout
 from roadscene2vec.models.temporal import TEMPORAL_HEADS, build_temporal_head
+
+
+def resolve_channels(in_channels: int | None, num_node_features: int | None) -> int:
+    """The frame channel count: ``in_channels`` if given, else the trainer's ``num_node_features``
+    (set to the dataset's channels for image data), else 3.
+
+    Raises:
+        ValidationError: Not a positive integer.
+    """
+    channels = in_channels if in_channels is not None else (num_node_features or 3)
+    return check_int("in_channels", channels)
 
 
 class ImageSequenceModel(nn.Module):
@@ -41,6 +54,9 @@ class ImageSequenceModel(nn.Module):
         - **output:** :class:`~roadscene2vec.models.output.ModelOutput`, logits ``[C, K]`` or
           ``[G, K]`` (``G = lengths.sum()``) for per-frame heads
     """
+
+    #: What the model reads (the CLI matches it with the data: image tensors, not scene graphs).
+    input_kind: ClassVar[str] = "image-tensors"
 
     def __init__(self, frame_dim: int, num_classes: int = 2, temporal: str = "lstm_last", lstm_input_dim: int = 50,
                  lstm_hidden_dim: int = 20, activation: str = "relu", dropout: float = 0.1) -> None:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from torch import Tensor, nn
 
-from roadscene2vec.models._checks import check_int
-from roadscene2vec.models.cnn.base import ImageSequenceModel
+from roadscene2vec.models.cnn.base import ImageSequenceModel, resolve_channels
 from roadscene2vec.models.registry import register_model
 
 
@@ -24,7 +23,8 @@ class CNNLSTM(ImageSequenceModel):
     mode ran each frame alone). Inputs are normalised pixels, not 0-255.
 
     Args:
-        in_channels: Frame channels (3 colour, 1 grey).
+        in_channels: Frame channels (3 colour, 1 grey); ``None``: ``num_node_features`` (the trainer
+            sets it to the dataset's channels), else 3.
         batch_norm: Batch-norm after the convolutions (the original's ``bnorm``).
         num_classes: Output classes.
         temporal: ``lstm_last`` (risk, one label per clip) or ``lstm_seq`` (collision, per frame);
@@ -33,18 +33,18 @@ class CNNLSTM(ImageSequenceModel):
         lstm_hidden_dim: LSTM width (20).
         dropout: Dropout rate.
         activation: Activation of the heads.
-        num_node_features: Ignored (the trainer passes it to every model).
+        num_node_features: Channels of the training data (used when ``in_channels`` is ``None``).
         num_relations: Ignored.
 
     Shapes:
         See :class:`~roadscene2vec.models.cnn.base.ImageSequenceModel`.
     """
 
-    def __init__(self, in_channels: int = 3, batch_norm: bool = True, num_classes: int = 2, temporal: str = "lstm_last",
+    def __init__(self, in_channels: int | None = None, batch_norm: bool = True, num_classes: int = 2, temporal: str = "lstm_last",
                  lstm_input_dim: int = 50, lstm_hidden_dim: int = 20, dropout: float = 0.1, activation: str = "relu",
                  num_node_features: int | None = None, num_relations: int | None = None) -> None:
         super().__init__(lstm_input_dim, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation, dropout)
-        check_int("in_channels", in_channels)
+        in_channels = resolve_channels(in_channels, num_node_features)
         self.hparams = {"in_channels": in_channels, "batch_norm": bool(batch_norm), "num_classes": num_classes,
                         "temporal": temporal, "lstm_input_dim": lstm_input_dim, "lstm_hidden_dim": lstm_hidden_dim,
                         "dropout": dropout, "activation": activation}

@@ -8,7 +8,7 @@ import torch
 from torch import Tensor, nn
 
 from roadscene2vec.errors import ValidationError
-from roadscene2vec.models.cnn.base import ImageSequenceModel
+from roadscene2vec.models.cnn.base import ImageSequenceModel, resolve_channels
 from roadscene2vec.models.registry import register_model
 
 
@@ -60,8 +60,9 @@ class ResNet50Baseline(ImageSequenceModel):
         lstm_hidden_dim: Width of the temporal head's output.
         dropout: Dropout rate.
         activation: Activation of the projection and heads.
-        in_channels: 3 (colour) or 1 (grey; the first convolution is rebuilt for one channel).
-        num_node_features: Ignored (the trainer passes it to every model).
+        in_channels: 3 (colour) or 1 (grey; the first convolution is rebuilt for one channel);
+            ``None``: ``num_node_features`` (the trainer sets it to the dataset's channels), else 3.
+        num_node_features: Channels of the training data (used when ``in_channels`` is ``None``).
         num_relations: Ignored.
 
     Shapes:
@@ -70,11 +71,12 @@ class ResNet50Baseline(ImageSequenceModel):
 
     def __init__(self, weights_path: str | None = None, freeze_backbone: bool = False, num_classes: int = 2,
                  temporal: str = "mean", lstm_input_dim: int = 512, lstm_hidden_dim: int = 512, dropout: float = 0.1,
-                 activation: str = "relu", in_channels: int = 3, num_node_features: int | None = None,
+                 activation: str = "relu", in_channels: int | None = None, num_node_features: int | None = None,
                  num_relations: int | None = None) -> None:
         super().__init__(2048, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation, dropout)
-        from torchvision.models import resnet50
+        from torchvision.models import resnet50  # torchvision only when a ResNet is built
 
+        in_channels = resolve_channels(in_channels, num_node_features)
         self.hparams = {"weights_path": weights_path, "freeze_backbone": bool(freeze_backbone),
                         "num_classes": num_classes, "temporal": temporal, "lstm_input_dim": lstm_input_dim,
                         "lstm_hidden_dim": lstm_hidden_dim, "dropout": dropout, "activation": activation,
