@@ -118,3 +118,30 @@ def test_train_detector_cli(tmp_path):
     assert json.loads((tmp_path / "again" / "detector.json").read_text())["training"]["init"].endswith("detector.json")
     empty = _run("train-detector", "--out", tmp_path / "none")
     assert empty.exit_code == 2 and "no training data" in _text(empty)
+
+
+@pytest.mark.slow
+def test_a_trained_detector_runs_through_fidelity_visualize_and_extract(dataset, tmp_path):
+    # The wiring with a learned detector (a few steps: its boxes are poor, the commands must not care).
+    det = tmp_path / "det"
+    trained = _run("train-detector", "--examples", 4, "--val-fraction", 0.25, "--steps", 3, "--batch-size", 2,
+                   "--out", det)
+    assert trained.exit_code == 0, trained.output
+    out = tmp_path / "fidelity.json"
+    result = _run("fidelity", "--input", dataset, "--detector", "oracle", "--detector", det, "--json", out)
+    assert result.exit_code == 0, result.output
+    reports = json.loads(out.read_text())["reports"]
+    assert [r["detector"] for r in reports] == ["oracle", "det"] and reports[1]["frames"] == 5
+    assert reports[1]["nodes"]["all"]["count"] == reports[0]["nodes"]["all"]["count"]  # same reference graphs
+    pictures = _run("visualize", dataset / "2_highway", "--detector", det, "--out", tmp_path / "pics")
+    assert pictures.exit_code == 0, pictures.output
+    assert len(list((tmp_path / "pics").glob("*.png"))) == 2
+    store = tmp_path / "store"
+    extracted = _run("extract", "--input", dataset, "--output", store, "--source", "images", "--detector", det)
+    assert extracted.exit_code == 0, extracted.output
+    manifest = json.loads((store / "manifest.json").read_text())
+    (source,) = manifest["sources"]
+    assert source["kind"] == "images" and source["detector"] == str(det.resolve())
+    from roadscene2vec.store import SceneGraphStore
+
+    assert sorted(SceneGraphStore(store).clip_ids) == ["1_highway", "2_highway"]
