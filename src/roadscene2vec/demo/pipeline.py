@@ -56,6 +56,7 @@ class DemoSummary:
     test_metrics: dict[str, Any] = field(default_factory=dict)
     graph_pictures: list[Path] = field(default_factory=list)
     camera_pictures: list[Path] = field(default_factory=list)
+    image_fidelity: dict[str, Any] = field(default_factory=dict)
     report: Path | None = None
 
 
@@ -123,20 +124,26 @@ def _draw_graphs(store_dir: Path, out_dir: Path, count: int = 3) -> list[Path]:
     return pictures
 
 
-def _sample_images(store_dir: Path, data_dir: Path, out_dir: Path) -> list[Path]:
-    """Copy the dash-cam and bird's-eye images of one collision (else risky) clip, 1 s before the event."""
+def _moments(store_dir: Path) -> list[tuple[str, int]]:
+    """``(clip_id, frame)`` 1 s before the event of every collision (else risky) clip."""
     from roadscene2vec.store import SceneGraphStore
 
     store = SceneGraphStore(store_dir)
-    candidates = store.select(collision=True) or store.select(risky=True)
-    copied: list[Path] = []
-    for clip_id in candidates:
+    moments = []
+    for clip_id in store.select(collision=True) or store.select(risky=True):
         labels = store.labels(clip_id)
         record = store.record(clip_id)
         frames = store.graphs(clip_id).frame_index.tolist()
         target = labels.collision_frame if labels.collision_frame is not None else frames[len(frames) // 2]
         before = max(0, frames.index(target) - round(1.0 / record.frame_period_s)) if target in frames else 0
-        frame = frames[before]
+        moments.append((clip_id, frames[before]))
+    return moments
+
+
+def _sample_images(store_dir: Path, data_dir: Path, out_dir: Path) -> list[Path]:
+    """Copy the dash-cam and bird's-eye images of one collision (else risky) clip, 1 s before the event."""
+    copied: list[Path] = []
+    for clip_id, frame in _moments(store_dir):
         for folder in ("raw_images", "topdown_images"):
             matches = sorted((data_dir / clip_id / folder).glob(f"{frame:08d}.*"))
             if matches:
@@ -197,6 +204,17 @@ def run_demo(settings: DemoSettings, *, log: Log = print, progress_factory=None)
     summary.camera_pictures = _sample_images(store_dir, data_dir, out / "frames")
     summary.timings_s["evaluate"] = round(time.perf_counter() - start, 2)
 
+    if settings.images:
+        from roadscene2vec.demo.images import image_fidelity
+
+        start = time.perf_counter()
+        log("[bold]images[/bold] scene graphs from the dash-cam images (oracle boxes) vs ground truth ...")
+        import json
+
+        test_clips = json.loads((run_dir / "split.json").read_text())["test"]  # written by fit()
+        summary.image_fidelity = image_fidelity(data_dir, test_clips, out / "images")
+        summary.timings_s["images"] = round(time.perf_counter() - start, 2)
+
     summary.report = write_demo_report(summary, fit_result=fit_result, evaluation_dir=out / "evaluation")
     write_json(out / "summary.json", _summary_json(summary))
     return summary
@@ -212,5 +230,6 @@ def _summary_json(summary: DemoSummary) -> dict[str, Any]:
         "test": summary.test_metrics,
         "graph_pictures": [str(p) for p in summary.graph_pictures],
         "camera_pictures": [str(p) for p in summary.camera_pictures],
+        "image_fidelity": {k: str(v) if isinstance(v, Path) else v for k, v in summary.image_fidelity.items()},
         "report": str(summary.report) if summary.report else None,
     }

@@ -42,6 +42,26 @@ def _balance_rows(balance: dict[str, dict[str, int]]) -> list[str]:
     return rows
 
 
+def _image_rows(figures: dict[str, Any], out: Path) -> list[str]:
+    """The report section of :func:`roadscene2vec.demo.images.image_fidelity`'s figures."""
+    bands = ", ".join(f"{band} {_fmt(m)} m" for band, m in figures["median_position_error_m"].items())
+    lines = [
+        "## Scene graphs from the dash-cam images",
+        "",
+        f"The test clips' images ({figures['clips']} clips, {figures['frames']} frames) through the image path with",
+        "the oracle detector (ground-truth boxes, so this measures the bird's-eye projection, footprint",
+        "fitting, tracking and lane finding, not detection), compared with their ground-truth graphs:",
+        f"relation-edge F1 {_fmt(figures['edge_f1'])}, node precision {_fmt(figures['node_precision'])} and "
+        f"recall {_fmt(figures['node_recall'])},",
+        f"median position error {bands}. With a trained detector: `rs2v train-detector`, `rs2v fidelity`.",
+        "",
+    ]
+    picture = figures.get("picture")
+    if picture:
+        lines += [f"![input, boxes, bird's-eye projection, graph]({Path(picture).relative_to(out).as_posix()})", ""]
+    return lines
+
+
 def write_demo_report(summary, *, fit_result, evaluation_dir: Path) -> Path:
     """Write ``report.md`` next to copies of metrics.json, roc.png and confusion.png.
 
@@ -89,6 +109,8 @@ def write_demo_report(summary, *, fit_result, evaluation_dir: Path) -> Path:
         lines += ["## A risky moment (dash-cam and bird's-eye view, 1 s before the event)", ""]
         lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in summary.camera_pictures]
         lines.append("")
+    if summary.image_fidelity:
+        lines += _image_rows(summary.image_fidelity, out)
     if summary.graph_pictures:
         lines += ["## Scene graphs", ""]
         lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in summary.graph_pictures]
