@@ -214,3 +214,17 @@ def test_two_worker_processes_give_the_same_store(stores, tmp_path):
     for clip_id in reference.clip_ids:
         a, b = mine.graphs(clip_id), reference.graphs(clip_id)
         assert a.node_ids == b.node_ids and np.array_equal(a.edge_type, b.edge_type)
+
+
+def test_detector_provenance_changes_with_its_weights(tmp_path):
+    from roadscene2vec.images.pipeline import ImageSource
+
+    folder = tmp_path / "det"
+    folder.mkdir()
+    (folder / "detector.json").write_text('{"format": "roadscene2vec.detector"}')
+    (folder / "detector.safetensors").write_bytes(b"weights one")
+    first = ImageSource(str(folder)).provenance()["detector_sha256"]
+    (folder / "detector.safetensors").write_bytes(b"weights two")
+    second = ImageSource(str(folder)).provenance()["detector_sha256"]
+    assert first is not None and len(first) == 64 and first != second
+    assert ImageSource("oracle").provenance()["detector_sha256"] is None

@@ -230,17 +230,29 @@ class ImageSource:
 
 
 def _file_sha256(path: Path | None) -> str | None:
-    """Content hash of a file (of ``detector.json`` / ``rs2v/camera.json`` for a folder); ``None`` if unreadable."""
+    """Content hash of a file (of ``detector.json`` / ``rs2v/camera.json`` for a folder); ``None`` if unreadable.
+
+    A detector JSON is hashed together with its ``.safetensors`` weights beside it, so new weights
+    under an unchanged description count as another detector.
+    """
     import hashlib
 
     if path is None:
         return None
     if path.is_dir():
         path = next((p for p in (path / "detector.json", path / "rs2v" / "camera.json") if p.is_file()), path)
+    parts = [path]
+    if path.suffix == ".json" and path.with_suffix(".safetensors").is_file():
+        parts.append(path.with_suffix(".safetensors"))
+    digest = hashlib.sha256()
     try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
+        for part in parts:
+            with open(part, "rb") as handle:
+                for block in iter(lambda handle=handle: handle.read(1 << 20), b""):
+                    digest.update(block)
     except OSError:
         return None
+    return digest.hexdigest()
 
 
 _DETECTORS: dict[ImageSource, Detector] = {}
