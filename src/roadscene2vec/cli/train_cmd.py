@@ -78,44 +78,14 @@ def _check_model_reads(cfg, image_data: bool, store: Path) -> None:
                           f"train it on {hint}, or pick a model for {found}")
 
 
-def _image_data(root: Path, cfg, *, for_prediction: bool = False):
-    """``ClipData`` of a preprocessed image dataset, labelled for ``cfg`` (all clips, as safe, for prediction)."""
-    from roadscene2vec.images.dataset import ImageClipDataset, load_image_clip_data
-    from roadscene2vec.train.data import ClipData
-
-    root = root.resolve()  # recorded in checkpoints: evaluate recognises the training data by it
-    if not for_prediction:
-        return load_image_clip_data(root, cfg)
-    dataset = ImageClipDataset(root, task="collision" if cfg.per_frame else "risk", unrated="safe",
-                               include_ignored=True)
-    return ClipData.from_items(dataset.items, dataset.collate, per_frame=cfg.per_frame,
-                               feature_spec=dataset.feature_spec(), relations=(),
-                               num_node_features=dataset.channels, frame_period_s=dataset.frame_period_s,
-                               store={"root": str(root), "kind": "image-tensors"})
-
-
-def _checkpoint_image_data(checkpoint: Path, root: Path, *, for_prediction: bool = False):
-    """The image dataset at ``root`` loaded for the checkpoint's task, after a format check."""
-    from roadscene2vec.images.dataset import ImageFeatureSpec
-    from roadscene2vec.images.preprocess import read_manifest
-    from roadscene2vec.train import checkpoint as ckpt
-    from roadscene2vec.train.config import validate_config
-
-    meta = ckpt.read_meta(checkpoint)
-    manifest = read_manifest(root)
-    spec = ImageFeatureSpec(int(manifest["channels"]), int(manifest["config"]["height_px"]),
-                            int(manifest["config"]["width_px"]), str(manifest["config"]["color"]))
-    ckpt.check_compatible(meta, spec, (), store=str(root))  # before reading every clip
-    config = validate_config(meta.training, f"{checkpoint / ckpt.META_FILE}: training")
-    return _image_data(root, config, for_prediction=for_prediction)
-
-
 def _evaluate_any(checkpoint: Path, store: Path, **kwargs):
     """``evaluate_checkpoint`` on a scene-graph store or a preprocessed image dataset."""
     from roadscene2vec.train.evaluate import evaluate_checkpoint
 
     if _is_image_dataset(store):
-        data = _checkpoint_image_data(checkpoint, store)
+        from roadscene2vec.images.training import image_data_for_checkpoint
+
+        data = image_data_for_checkpoint(checkpoint, store)
         return evaluate_checkpoint(checkpoint, data=data, data_name=str(store), **kwargs)
     return evaluate_checkpoint(checkpoint, store, **kwargs)
 
@@ -180,7 +150,9 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
     data = None
     if image:
         with console.status(f"loading image clips from {store}"):
-            data = _image_data(store, cfg)
+            from roadscene2vec.images.training import image_clip_data
+
+            data = image_clip_data(store, cfg)
     if not resume and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
         shutil.rmtree(run)
     if cfg.training.n_folds > 1:
@@ -256,9 +228,10 @@ def predict(
     try:
         folder = _checkpoint_dir(checkpoint)
         if _is_image_dataset(source):
+            from roadscene2vec.images.training import image_data_for_checkpoint
             from roadscene2vec.train.predict import predict_clip_data
 
-            data = _checkpoint_image_data(folder, source, for_prediction=True)
+            data = image_data_for_checkpoint(folder, source, for_prediction=True)
             predictions, notes = predict_clip_data(folder, data, name=str(source), batch_size=batch_size,
                                                    threshold=threshold)
         else:
