@@ -131,7 +131,17 @@ def test_factory_names(tmp_path):
 def test_yolo_needs_its_extra(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "ultralytics", None)  # import fails like an absent package
     with pytest.raises(MissingExtraError, match=r"roadscene2vec\[yolo\]"):
-        build_detector(f"yolo:{tmp_path / 'm.pt'}")
+        build_detector(f"yolo:{tmp_path / 'm.onnx'}")
+
+
+def test_yolo_refuses_pickled_model_files(monkeypatch, tmp_path):
+    loaded = []
+    monkeypatch.setitem(sys.modules, "ultralytics", types.SimpleNamespace(YOLO=loaded.append))
+    model = tmp_path / "yolov8n.pt"
+    model.write_bytes(b"x")
+    with pytest.raises(SourceFormatError, match=r"ONNX.*pickles.*format=onnx"):
+        build_detector(f"yolo:{model}")
+    assert not loaded  # refused before ultralytics saw the file
 
 
 def test_yolo_results_are_mapped(monkeypatch, tmp_path):
@@ -154,7 +164,7 @@ def test_yolo_results_are_mapped(monkeypatch, tmp_path):
             return [Result() for _ in images]
 
     monkeypatch.setitem(sys.modules, "ultralytics", types.SimpleNamespace(YOLO=FakeYolo))
-    model = tmp_path / "m.pt"
+    model = tmp_path / "m.onnx"
     model.write_bytes(b"x")
     det = build_detector(f"yolo:{model}", DetectorOptions(score_threshold=0.5))
     (out,) = det.detect([ImageFrame(0, image=np.zeros((30, 40, 3), np.uint8))])

@@ -123,7 +123,7 @@ def _source_setup(source: str, image_options: dict[str, Any], cfg) -> tuple[dict
         return None, {"kind": "scenes"}
     if image_options["detector"] is None:
         raise ConfigError("--source images needs --detector: oracle (generated clips), precomputed:FILE.json, "
-                          "yolo:FILE.pt, torchvision:ARCH, or a detector folder from `rs2v train-detector`")
+                          "yolo:FILE.onnx, torchvision:ARCH, or a detector folder from `rs2v train-detector`")
     from functools import partial
 
     from roadscene2vec.images.bev_camera import CameraBev

@@ -3,7 +3,7 @@
 ==============================  ==========================================================
 ``oracle``                      ground-truth boxes of generated clips (``rs2v/boxes.json``)
 ``precomputed:FILE.json``       COCO-style detections file
-``yolo:MODEL.pt``               ultralytics YOLO model file (extra ``yolo``)
+``yolo:MODEL.onnx``             ultralytics YOLO exported to ONNX (extra ``yolo``)
 ``torchvision:ARCH``            torchvision's cached default weights of ``ARCH``
 ``PATH``                        ``detector.json`` from ``rs2v train-detector`` (or its
                                 folder), or a torchvision ``.pth`` state dict

@@ -5,6 +5,10 @@ pulls the GUI build of OpenCV, which clashes with the headless one roadscene2vec
 in its own environment, or accept the clash, with ``pip install 'roadscene2vec[yolo]'``.
 Class names come from the model (``result.names``) and are mapped with
 :mod:`roadscene2vec.images.coco`, so COCO-trained YOLO models keep all road users.
+
+Only ONNX model files are read (run by onnxruntime): ultralytics' ``.pt`` files are Python
+pickles, and loading one can run arbitrary code, which roadscene2vec never does. Export a
+``.pt`` you trust to ONNX once (``yolo export model=yolov8n.pt format=onnx``).
 """
 
 from __future__ import annotations
@@ -32,20 +36,25 @@ class YoloDetector:
     """A YOLO model file run through ultralytics.
 
     Args:
-        weights: ``.pt`` / ``.onnx`` model file readable by ``ultralytics.YOLO``.
+        weights: ``.onnx`` model file (exported by ultralytics).
         score_threshold: Minimum confidence.
         device: ``"cpu"``, ``"cuda"``, ``"cuda:N"`` (``"auto"`` lets ultralytics choose).
         batch_size: Images per call.
 
     Raises:
         MissingExtraError: ultralytics is not installed.
-        SourceFormatError: The model file does not exist.
+        SourceFormatError: The model file does not exist, or is not ONNX (a pickled ``.pt``).
     """
 
     def __init__(self, weights: str | Path, *, score_threshold: float = 0.5, device: str = "cpu",
                  batch_size: int = 8) -> None:
-        ultralytics = require_module("ultralytics", "yolo")
         path = Path(weights)
+        if path.suffix.lower() != ".onnx":
+            raise SourceFormatError(
+                f"expected an ONNX model file (.onnx), found {path.suffix or 'no suffix'!r}: ultralytics .pt files "
+                "are pickles, which can run code when loaded and are never read here; export the model once on a "
+                "machine you trust with `yolo export model=FILE.pt format=onnx` and pass the .onnx file", path=path)
+        ultralytics = require_module("ultralytics", "yolo")
         if not path.is_file():
             raise SourceFormatError("no such YOLO model file (ultralytics cannot download one here)", path=path)
         self.model = ultralytics.YOLO(str(path))
