@@ -228,3 +228,28 @@ def test_detector_provenance_changes_with_its_weights(tmp_path):
     second = ImageSource(str(folder)).provenance()["detector_sha256"]
     assert first is not None and len(first) == 64 and first != second
     assert ImageSource("oracle").provenance()["detector_sha256"] is None
+
+
+def test_worker_processes_share_the_cores_out():
+    # Each spawned worker would otherwise run torch with one thread per core: 2 workers x 2
+    # threads on 2 cores ran 6x slower than 2 x 1 (measured on the trained detector).
+    import os
+
+    import torch
+
+    from roadscene2vec.cli.extract_cmd import _threads_per_worker
+    from roadscene2vec.images import pipeline
+    from roadscene2vec.images.pipeline import ImageSource
+
+    cores = len(os.sched_getaffinity(0))
+    assert _threads_per_worker(1) is None
+    assert _threads_per_worker(2) == max(1, cores // 2) and _threads_per_worker(64) == 1
+    before = torch.get_num_threads()
+    try:
+        pipeline.detector_for(ImageSource("oracle", threads=1))
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
+        pipeline._DETECTORS.clear()
+    with pytest.raises(ConfigError, match="threads"):
+        ImageSource("oracle", threads=0)

@@ -73,7 +73,7 @@ def extract(
         )  # fmt: skip
         image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold, "device": device,
                          "batch_size": batch_size, "lanes": lanes}
-        work_kwargs, source_info = _source_setup(source, image_options, cfg)
+        work_kwargs, source_info = _source_setup(source, image_options, cfg, 1 if scheduler else workers)
         folders = list_clip_folders(input_root, limit)
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
@@ -103,7 +103,17 @@ def extract(
     _summary(Console(), report)
 
 
-def _source_setup(source: str, image_options: dict[str, Any], cfg) -> tuple[dict[str, Any] | None, dict[str, Any]]:
+def _threads_per_worker(workers: int) -> int | None:
+    """Torch threads of each detector process: the cores shared out (``None`` in this process alone)."""
+    import os
+
+    if workers <= 1:
+        return None
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, cores // workers)
+
+
+def _source_setup(source: str, image_options: dict[str, Any], cfg, workers: int = 1) -> tuple[dict[str, Any] | None, dict[str, Any]]:
     """``(work_kwargs, source_info)`` of ``extract_dataset`` for ``--source``, the image options checked.
 
     The BEV file is read and the detector built here, so a bad one stops the run before any clip.
@@ -136,7 +146,7 @@ def _source_setup(source: str, image_options: dict[str, Any], cfg) -> tuple[dict
     image_source = ImageSource(
         image_options["detector"], bev=None if bev is None else str(bev), score_threshold=image_options["score_threshold"],
         device=image_options["device"] or "cpu", batch_size=image_options["batch_size"] or 1,
-        frames_limit=cfg.frames_limit, lanes=lanes,
+        frames_limit=cfg.frames_limit, lanes=lanes, threads=_threads_per_worker(workers),
     ).resolved()  # fmt: skip
     if bev is not None:
         try:

@@ -175,6 +175,9 @@ class ImageSource:
         frames_limit: Subsample before detecting (the extractor's ``frames_limit``).
         lanes: Lane assignment (:attr:`ToFramesConfig.lanes`): ``"auto"``, ``"markings"`` or
             ``"offsets"``.
+        threads: Torch CPU threads of the process that runs the detector (``None``: torch's
+            choice, one per core). With several worker processes each should get its share of
+            the cores, or they slow each other down.
 
     Raises:
         ConfigError: A field out of range (named in the message).
@@ -187,9 +190,12 @@ class ImageSource:
     batch_size: int = 1
     frames_limit: int | None = None
     lanes: str = "auto"
+    threads: int | None = None
 
     def __post_init__(self) -> None:
         ToFramesConfig(lanes=self.lanes)  # validates lanes
+        if self.threads is not None and (isinstance(self.threads, bool) or int(self.threads) < 1):
+            raise ConfigError(f"threads: expected >= 1 or None, found {self.threads!r}")
         if self.score_threshold is not None and not 0.0 <= float(self.score_threshold) <= 1.0:
             raise ConfigError(f"score_threshold: expected a value in [0, 1], found {self.score_threshold!r}")
         if self.batch_size < 1:
@@ -270,6 +276,10 @@ def detector_for(source: ImageSource) -> Detector:
 
     if source not in _DETECTORS:  # one model per process
         _DETECTORS.clear()
+        if source.threads is not None:
+            import torch
+
+            torch.set_num_threads(int(source.threads))
         _DETECTORS[source] = build_detector(source.detector, DetectorOptions(source.score_threshold, source.device,
                                                                             source.batch_size))
     return _DETECTORS[source]
