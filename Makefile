@@ -9,7 +9,7 @@ SYSSTAMP := $(VENV)/.rs2v-system
 PYTEST_ARGS ?= -n 2
 DEMO_DIR ?= demo-output
 
-.PHONY: setup demo test lint bench lock clean
+.PHONY: setup demo test lint bench fidelity lock clean
 
 setup: $(STAMP) $(SYSSTAMP)
 
@@ -39,6 +39,10 @@ lint: setup
 
 bench: setup
 	@for script in benchmarks/*.py; do echo "== $$script"; $(PY) $$script || exit 1; done
+
+# The README's fidelity table: trains a detector (about an hour on 2 cores), then compares.
+fidelity: setup
+	bash scripts/fidelity-highway.sh fidelity-run
 
 lock:
 	$(PY) -m pip freeze --exclude-editable | grep -v '^roadscene2vec' > requirements.lock.new
