@@ -95,3 +95,20 @@ def test_store_pipeline_extracts_image_clips(tmp_path):
     report = extract_dataset(root, tmp_path / "store", config, ExtractOptions(), work_kwargs={"read_clip": reader})
     assert report.written == 2 and report.frames == 5 and not report.skipped
     assert SceneGraphStore(tmp_path / "store").manifest.counts()["clips"] == 2
+
+
+def test_edge_scores_split_the_ego_edges_from_the_others():
+    from roadscene2vec.images.fidelity import PAIR_GROUPS, FidelityReport
+
+    report = FidelityReport("d")
+    truth = {("car_1", "Near", "ego"), ("ego", "Visible", "car_2"), ("ego", "isIn", "lane+0"),
+             ("car_1", "Near", "car_2"), ("car_2", "Visible", "car_3")}
+    pred = {("car_1", "Near", "ego"), ("ego", "isIn", "lane+0"), ("car_1", "Near", "car_2"), ("car_3", "Near", "car_2")}
+    report.add_edges(truth, pred)
+    scores = report.edge_scores()
+    own_lane, ego, others = (scores[g] for g in PAIR_GROUPS)
+    assert own_lane == pytest.approx((1.0, 1.0, 1.0, 1))
+    assert ego == pytest.approx((1.0, 0.5, 2 / 3, 2))  # 1 of 2 ego edges found, no false one
+    assert others == pytest.approx((0.5, 0.5, 0.5, 2))
+    assert scores["all"][3] == own_lane[3] + ego[3] + others[3] == 5
+    assert set(report.to_json()["edges"]) >= set(PAIR_GROUPS)

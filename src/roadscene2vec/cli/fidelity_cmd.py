@@ -33,6 +33,8 @@ def print_reports(console, reports: list[dict]) -> None:
     """Rich tables of :meth:`FidelityReport.to_json` summaries, one column group per detector."""
     from rich.table import Table
 
+    from roadscene2vec.images.fidelity import PAIR_GROUPS
+
     names = [r["detector"] for r in reports]
     sections = (
         ("nodes", "kind", ("precision", "recall"), True, "count"),
@@ -50,12 +52,12 @@ def print_reports(console, reports: list[dict]) -> None:
             for f in fields:
                 table.add_column(f"{name}\n{short[f]}", justify="right", overflow="fold")
         rows = []
+        totals = ("all", *PAIR_GROUPS)
         for r in reports:
-            rows += [k for k in r[key] if k not in rows and k != "all"]
+            rows += [k for k in r[key] if k not in rows and k not in totals]
         if key != "position_error_m":  # bands keep their order; kinds and relations by frequency
             rows.sort(key=lambda k: -max(r[key].get(k, {}).get(count) or 0 for r in reports))
-        if any("all" in r[key] for r in reports):
-            rows.append("all")
+        rows += [t for t in totals if any(t in r[key] for r in reports)]
         for row in rows:
             counts = [r[key][row][count] for r in reports if row in r[key]]
             cells = [str(max(counts) if counts else 0)]

@@ -109,6 +109,20 @@ def canonical_edges(graph: FrameGraph, ego_lane: int, relations: Sequence[str], 
     return out
 
 
+#: Summary rows of :meth:`FidelityReport.edge_scores` besides the relations and ``"all"``; they
+#: split "all" in three. The ego's own lane edge (``ego isIn lane+0``) comes first: lanes are
+#: named by their offset from the ego's lane, so it is right whenever the ego is in a lane at
+#: all, and its share (one edge per frame) would hide how the informative edges fare.
+PAIR_GROUPS = ("all: ego's lane", "all: ego, other", "all: between others")
+
+
+def _pair_group(edge: tuple[str, str, str]) -> str:
+    """The :data:`PAIR_GROUPS` row of an edge triple ``(subject, relation, object)``."""
+    if edge[0] == "ego" and edge[2] == "lane+0":
+        return PAIR_GROUPS[0]
+    return PAIR_GROUPS[1] if "ego" in (edge[0], edge[2]) else PAIR_GROUPS[2]
+
+
 @dataclass
 class FidelityReport:
     """Accumulated counts (add frames with :meth:`add_frame`).
@@ -121,6 +135,8 @@ class FidelityReport:
         node_pred: Predicted nodes (ignored ones excluded), by kind.
         position_errors_m: Per distance band label, the errors [m] of matched nodes.
         edge_tp, edge_gt, edge_pred: Edge triple counts, by relation.
+        pair_tp, pair_gt, pair_pred: The same, by :data:`PAIR_GROUPS` (the ego's own lane edge,
+            the ego's other edges, which risk depends on most, and edges between two other nodes).
     """
 
     detector: str
@@ -132,6 +148,9 @@ class FidelityReport:
     edge_tp: Counter = field(default_factory=Counter)
     edge_gt: Counter = field(default_factory=Counter)
     edge_pred: Counter = field(default_factory=Counter)
+    pair_tp: Counter = field(default_factory=Counter)
+    pair_gt: Counter = field(default_factory=Counter)
+    pair_pred: Counter = field(default_factory=Counter)
 
     @staticmethod
     def band(distance_m: float) -> str:
@@ -162,6 +181,9 @@ class FidelityReport:
         self.edge_gt.update(r for _, r, _ in truth)
         self.edge_pred.update(r for _, r, _ in pred)
         self.edge_tp.update(r for _, r, _ in truth & pred)
+        self.pair_gt.update(_pair_group(e) for e in truth)
+        self.pair_pred.update(_pair_group(e) for e in pred)
+        self.pair_tp.update(_pair_group(e) for e in truth & pred)
 
     # ------------------------------------------------------------------ summaries
     @staticmethod
@@ -178,6 +200,8 @@ class FidelityReport:
         out = {r: (*self.prf(self.edge_tp[r], self.edge_gt[r], self.edge_pred[r]), self.edge_gt[r]) for r in rels}
         tp, gt, pr = sum(self.edge_tp.values()), sum(self.edge_gt.values()), sum(self.edge_pred.values())
         out["all"] = (*self.prf(tp, gt, pr), gt)
+        for group in PAIR_GROUPS:
+            out[group] = (*self.prf(self.pair_tp[group], self.pair_gt[group], self.pair_pred[group]), self.pair_gt[group])
         return out
 
     def node_scores(self) -> dict[str, tuple[float, float, int]]:
