@@ -112,3 +112,15 @@ def test_edge_scores_split_the_ego_edges_from_the_others():
     assert others == pytest.approx((0.5, 0.5, 0.5, 2))
     assert scores["all"][3] == own_lane[3] + ego[3] + others[3] == 5
     assert set(report.to_json()["edges"]) >= set(PAIR_GROUPS)
+
+
+def test_lane_accuracy_counts_the_absolute_ego_lane_and_the_lane_count():
+    from roadscene2vec.images.fidelity import FidelityReport
+
+    report = FidelityReport("d", frames=4)
+    report.add_lanes(1, 1, 3, 3)  # right
+    report.add_lanes(1, 0, 3, 3)  # one lane off (relative names would not show it)
+    report.add_lanes(2, 2, 4, 3)  # right lane, one lane missed
+    report.add_lanes(-1, -1, 0, 0)  # no lane in the reference: not a right ego lane
+    lanes = report.to_json()["lanes"]
+    assert lanes == {"ego_lane_from_left_accuracy": 0.5, "lane_count_accuracy": 0.75}

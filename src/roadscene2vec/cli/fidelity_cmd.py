@@ -68,6 +68,11 @@ def print_reports(console, reports: list[dict]) -> None:
         console.print(table)
     for r in reports:
         console.print(f"{r['detector']}: {r['frames']} frames; {r.get('seconds', {})}", highlight=False)
+        lanes = r.get("lanes") or {}
+        if lanes.get("ego_lane_from_left_accuracy") is not None:
+            console.print(f"  lanes: the ego's lane (counted from the left) right in "
+                          f"{_num(lanes['ego_lane_from_left_accuracy'])} % of the frames, the number of lanes in "
+                          f"{_num(lanes['lane_count_accuracy'])} %", highlight=False)
 
 
 def fidelity(

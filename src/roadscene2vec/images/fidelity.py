@@ -137,6 +137,9 @@ class FidelityReport:
         edge_tp, edge_gt, edge_pred: Edge triple counts, by relation.
         pair_tp, pair_gt, pair_pred: The same, by :data:`PAIR_GROUPS` (the ego's own lane edge,
             the ego's other edges, which risk depends on most, and edges between two other nodes).
+        ego_lane_right: Frames whose ego lane, counted from the left, is the reference's (the
+            edges name lanes relative to the ego, so this is where the absolute lane is checked).
+        lane_count_right: Frames with the reference's number of lanes.
     """
 
     detector: str
@@ -151,6 +154,8 @@ class FidelityReport:
     pair_tp: Counter = field(default_factory=Counter)
     pair_gt: Counter = field(default_factory=Counter)
     pair_pred: Counter = field(default_factory=Counter)
+    ego_lane_right: int = 0
+    lane_count_right: int = 0
 
     @staticmethod
     def band(distance_m: float) -> str:
@@ -184,6 +189,11 @@ class FidelityReport:
         self.pair_gt.update(_pair_group(e) for e in truth)
         self.pair_pred.update(_pair_group(e) for e in pred)
         self.pair_tp.update(_pair_group(e) for e in truth & pred)
+
+    def add_lanes(self, truth_ego_lane: int, pred_ego_lane: int, truth_lanes: int, pred_lanes: int) -> None:
+        """Count one frame's ego lane (index from the left, -1 none) and lane count."""
+        self.ego_lane_right += int(truth_ego_lane >= 0 and truth_ego_lane == pred_ego_lane)
+        self.lane_count_right += int(truth_lanes == pred_lanes)
 
     # ------------------------------------------------------------------ summaries
     @staticmethod
@@ -234,6 +244,8 @@ class FidelityReport:
                                  for k, v in self.position_scores().items()},
             "edges": {k: dict(zip(("precision", "recall", "f1", "count"), clean(v), strict=True))
                       for k, v in self.edge_scores().items()},
+            "lanes": {"ego_lane_from_left_accuracy": self.ego_lane_right / self.frames if self.frames else None,
+                      "lane_count_accuracy": self.lane_count_right / self.frames if self.frames else None},
         }
 
 
@@ -297,4 +309,6 @@ def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: Fide
         report.add_nodes(tg, pg, kinds, actor_kinds)
         report.add_edges(canonical_edges(tg, int(truth_lanes[k]), config.relations, lane, road, in_rel),
                          canonical_edges(pg, int(pred_lanes[k]), config.relations, lane, road, in_rel))
+        report.add_lanes(int(truth_lanes[k]), int(pred_lanes[k]), int((tg.node_kind == lane).sum()),
+                         int((pg.node_kind == lane).sum()))
     return report
