@@ -79,12 +79,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(prefix=f".{path.stem}{TMP_MARKER}", suffix=path.suffix, dir=path.parent)
-    os.fchmod(fd, FILE_MODE)  # writers that replace the file (not reopen it) lose this; see below
     os.close(fd)
     tmp = Path(name)
     try:
         yield tmp
-        if tmp.exists():
+        if tmp.exists():  # after the writer: some replace the file instead of writing into it
             os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
