@@ -110,11 +110,12 @@ def test_graph_classification_uses_frame_labels(tmp_path, frame_data):
 
 def test_interrupt_keeps_last_epoch_and_resumes(tmp_path, risk_data, monkeypatch):
     """Ctrl+C in epoch 2: KeyboardInterrupt (not Lightning's sys.exit), SIGINT restored, resumable."""
+    import importlib
     import signal
 
     import lightning as L
 
-    from roadscene2vec.train import fit as fit_module
+    fit_module = importlib.import_module("roadscene2vec.train.fit")  # the module; `train.fit` is the function
 
     class CtrlC(L.Callback):
         def on_train_epoch_start(self, trainer, module):

@@ -1,5 +1,6 @@
 """Spatio-temporal scene-graph models (PyG), their registry, weights files and streaming prediction."""
 
+from roadscene2vec.models import _pyg  # noqa: F401  (first: PyG imported quietly)
 from roadscene2vec.models.base import SpatioTemporalModel
 from roadscene2vec.models.gnn import MRGCN, MRGIN
 from roadscene2vec.models.output import FrameEncoding, ModelOutput

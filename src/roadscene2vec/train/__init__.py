@@ -1,8 +1,10 @@
 """Training, evaluation and prediction: plain step functions, a Lightning wrapper, checkpoints,
-metrics and reports. Heavy modules (Lightning, matplotlib) load only when their function is used.
+metrics and reports. Heavy modules (Lightning, matplotlib) load only when their function is used;
+``fit`` and ``predict`` stay the functions after their submodules are imported (``util.lazy``).
 """
 
 from roadscene2vec.train.config import LoadedConfig, TrainConfig, load_train_config, save_config
+from roadscene2vec.util.lazy import lazy_exports
 
 __all__ = [
     "LoadedConfig",
@@ -29,9 +31,4 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'roadscene2vec.train' has no attribute {name!r}")
+lazy_exports(__name__, _LAZY)
