@@ -3,8 +3,8 @@
 Every record gets the original recorder's keys, computed the way the recorder computed them
 (CARLA's left-handed frame, ``rotation`` = ``[yaw, roll, pitch]`` [deg], ``velocity_abs`` [km/h],
 ``ang_velocity`` [deg/s], all truncated to ``int``), so the original CARLA extractor can build its
-graphs from our clips. Actors without a display name get a generic one of their kind
-(``"Generic Truck"``). Because truncation loses information, each record also carries an ``rs2v``
+graphs from our clips: display names, ``lane_idx`` and planar locations are chosen so that its
+typing, lane comparison and angle computation succeed (:mod:`.writer_names`). Because truncation loses information, each record also carries an ``rs2v``
 object with the exact state (the original tool ignores unknown keys):
 
 * road users: ``actor_id``, ``kind``, ``position_m``, ``heading_rad``, ``pitch_rad``,
@@ -18,8 +18,8 @@ object with the exact state (the original tool ignores unknown keys):
 Lanes are written in the newer form (:func:`.lanes.encode_lanes`), whose float waypoints are
 exact already. World-frame values in ``rs2v`` use roadscene2vec's frame and units.
 
-Known limitation for the original tool: it compares ``lane_idx`` of actor pairs, so actors whose
-``lane_index`` is ``None`` (written as ``null``) can make its lateral relation rule fail.
+What the original cannot represent (it reads only ``ego`` and ``actors``; pedestrians, lights,
+signs, lane topology, extents, exact values, signals) is listed in ``docs/original-format.md``.
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ from roadscene2vec.sources.original.coords import (
     world_to_carla,
 )
 from roadscene2vec.sources.original.lanes import encode_lanes
-from roadscene2vec.sources.original.names import DEFAULT_DISPLAY_NAME
-from roadscene2vec.types import Actor, ActorKind, Frame, Sign, TrafficLight
+from roadscene2vec.sources.original.writer_names import separated_location, written_lane_index, written_name
+from roadscene2vec.types import Actor, ActorKind, Frame, LaneLayout, Sign, TrafficLight
 
 
 def _original_attributes(position_m, heading_rad, velocity_mps=(0.0, 0.0, 0.0), pitch_rad=0.0,
@@ -56,13 +56,25 @@ def _original_attributes(position_m, heading_rad, velocity_mps=(0.0, 0.0, 0.0), 
     }
 
 
-def encode_actor(actor: Actor, index: int | None) -> dict[str, Any]:
-    """One road user (ego, vehicle or pedestrian) with original keys and the exact ``rs2v`` state."""
+def encode_actor(actor: Actor, index: int | None, *, ego: Actor | None = None, lanes: LaneLayout | None = None,
+                 ego_location: list[int] | None = None) -> dict[str, Any]:  # fmt: skip
+    """One road user with original keys and the exact ``rs2v`` state.
+
+    Args:
+        actor: The ego (``ego`` None) or another road user.
+        index: Position in :attr:`Frame.actors` (``None`` for the ego).
+        ego: The frame's ego, for the derived ``lane_idx`` and the location check.
+        lanes: The frame's lane layout, for the derived ``lane_idx``.
+        ego_location: The ego's written ``location`` (CARLA frame, truncated [m]).
+    """
     record = _original_attributes(
         actor.position_m, actor.heading_rad, actor.velocity_mps, actor.pitch_rad, actor.roll_rad,
         actor.angular_velocity_radps,
     )  # fmt: skip
-    record["name"] = actor.name or DEFAULT_DISPLAY_NAME[actor.kind]
+    bucket = "ego" if ego is None else ("pedestrians" if actor.kind is ActorKind.PEDESTRIAN else "actors")
+    if ego is not None and ego_location is not None:
+        record["location"] = separated_location(record["location"], ego_location, actor.position_m, ego.position_m)
+    record["name"] = written_name(actor, bucket)
     if actor.lane_id is not None:
         record["lane_id"] = actor.lane_id
     if actor.road_id is not None:
@@ -76,7 +88,7 @@ def encode_actor(actor: Actor, index: int | None) -> dict[str, Any]:
         ):
             if value is not None:
                 record[key] = value
-    record["lane_idx"] = actor.lane_index
+    record["lane_idx"] = written_lane_index(actor, actor if ego is None else ego, lanes)
     record["rs2v"] = {
         "actor_id": actor.actor_id,
         "kind": actor.kind.value,
@@ -134,7 +146,7 @@ def encode_sign(sign: Sign) -> dict[str, Any]:
 def encode_frame(frame: Frame) -> dict[str, Any]:
     """The frame dictionary of ``frame`` (keys ``ego``, ``actors``, ``pedestrians``,
     ``trafficlights``, ``signs``, ``lane``)."""
-    ego = encode_actor(frame.ego, None)
+    ego = encode_actor(frame.ego, None, lanes=frame.lanes)
     if frame.ego_orig_lane_index is not None:
         ego["orig_lane_idx"] = frame.ego_orig_lane_index
     if frame.ego_invading_lane is not None:
@@ -143,7 +155,8 @@ def encode_frame(frame: Frame) -> dict[str, Any]:
     pedestrians: dict[str, Any] = {}
     for index, actor in enumerate(frame.actors):
         bucket = pedestrians if actor.kind is ActorKind.PEDESTRIAN else vehicles
-        bucket[actor.actor_id] = encode_actor(actor, index)
+        bucket[actor.actor_id] = encode_actor(actor, index, ego=frame.ego, lanes=frame.lanes,
+                                              ego_location=ego["location"])
     return {
         "ego": ego,
         "actors": vehicles,

@@ -75,16 +75,6 @@ DEFAULT_SIZE_M: dict[ActorKind, tuple[float, float, float]] = {
     ActorKind.PEDESTRIAN: (0.5, 0.5, 1.8),
 }
 
-#: Display names our writer uses for actors that have none (so the original tool can type them).
-DEFAULT_DISPLAY_NAME: dict[ActorKind, str] = {
-    ActorKind.CAR: "Generic Car",
-    ActorKind.TRUCK: "Generic Truck",
-    ActorKind.BUS: "Generic Bus",
-    ActorKind.MOTORCYCLE: "Generic Motorcycle",
-    ActorKind.BICYCLE: "Generic Bicycle",
-    ActorKind.PEDESTRIAN: "Pedestrian 0000",
-}
-
 _SEPARATORS = re.compile(r"[\s\-_.]+")
 _SPEED = re.compile(r"\b(?:speed\s*limit|speedlimit|speed)\s*(\d+(?:\.\d+)?)\b")
 
