@@ -68,7 +68,7 @@ def test_sha_changes_with_any_value(default_config, tmp_path):
     ({"pairs": [{"kinds": ["ego", "car"], "relations": ["proximity"], "max_distance": 25},
                 {"kinds": ["car", "ego"], "relations": ["proximity"], "max_distance": 9}]}, "pairs[1]", "already"),
     ({"pairs": [{"kinds": ["ego", "car"], "relations": ["sideways"], "max_distance": 25}]},
-     "pairs[0].relations[0]", "'proximity', 'directional' or 'lateral'"),
+     "pairs[0].relations[0]", "'proximity', 'directional', 'lateral' or 'timing'"),
     ({"actor_kinds": {"car": "vehicle"}}, "actor_kinds.car", "actor node kind"),
     ({"frames_limit": 0}, "frames_limit", "greater than or equal to 1"),
     ({"ego_kind": "driver"}, "ego_kind", "node_kinds"),

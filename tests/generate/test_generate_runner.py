@@ -157,3 +157,64 @@ def test_injections_are_checked_before_any_clip_is_made(tmp_path: Path):
         generate_dataset(mixed)
     assert not (tmp_path / "b").exists()
     check_run(_config(tmp_path / "c", simulator="fake-injecting-test", injections=("hard_brake",)))
+
+
+def test_planned_shares_are_exact_and_nested(tmp_path: Path):
+    config = _config(tmp_path, clips=1043, risky_share=0.6, collision_share=0.3, near_miss_share=0.15)
+    severities = [r.options["severity"] for r in plan_requests(config)]
+    counts = {s: severities.count(s) for s in range(4)}
+    assert counts == {3: 313, 2: 157, 1: 156, 0: 417}
+    prefix = severities[:100]  # exact over any prefix too
+    assert (prefix.count(3), sum(1 for s in prefix if s)) == (30, 60)
+    retries = [r.options.get("collision_retries") for r in plan_requests(_config(tmp_path, clips=10, risky_share=0.5,
+                                                                                 collision_share=0.5, collision_retries=2))]
+    assert retries == [2 if i % 2 == 0 else None for i in range(10)]
+
+
+def test_shares_are_validated(tmp_path: Path):
+    with pytest.raises(ConfigError, match="risky_share"):
+        _config(tmp_path, risky_share=0.2, collision_share=0.3)
+    with pytest.raises(ConfigError, match="collision_share"):
+        _config(tmp_path, collision_share=1.5)
+    with pytest.raises(ConfigError, match="collision_retries"):
+        _config(tmp_path, collision_retries=-1)
+
+
+def test_collision_level_clips_are_retried_until_they_collide(tmp_path: Path):
+    """The retry loop re-simulates with derived seeds; the attempts are recorded in scenario.json."""
+    from roadscene2vec.generate.produce import ClipProducer, retry_seed
+    from roadscene2vec.generate.protocol import ClipRequest
+
+    calls = []
+
+    class Flaky:
+        name = "flaky"
+
+        def __init__(self, inner):
+            self.inner = inner
+
+        def scenarios(self):
+            return self.inner.scenarios()
+
+        def simulate(self, request):
+            calls.append(request)
+            import dataclasses
+
+            out = self.inner.simulate(request)
+            collided = len(calls) >= 3  # the first two attempts miss
+            labels = dataclasses.replace(out.clip.labels, collision=collided,
+                                         collision_frame=out.clip.frames[-1].frame_index if collided else None,
+                                         risk_mean=None)
+            return dataclasses.replace(out, clip=dataclasses.replace(out.clip, labels=labels), scenario_record={})
+
+    from generate_fakes import FakeSimulator
+
+    producer = ClipProducer(_config(tmp_path), Flaky(FakeSimulator()))
+    request = ClipRequest(clip_number=0, scenario="straight", seed=11, duration_s=1.0,
+                          options={"severity": 3, "collision_retries": 4})
+    outcome = producer.produce(request)
+    assert outcome.collision and len(calls) == 3
+    assert [c.seed for c in calls] == [11, retry_seed(11, 1), retry_seed(11, 2)]
+    assert all("collision_retries" not in c.options for c in calls)
+    record = json.loads((tmp_path / outcome.clip_id / "rs2v" / "scenario.json").read_text())
+    assert record["collision_attempts"] == 3

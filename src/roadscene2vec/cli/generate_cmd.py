@@ -33,6 +33,17 @@ def generate(
     risky_share: Annotated[float | None, typer.Option(
         "--risky-share", help="Share of clips with injected unsafe behaviour (default 0.5)."
     )] = None,
+    collision_share: Annotated[float | None, typer.Option(
+        "--collision-share", min=0.0, max=1.0,
+        help="Share of clips asked to collide (severity 3); with --near-miss-share, severities by exact shares.",
+    )] = None,
+    near_miss_share: Annotated[float | None, typer.Option(
+        "--near-miss-share", min=0.0, max=1.0, help="Share of clips given a near-miss injection (severity 2).",
+    )] = None,
+    collision_retries: Annotated[int | None, typer.Option(
+        "--collision-retries", min=0, max=10,
+        help="Re-simulate a clip asked to collide that did not, with derived seeds, up to N times (default 0).",
+    )] = None,
     injection: Annotated[list[str] | None, typer.Option(
         "--injection", help="Restrict injections to these kinds (repeatable)."
     )] = None,
@@ -60,6 +71,8 @@ def generate(
             "image_size": parse_image_size(image_size) if image_size is not None else None,
             "scenarios": tuple(n.strip() for item in scenario for n in item.split(",") if n.strip()) if scenario else None,
             "injections": tuple(injection) if injection else None,
+            "collision_share": collision_share, "near_miss_share": near_miss_share,
+            "collision_retries": collision_retries,
         }
         settings.update({k: v for k, v in given.items() if v is not None}, out_dir=out)
         if no_images:

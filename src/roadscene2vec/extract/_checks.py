@@ -33,6 +33,7 @@ def check_config(cfg: ExtractionConfig) -> None:
     _check_vocabularies(cfg)
     _check_relations(cfg)
     _check_proximity(cfg)
+    _check_timing(cfg)
     if cfg.rules == "default":
         _check_default(cfg)
     else:
@@ -65,6 +66,8 @@ def _check_relations(cfg: ExtractionConfig) -> None:
     refs += [(f"directional.sectors[{i}].relation", s.relation) for i, s in enumerate(cfg.directional.sectors)]
     if cfg.rules == "compat" or any("lateral" in p.relations for p in cfg.pairs):
         refs += [("lateral.left", cfg.lateral.left), ("lateral.right", cfg.lateral.right)]
+    refs += [(f"timing.ttc[{i}].relation", b.relation) for i, b in enumerate(cfg.timing.ttc)]
+    refs += [(f"timing.headway[{i}].relation", b.relation) for i, b in enumerate(cfg.timing.headway)]
     for path, rel in refs:
         _require(rel in rels, path, f"expected a relation of {list(rels)}, found {rel!r}")
     for rel in cfg.relation_colors:
@@ -83,6 +86,20 @@ def _check_proximity(cfg: ExtractionConfig) -> None:
         for k, (lo, hi) in enumerate(s.ranges_deg):
             _require(0.0 <= lo <= hi <= 360.0, f"directional.sectors[{i}].ranges_deg[{k}]",
                      f"expected 0 <= from <= to <= 360 [deg], found [{lo}, {hi}]")
+
+
+def _check_timing(cfg: ExtractionConfig) -> None:
+    for name in ("ttc", "headway"):
+        previous = 0.0
+        for i, b in enumerate(getattr(cfg.timing, name)):
+            _require(b.max_s > previous, f"timing.{name}[{i}].max_s",
+                     f"expected bins in strictly ascending order (> {previous}) [s], found {b.max_s}")
+            previous = b.max_s
+    used = [i for i, p in enumerate(cfg.pairs) if "timing" in p.relations]
+    if used:
+        _require(cfg.rules == "default", f"pairs[{used[0]}].relations", "the timing family exists in rules 'default' only")
+        _require(bool(cfg.timing.ttc or cfg.timing.headway), "timing",
+                 f"pairs[{used[0]}] asks for timing relations but timing.ttc and timing.headway are empty")
 
 
 def _check_default(cfg: ExtractionConfig) -> None:

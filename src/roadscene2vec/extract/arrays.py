@@ -56,6 +56,9 @@ class FrameBatch:
         heading_ego_rad: float32 ``[F, M]`` heading relative to the ego's, in (-pi, pi] [rad].
         v_ego_mps: float32 ``[F, M, 2]`` velocity relative to the ego, ego frame [m/s].
         width_m: float32 ``[F, M]`` body width [m].
+        length_m: float32 ``[F, M]`` body length [m] (lights and signs: 0.5).
+        speed_mps: float32 ``[F, M]`` ground speed, world frame [m/s] (the ego's own speed too,
+            which ``v_ego_mps`` cannot give: time headways need it).
         lane_index: int64 ``[F, M]`` source lane index (0 = leftmost), -1 unknown.
         lane_count: int64 ``[F]`` lanes of the frame's layout, 0 without a layout.
         lane_center_y_m: float32 ``[F, L]`` lateral position of each lane centre level with the
@@ -85,6 +88,8 @@ class FrameBatch:
     ego_lane: np.ndarray
     ego_invading_lane: np.ndarray
     carla: CarlaArrays | None = None
+    length_m: np.ndarray | None = None
+    speed_mps: np.ndarray | None = None
 
     @property
     def num_frames(self) -> int:
@@ -118,14 +123,14 @@ class FrameBatch:
         # Flat columns: one Python list per kind of value keeps the conversion to numpy cheap.
         ids: list[str] = []
         kinds: list[int] = []
-        numbers: list[float] = []  # x, y, z, heading, vx, vy, width, lane per entity
+        numbers: list[float] = []  # x, y, z, heading, vx, vy, width, lane, length per entity
         counts, lanes_per_frame = [], []
         for frame in frames:
             e = frame.ego
             ids.append("ego")
             kinds.append(ego_kind)
             numbers += (*e.position_m, e.heading_rad, *e.velocity_mps[:2], e.size_m[1],
-                        -1 if e.lane_index is None else e.lane_index)
+                        -1 if e.lane_index is None else e.lane_index, e.size_m[0])
             n = 1
             for a in frame.actors:
                 kind = cache.get((a.kind._value_, a.name), missing)
@@ -136,19 +141,19 @@ class FrameBatch:
                 ids.append(f"{names[kind]}_{a.actor_id}")
                 kinds.append(kind)
                 numbers += (*a.position_m, a.heading_rad, *a.velocity_mps[:2], a.size_m[1],
-                            -1 if a.lane_index is None else a.lane_index)
+                            -1 if a.lane_index is None else a.lane_index, a.size_m[0])
                 n += 1
             if light is not None:
                 for item in frame.lights:
                     ids.append(f"{names[light]}_{item.light_id}")
                     kinds.append(light)
-                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1)
+                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
                 n += len(frame.lights)
             if sign is not None:
                 for item in frame.signs:
                     ids.append(f"{names[sign]}_{item.sign_id}")
                     kinds.append(sign)
-                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1)
+                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
                 n += len(frame.signs)
             counts.append(n)
             lanes_per_frame.append(frame.lanes.lanes if frame.lanes is not None else ())
@@ -171,7 +176,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     M = int(counts_a.max()) if F else 1
     frame_of = np.repeat(np.arange(F), counts_a)
     slot_of = np.arange(len(ids)) - np.repeat(np.cumsum(counts_a) - counts_a, counts_a)
-    num = np.asarray(numbers, dtype=np.float64).reshape(-1, 8).T
+    num = np.asarray(numbers, dtype=np.float64).reshape(-1, 9).T
 
     def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
         out = np.full((F, M), fill, dtype=dtype)
@@ -184,6 +189,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     node_id[frame_of, slot_of] = np.asarray(ids, dtype=object)
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
+    length = padded(num[8], np.nan, np.float64)
     cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
     dx, dy = x - x[:, :1], y - y[:, :1]
     dvx, dvy = vx - vx[:, :1], vy - vy[:, :1]
@@ -211,6 +217,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
         lane_count=np.asarray([len(lanes) for lanes in lanes_per_frame], dtype=np.int64).reshape(F),
         lane_center_y_m=centre.astype(np.float32), lane_width_m=lane_width.astype(np.float32),
         ego_lane=ego_lane, ego_invading_lane=invading, carla=carla,
+        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32),
     )
 
 

@@ -26,7 +26,7 @@ from roadscene2vec.extract._checks import FieldProblem, check_config
 METRES_PER_UNIT: dict[str, float] = {"feet": 0.3048, "metres": 1.0}
 
 #: Relation families a kind pair can be given.
-Family = Literal["proximity", "directional", "lateral"]
+Family = Literal["proximity", "directional", "lateral", "timing"]
 
 
 class _Frozen(BaseModel):
@@ -99,6 +99,36 @@ class LaneConfig(_Frozen):
     kinds: tuple[str, ...] = ()
 
 
+class TimingBin(_Frozen):
+    """One time bin: ``relation`` holds below ``max_s`` seconds."""
+
+    relation: str
+    max_s: float = Field(gt=0)
+
+
+class TimingConfig(_Frozen):
+    """Time-to-collision and time-headway relations (default rules; see ``relations/timing.py``).
+
+    Distance bins say how close two road users are; at highway speed that is not what makes a
+    situation risky. These relations say how soon they would touch at their current velocities
+    (TTC) and how many seconds a follower drives behind its leader in the same lane (headway),
+    the surrogate safety measures that risk ratings and collision labels rest on.
+
+    Attributes:
+        ttc: TTC bins [s], strictly ascending; the first bin with ``TTC < max_s`` holds.
+        headway: Headway bins [s], strictly ascending.
+        min_follow_speed_mps: Headway only while the follower drives faster than this [m/s].
+        max_opening_speed_mps: ... and the gap does not open faster than this [m/s].
+        max_heading_diff_deg: Headway only between road users heading within this angle [deg].
+    """
+
+    ttc: tuple[TimingBin, ...] = ()
+    headway: tuple[TimingBin, ...] = ()
+    min_follow_speed_mps: float = Field(5.0, ge=0)
+    max_opening_speed_mps: float = Field(1.0, ge=0)
+    max_heading_diff_deg: float = Field(45.0, gt=0, le=180)
+
+
 class PairRule(_Frozen):
     """Relation families extracted between two kinds (or kind groups) up to a distance.
 
@@ -135,6 +165,7 @@ class ExtractionConfig(_Frozen):
         directional: Directional sectors.
         lateral: Lane-order relations.
         lanes: Lane belonging.
+        timing: Time-to-collision and headway relations (family ``timing`` in ``pairs``).
         pairs: Which kind pairs get which relation families, up to which distance.
         frames_limit: Keep at most this many frames per clip (the original's subsampling).
     """
@@ -157,6 +188,7 @@ class ExtractionConfig(_Frozen):
     directional: DirectionalConfig = DirectionalConfig(sectors=())
     lateral: LateralConfig = LateralConfig()
     lanes: LaneConfig = LaneConfig()
+    timing: TimingConfig = TimingConfig()
     pairs: tuple[PairRule, ...] = ()
     frames_limit: int | None = Field(default=None, ge=1)
 
@@ -189,6 +221,8 @@ class ExtractionConfig(_Frozen):
         names += [s.relation for s in self.directional.sectors]
         if self.rules == "compat" or any("lateral" in p.relations for p in self.pairs):
             names += [self.lateral.left, self.lateral.right]
+        if any("timing" in p.relations for p in self.pairs):
+            names += [b.relation for b in (*self.timing.ttc, *self.timing.headway)]
         return tuple(dict.fromkeys(names))
 
     def to_json(self) -> dict[str, Any]:
@@ -219,4 +253,6 @@ __all__ = [
     "PairRule",
     "ProximityBin",
     "Sector",
+    "TimingBin",
+    "TimingConfig",
 ]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract.arrays import FrameBatch
 from roadscene2vec.extract.assemble import Edges, assemble, interleave, node_values
 from roadscene2vec.extract.config import ExtractionConfig
@@ -20,6 +21,7 @@ from roadscene2vec.extract.relations import (
     sector_relation,
 )
 from roadscene2vec.extract.relations.lanes import LaneAssignment
+from roadscene2vec.extract.relations.timing import extent_along_axes, timing_relations
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import GraphBatch
 
@@ -90,14 +92,14 @@ class DefaultRules:
                    dx: np.ndarray, dy: np.ndarray, d2: np.ndarray, code: np.ndarray) -> Edges:
         """Proximity, directional and lateral edges of the close pairs, frame-sorted.
 
-        Column ``2 c`` of the ``[C, 6]`` relation table is "j is r of i", column ``2 c + 1`` the
-        reverse, for the families proximity, directional, lateral (``c = 0, 1, 2``).
+        Column ``2 c`` of the ``[C, 10]`` relation table is "j is r of i", column ``2 c + 1`` the
+        reverse, for proximity, directional, lateral, TTC and headway (``c = 0 .. 4``).
         """
         M = batch.valid.shape[1]
         ii, jj = self._triangle(M)
         i, j = ii[p], jj[p]
         at_i, at_j = f * M + i, f * M + j  # flat indices: np.take beats 2-D fancy indexing
-        rel = np.full((f.size, 6), -1, dtype=np.int16)
+        rel = np.full((f.size, 10), -1, dtype=np.int16)
         if self.active["proximity"]:
             rel[:, 0] = proximity_relation(d2, d2 < self.max2["proximity"][code], self.tables)
             rel[:, 1] = rel[:, 0]
@@ -115,10 +117,39 @@ class DefaultRules:
             li, lj = np.take(primary, at_i), np.take(primary, at_j)
             rel[:, 4] = lateral_relation(li, lj, allowed, self.tables)
             rel[:, 5] = lateral_relation(lj, li, allowed, self.tables)
+        if self.active["timing"]:
+            rel[:, 6], rel[:, 8] = self._timing(batch, lanes, at_i, at_j, dx, dy, d2 < self.max2["timing"][code])
+            rel[:, 7], rel[:, 9] = rel[:, 6], rel[:, 8]
         c, column = np.nonzero(rel >= 0)  # row-major: frame-sorted, since the pairs are
         forward = column % 2 == 0
         return Edges(f[c], np.where(forward, j[c], i[c]), np.where(forward, i[c], j[c]),
                      rel[c, column].astype(np.int64))
+
+    def _timing(self, batch: FrameBatch, lanes: LaneAssignment, at_i: np.ndarray, at_j: np.ndarray,
+                dx: np.ndarray, dy: np.ndarray, allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """TTC and headway relations of the close pairs (see ``relations/timing.py``)."""
+        if batch.length_m is None or batch.speed_mps is None:
+            raise ConfigError("timing relations need body lengths and ground speeds: build the FrameBatch "
+                              "with FrameBatch.from_frames (or fill length_m and speed_mps)")
+        take = {name: getattr(batch, name).ravel() for name in ("heading_ego_rad", "length_m", "width_m", "speed_mps")}
+        hi, hj = np.take(take["heading_ego_rad"], at_i), np.take(take["heading_ego_rad"], at_j)
+        exi, eyi = extent_along_axes(np.take(take["length_m"], at_i), np.take(take["width_m"], at_i), hi)
+        exj, eyj = extent_along_axes(np.take(take["length_m"], at_j), np.take(take["width_m"], at_j), hj)
+        v = batch.v_ego_mps.reshape(-1, 2)
+        dv = np.take(v, at_j, axis=0) - np.take(v, at_i, axis=0)
+        reach_x, reach_y = exi + exj, eyi + eyj
+        kind = np.maximum(batch.kind.ravel(), 0)
+        in_lanes = self.tables.lane_kinds[np.take(kind, at_i)] & self.tables.lane_kinds[np.take(kind, at_j)]
+        primary = lanes.primary.ravel()
+        li, lj = np.take(primary, at_i), np.take(primary, at_j)
+        same_lane = ((li >= 0) & (li == lj)) | (np.abs(dy) < reach_y)
+        timing = self.config.timing
+        aligned = np.cos(hj - hi) >= np.cos(np.radians(timing.max_heading_diff_deg))
+        return timing_relations(
+            self.tables, allowed, dx, dy, dv[:, 0], dv[:, 1], reach_x, reach_y,
+            np.take(take["speed_mps"], at_i), np.take(take["speed_mps"], at_j), in_lanes & same_lane & aligned,
+            min_speed_mps=timing.min_follow_speed_mps, max_opening_mps=timing.max_opening_speed_mps,
+        )
 
     def _triangle(self, M: int) -> tuple[np.ndarray, np.ndarray]:
         if M not in self._triangles:

@@ -22,6 +22,9 @@ from roadscene2vec.extract.config import ExtractionConfig, FieldProblem
 
 RuleSet = Literal["default", "compat"]
 RULE_SETS: tuple[str, ...] = ("default", "compat")
+#: Named presets: the two rule sets, and variants of the default rules (each preset file names
+#: its ``base`` and overrides only what differs).
+PRESETS: tuple[str, ...] = (*RULE_SETS, "metres", "risk")
 
 
 @functools.cache
@@ -29,22 +32,32 @@ def _preset_text(name: str) -> str:
     return resources.files("roadscene2vec.extract.presets").joinpath(f"{name}.yaml").read_text("utf-8")
 
 
-def preset_data(rules: str) -> dict[str, Any]:
-    """The raw mapping of the preset YAML for ``rules`` (a fresh copy)."""
-    if rules not in RULE_SETS:
-        raise ConfigError(f"rules: expected one of {list(RULE_SETS)}, found {rules!r}")
-    return copy.deepcopy(yaml.safe_load(_preset_text(rules)))
+def preset_data(name: str) -> dict[str, Any]:
+    """The raw mapping of preset ``name`` with its base preset merged in (a fresh copy)."""
+    if name not in PRESETS:
+        raise ConfigError(f"preset: expected one of {list(PRESETS)}, found {name!r}")
+    data = copy.deepcopy(yaml.safe_load(_preset_text(name)))
+    base = data.pop("base", None)
+    return merge(preset_data(base), data) if base else data
 
 
-def load_extraction_config(path: str | Path | None = None, *, rules: RuleSet | None = None) -> ExtractionConfig:
+def load_extraction_config(path: str | Path | None = None, *, rules: str | None = None,
+                           preset: str | None = None) -> ExtractionConfig:
     """Load an extraction config.
 
     Args:
-        path: ``None`` for the preset of ``rules``; a YAML in our schema (keys left out come from
-            the preset of its ``rules``; mappings merge key by key, lists replace); or the
-            original tool's ``scenegraph_extraction_config.yaml`` (recognised by its keys).
-        rules: Rule set. Overrides the file's ``rules``. For an original config it defaults to
+        path: ``None`` for a preset; a YAML in our schema (keys left out come from the preset it
+            names with ``preset:``, else from the preset of its ``rules``; mappings merge key by
+            key, lists replace); or the original tool's ``scenegraph_extraction_config.yaml``
+            (recognised by its keys).
+        rules: Rule set (``default`` or ``compat``); overrides the file's ``rules``. Without a
+            path, a preset name is accepted here too. For an original config it defaults to
             ``"compat"``; ``"default"`` translates the original's vocabulary into corrected rules.
+        preset: Preset to start from (see :data:`PRESETS`): ``default`` (the corrected rules,
+            thresholds in feet), ``compat`` (the original's rules), ``metres`` (the default rules
+            with the thresholds read as metres, the original's effective CARLA reach), ``risk``
+            (``metres`` plus time-to-collision and headway relations; the preset for risk and
+            collision work, see docs/extraction-rules.md).
 
     Returns:
         The validated config.
@@ -52,21 +65,32 @@ def load_extraction_config(path: str | Path | None = None, *, rules: RuleSet | N
     Raises:
         ConfigError: The file cannot be read or a value is invalid (the message names the field).
     """
+    if path is None:
+        name = preset or rules or "default"
+        if name not in PRESETS:
+            field = "preset" if preset is not None else "rules"
+            raise ConfigError(f"{field}: expected a rule set or preset of {list(PRESETS)}, found {name!r}")
+        if rules is not None and preset is not None and rules not in RULE_SETS:
+            raise ConfigError(f"rules: expected one of {list(RULE_SETS)}, found {rules!r}")
+        data = preset_data(name)
+        if preset is not None and rules is not None:
+            data["rules"] = rules
+        return validate_config(data, source=f"preset {name!r}")
     if rules is not None and rules not in RULE_SETS:
         raise ConfigError(f"rules: expected one of {list(RULE_SETS)}, found {rules!r}")
-    if path is None:
-        name = rules or "default"
-        return validate_config(preset_data(name), source=f"preset {name!r}")
     source = Path(path)
     data = _read_yaml(source)
     if original_config.is_original(data):
         translated = original_config.translate(data, rules=rules or "compat", source=source)
         return validate_config(translated, source=f"{source} (original config, read as rules {rules or 'compat'!r})",
                                key_hints=original_config.KEY_HINTS)
-    chosen = rules or data.get("rules") or "default"
+    base = preset or data.pop("preset", None)
+    if base is not None and base not in PRESETS:
+        raise ConfigError(f"{source}: field 'preset': expected one of {list(PRESETS)}; found {base!r}")
+    chosen = rules or data.get("rules") or (preset_data(base)["rules"] if base else "default")
     if chosen not in RULE_SETS:
         raise ConfigError(f"{source}: field 'rules': expected one of {list(RULE_SETS)}; found {chosen!r}")
-    merged = merge(preset_data(chosen), data)
+    merged = merge(preset_data(base or chosen), data)
     merged["rules"] = chosen
     return validate_config(merged, source=str(source))
 

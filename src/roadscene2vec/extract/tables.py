@@ -32,6 +32,8 @@ class RuleTables:
         ranges: Compat: ``(relation index, from, to)`` per range, in config order.
         lane_kinds: bool ``[K]`` kinds placed in lanes (default rules).
         in_rel, left_rel, right_rel: Relation indices of isIn, toLeftOf and toRightOf.
+        ttc_max_s, headway_max_s: float64 ``[B]`` upper bounds of the timing bins [s], ascending.
+        ttc_rel, headway_rel: int64 ``[B + 1]`` relation index per timing bin; last entry -1.
     """
 
     num_kinds: int
@@ -46,12 +48,16 @@ class RuleTables:
     in_rel: int
     left_rel: int
     right_rel: int
+    ttc_max_s: np.ndarray
+    ttc_rel: np.ndarray
+    headway_max_s: np.ndarray
+    headway_rel: np.ndarray
 
     @staticmethod
     def build(config: ExtractionConfig) -> RuleTables:
         """Compile ``config``."""
         K = len(config.node_kinds)
-        pair_max = {f: np.full((K, K), NO_PAIR) for f in ("proximity", "directional", "lateral")}
+        pair_max = {f: np.full((K, K), NO_PAIR) for f in ("proximity", "directional", "lateral", "timing")}
         for rule in config.pairs:  # compat: later entries win, like the original's dict
             limit = config.metres(rule.max_distance)
             for a in config.expand_kinds(rule.kinds[0]):
@@ -86,7 +92,17 @@ class RuleTables:
             in_rel=config.relation_index(config.lanes.relation),
             left_rel=config.relation_index(config.lateral.left) if config.lateral.left in config.relations else -1,
             right_rel=config.relation_index(config.lateral.right) if config.lateral.right in config.relations else -1,
+            **_timing_tables(config),
         )
+
+
+def _timing_tables(config: ExtractionConfig) -> dict[str, np.ndarray]:
+    out = {}
+    for name in ("ttc", "headway"):
+        bins = getattr(config.timing, name)
+        out[f"{name}_max_s"] = np.asarray([b.max_s for b in bins], dtype=np.float64)
+        out[f"{name}_rel"] = np.asarray([config.relation_index(b.relation) for b in bins] + [-1], dtype=np.int64)
+    return out
 
 
 def _sector_table(config: ExtractionConfig) -> tuple[np.ndarray, np.ndarray]:

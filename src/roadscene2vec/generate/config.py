@@ -55,6 +55,13 @@ class GenerateConfig:
         topdown: Also write bird's-eye views to ``topdown_images/`` (needs ``images``).
         risky_share: Fraction of clips of each scenario that get an injected unsafe behaviour.
         severity_weights: Relative frequency of severities 1, 2, 3 among risky clips.
+        collision_share: Fraction of clips of each scenario asked to collide (severity 3). With
+            ``collision_share`` or ``near_miss_share`` set, severities are planned by exact shares
+            instead of ``severity_weights``: collision clips, then near-miss clips (severity 2),
+            then mild ones (severity 1) up to ``risky_share``.
+        near_miss_share: Fraction of clips of each scenario given a near-miss injection (severity 2).
+        collision_retries: A clip asked to collide that did not is simulated again with another
+            seed derived from its own, up to this many times (the last attempt is kept either way).
         injections: Injection kinds to draw from (empty = every kind the scenario supports).
         image_format: ``"jpg"`` or ``"png"``.
         jpeg_quality: JPEG quality 0..100.
@@ -76,6 +83,9 @@ class GenerateConfig:
     topdown: bool = True
     risky_share: float = 0.5
     severity_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    collision_share: float | None = None
+    near_miss_share: float | None = None
+    collision_retries: int = 0
     injections: tuple[str, ...] = ()
     image_format: str = "jpg"
     jpeg_quality: int = 90
@@ -119,6 +129,19 @@ class GenerateConfig:
         if len(weights) != 3 or any(not isinstance(w, int | float) or w < 0 for w in weights) or sum(weights) <= 0:
             _fail("severity_weights", "three non-negative numbers (severity 1, 2, 3), not all zero", self.severity_weights)
         set_(self, "severity_weights", tuple(float(w) for w in weights))
+        for name in ("collision_share", "near_miss_share"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
+                _fail(name, "a number in [0, 1] or null", value)
+            set_(self, name, float(value))
+        planned = (self.collision_share or 0.0) + (self.near_miss_share or 0.0)
+        if planned > self.risky_share + 1e-9:
+            _fail("risky_share", f"at least collision_share + near_miss_share = {planned:g}", self.risky_share)
+        retries = self.collision_retries
+        if isinstance(retries, bool) or not isinstance(retries, int) or not 0 <= retries <= 10:
+            _fail("collision_retries", "an integer 0..10", retries)
         injections = (self.injections,) if isinstance(self.injections, str) else tuple(self.injections)
         if not all(isinstance(k, str) and k for k in injections):
             _fail("injections", "injection kind names", self.injections)

@@ -15,6 +15,14 @@ from roadscene2vec.generate.risk import safety_record, score_clip
 TOPDOWN_FOLDER = "topdown_images"
 
 
+def retry_seed(seed: int, attempt: int) -> int:
+    """The seed of retry ``attempt`` (>= 1) of a clip whose own seed is ``seed`` (31-bit)."""
+    import numpy as np
+
+    state = np.random.SeedSequence(seed, spawn_key=(7, attempt)).generate_state(1, dtype=np.uint32)
+    return int(state[0] >> 1)
+
+
 def clip_folder_name(request: ClipRequest) -> str:
     """Folder name of a request's clip: ``<number>_<scenario>`` (the original's contract)."""
     return f"{request.clip_number}_{request.scenario}"
@@ -49,7 +57,7 @@ class ClipProducer:
         severity = int(request.options.get("severity", 0))
         if (self.config.out_dir / clip_id).is_dir():
             return ClipOutcome(request.clip_number, clip_id, request.scenario, "existing", severity)
-        simulated = self.simulator.simulate(request)
+        simulated = self._simulate(request)
         clip, safety = self._labelled(simulated)
         if clip.clip_id != clip_id:
             clip = dataclasses.replace(clip, clip_id=clip_id)
@@ -75,6 +83,26 @@ class ClipProducer:
             collision=clip.labels.collision,
             seconds=time.perf_counter() - started,
         )
+
+    def _simulate(self, request: ClipRequest) -> SimulatedClip:
+        """Simulate ``request``; a clip asked to collide is retried with derived seeds until it does.
+
+        ``collision_retries`` (set by the runner for collision-level clips) is a generator option,
+        not a scenario option, so it is taken out of the request the simulator sees. Attempt ``k``
+        uses :func:`retry_seed` of the clip's seed, so the outcome stays a function of the request.
+        """
+        retries = int(request.options.get("collision_retries", 0))
+        options = {k: v for k, v in request.options.items() if k != "collision_retries"}
+        attempt_request = dataclasses.replace(request, options=options)
+        simulated = self.simulator.simulate(attempt_request)
+        attempt = 0
+        while attempt < retries and not simulated.clip.labels.collision:
+            attempt += 1
+            simulated = self.simulator.simulate(dataclasses.replace(attempt_request, seed=retry_seed(request.seed, attempt)))
+        if retries:
+            record = {**simulated.scenario_record, "collision_attempts": attempt + 1}
+            simulated = dataclasses.replace(simulated, scenario_record=record)
+        return simulated
 
     @staticmethod
     def _labelled(simulated: SimulatedClip):

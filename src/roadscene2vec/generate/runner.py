@@ -46,11 +46,39 @@ def clip_seed(run_seed: int, number: int) -> int:
     return int(state[0] >> 1)
 
 
+def _takes(share: float, index: int) -> bool:
+    """Whether item ``index`` of a sequence is one of an exact ``share`` of it (over any prefix)."""
+    return math.floor((index + 1) * share + 0.5) > math.floor(index * share + 0.5)
+
+
+def _planned_severity(config: GenerateConfig, index_in_scenario: int) -> int:
+    """Severity by exact shares: collision (3), near miss (2), mild (1) among the risky clips.
+
+    A clip is risky by the exact ``risky_share``; among the risky clips (by their ordinal) an
+    exact ``collision_share / risky_share`` collide, and among the rest an exact share are near
+    misses, so every level's count is exact over any prefix and the levels interleave evenly.
+    """
+    risky = config.risky_share
+    if risky <= 0 or not _takes(risky, index_in_scenario):
+        return 0
+    collision = (config.collision_share or 0.0) / risky
+    near = (config.near_miss_share or 0.0) / risky
+    ordinal = math.floor(index_in_scenario * risky + 0.5)  # risky clips before this one
+    if _takes(collision, ordinal):
+        return 3
+    rest = 1.0 - collision
+    ordinal_rest = ordinal - math.floor(ordinal * collision + 0.5)  # risky, non-collision clips before
+    if rest > 1e-12 and _takes(min(1.0, near / rest), ordinal_rest):
+        return 2
+    return 1
+
+
 def _severity(config: GenerateConfig, index_in_scenario: int, rng: np.random.Generator) -> int:
     """Stratified risky/safe split per scenario (exact share over any prefix), weighted severity."""
+    if config.collision_share is not None or config.near_miss_share is not None:
+        return _planned_severity(config, index_in_scenario)
     share = config.risky_share
-    risky = math.floor((index_in_scenario + 1) * share + 0.5) > math.floor(index_in_scenario * share + 0.5)
-    if not risky:
+    if not _takes(share, index_in_scenario):
         return 0
     weights = np.asarray(config.severity_weights)
     if np.allclose(weights, weights[0]):
@@ -68,6 +96,8 @@ def plan_requests(config: GenerateConfig) -> list[ClipRequest]:
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(1,)))
         severity = _severity(config, i // len(config.scenarios), rng)
         options = {**config.options, "severity": severity}
+        if severity == 3 and config.collision_retries:
+            options["collision_retries"] = config.collision_retries
         if severity and config.injections:
             options["injection"] = config.injections[int(rng.integers(len(config.injections)))]
         requests.append(ClipRequest(clip_number=number, scenario=scenario, seed=seed, fps_hz=config.fps_hz,
@@ -152,9 +182,15 @@ def _check_injections(config: GenerateConfig, simulator) -> None:
     Simulators without an ``injection_kinds(scenario)`` method inject nothing (highway-env's
     collisions are natural), so asking them for injections is an error rather than ignored.
     """
+    kinds_of = getattr(simulator, "injection_kinds", None)
+    planned = [name for name in ("collision_share", "near_miss_share") if getattr(config, name) is not None]
+    if planned and kinds_of is None:
+        raise ConfigError(
+            f"{planned[0]}: simulator {config.simulator!r} injects no unsafe behaviour, so it cannot plan "
+            f"collisions or near misses, found {getattr(config, planned[0])}; use risky_share"
+        )
     if not config.injections:
         return
-    kinds_of = getattr(simulator, "injection_kinds", None)
     if kinds_of is None:
         raise ConfigError(
             f"injections: simulator {config.simulator!r} injects no unsafe behaviour (its risky clips come "

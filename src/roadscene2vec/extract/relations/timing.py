@@ -1,0 +1,120 @@
+"""Timing: time to collision and time headway between two road users, as binned relations.
+
+Both are computed per pair in the ego frame (``x`` along the ego heading, ``y`` to its left),
+with each body approximated by its bounding box projected on those axes (a box of length ``l``,
+width ``w`` and relative heading ``h`` covers ``l |cos h| + w |sin h|`` along ``x``).
+
+* **TTC**: the relative motion is extrapolated at constant velocity. The two boxes touch when
+  they overlap along both axes; along each axis the overlap is a time interval of a 1-D linear
+  motion, so the contact time is the later of the two entries, if it comes before the earlier
+  exit. Boxes overlapping now have TTC 0. Pairs that never touch get no relation.
+* **Headway**: for two road users heading within ``max_heading_diff_deg`` of each other, in the
+  same lane (the lane assignment's primary lane, or overlapping laterally), the follower's time
+  to cover the bumper-to-bumper gap at its own speed, while it drives faster than
+  ``min_follow_speed_mps`` and the gap does not open faster than ``max_opening_speed_mps``
+  (the risk labeller's car-following conditions, ``generate/risk.py``).
+
+Both relations are symmetric (the same relation in both directions), like proximity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from roadscene2vec.extract.tables import RuleTables
+
+#: Relative speeds below this are treated as no motion along an axis [m/s].
+_STILL_MPS = 1e-3
+
+
+def extent_along_axes(length_m: np.ndarray, width_m: np.ndarray, heading_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Half extents ``(ex, ey)`` [m] of boxes along the ego frame's x and y axes (same shapes)."""
+    c, s = np.abs(np.cos(heading_rad)), np.abs(np.sin(heading_rad))
+    return 0.5 * (length_m * c + width_m * s), 0.5 * (length_m * s + width_m * c)
+
+
+def _overlap_interval(offset_m: np.ndarray, speed_mps: np.ndarray, reach_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Times ``[enter, exit]`` [s] when ``|offset + speed t| <= reach`` (``-inf, inf`` or empty)."""
+    moving = np.abs(speed_mps) > _STILL_MPS
+    safe = np.where(moving, speed_mps, 1.0)
+    t1 = (-reach_m - offset_m) / safe
+    t2 = (reach_m - offset_m) / safe
+    inside = np.abs(offset_m) <= reach_m
+    enter = np.where(moving, np.minimum(t1, t2), np.where(inside, -np.inf, np.inf))
+    leave = np.where(moving, np.maximum(t1, t2), np.where(inside, np.inf, -np.inf))
+    return enter, leave
+
+
+def time_to_collision(dx_m: np.ndarray, dy_m: np.ndarray, dvx_mps: np.ndarray, dvy_mps: np.ndarray,
+                      reach_x_m: np.ndarray, reach_y_m: np.ndarray) -> np.ndarray:
+    """Constant-velocity time to contact of two boxes [s]; ``inf`` when they never touch.
+
+    Args:
+        dx_m, dy_m: Position of the second body relative to the first, ego frame [m], shape ``[P]``.
+        dvx_mps, dvy_mps: Velocity of the second relative to the first, ego frame [m/s].
+        reach_x_m, reach_y_m: Sum of the two bodies' half extents along each axis [m].
+
+    Returns:
+        float64 ``[P]``: 0 for boxes overlapping now, the contact time for approaching pairs,
+        ``inf`` otherwise.
+    """
+    ex, lx = _overlap_interval(dx_m.astype(np.float64), dvx_mps.astype(np.float64), reach_x_m)
+    ey, ly = _overlap_interval(dy_m.astype(np.float64), dvy_mps.astype(np.float64), reach_y_m)
+    enter = np.maximum(np.maximum(ex, ey), 0.0)
+    leave = np.minimum(lx, ly)
+    return np.where(enter <= leave, enter, np.inf)
+
+
+def time_headway(dx_m: np.ndarray, dvx_mps: np.ndarray, speed_i_mps: np.ndarray, speed_j_mps: np.ndarray,
+                 reach_x_m: np.ndarray, following: np.ndarray, *, min_speed_mps: float,
+                 max_opening_mps: float) -> np.ndarray:
+    """Time headway of the follower of each pair [s]; ``inf`` where the pair is not following.
+
+    Args:
+        dx_m: Longitudinal position of ``j`` relative to ``i`` (ego frame) [m], ``[P]``.
+        dvx_mps: Longitudinal velocity of ``j`` relative to ``i`` [m/s].
+        speed_i_mps, speed_j_mps: Ground speeds of ``i`` and ``j`` [m/s].
+        reach_x_m: Sum of the half lengths along x [m] (the gap is ``|dx| - reach``).
+        following: bool ``[P]``: same lane and similar heading.
+        min_speed_mps: The follower must drive faster than this.
+        max_opening_mps: The gap must not open faster than this.
+    """
+    j_ahead = dx_m > 0
+    rear_speed = np.where(j_ahead, speed_i_mps, speed_j_mps).astype(np.float64)
+    opening = np.where(j_ahead, dvx_mps, -dvx_mps)  # leader's speed minus follower's
+    gap = np.maximum(np.abs(dx_m) - reach_x_m, 0.0)
+    ok = following & (rear_speed > min_speed_mps) & (opening <= max_opening_mps)
+    return np.where(ok, gap / np.where(ok, rear_speed, 1.0), np.inf)
+
+
+def timing_bins(time_s: np.ndarray, allowed: np.ndarray, bounds_s: np.ndarray, relations: np.ndarray) -> np.ndarray:
+    """Relation index of the first bin with ``time < bound`` (-1 for none or not allowed).
+
+    Args:
+        time_s: Times [s], any shape (``inf`` = no conflict).
+        allowed: Pairs that get the relation.
+        bounds_s: Ascending bin bounds ``[B]`` [s].
+        relations: ``[B + 1]`` relation per bin, the last -1 (see :class:`RuleTables`).
+    """
+    bins = np.zeros(time_s.shape, dtype=np.int8)
+    for bound in bounds_s:
+        bins += time_s >= bound
+    bins = np.where(allowed, bins, np.int8(len(bounds_s)))
+    return relations[bins]
+
+
+def timing_relations(tables: RuleTables, allowed: np.ndarray, dx_m: np.ndarray, dy_m: np.ndarray,
+                     dvx_mps: np.ndarray, dvy_mps: np.ndarray, reach_x_m: np.ndarray, reach_y_m: np.ndarray,
+                     speed_i_mps: np.ndarray, speed_j_mps: np.ndarray, following: np.ndarray, *,
+                     min_speed_mps: float, max_opening_mps: float) -> tuple[np.ndarray, np.ndarray]:
+    """TTC and headway relation indices of the pairs (``-1`` for none), each ``[P]``."""
+    ttc_rel = np.full(dx_m.shape, -1, dtype=np.int64)
+    headway_rel = np.full(dx_m.shape, -1, dtype=np.int64)
+    if tables.ttc_max_s.size:
+        ttc = time_to_collision(dx_m, dy_m, dvx_mps, dvy_mps, reach_x_m, reach_y_m)
+        ttc_rel = timing_bins(ttc, allowed, tables.ttc_max_s, tables.ttc_rel)
+    if tables.headway_max_s.size:
+        headway = time_headway(dx_m, dvx_mps, speed_i_mps, speed_j_mps, reach_x_m, following & allowed,
+                               min_speed_mps=min_speed_mps, max_opening_mps=max_opening_mps)
+        headway_rel = timing_bins(headway, allowed, tables.headway_max_s, tables.headway_rel)
+    return ttc_rel, headway_rel
