@@ -31,6 +31,8 @@ ALLOWED: dict[str, set[str]] = {
     "viz": {"store", "extract", "render", "tensorize", "types"},
     "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate"},
     "app": {"store", "sources", "viz", "extract", "render"},
+    "explain": {"models", "tensorize", "store", "extract", "sources", "train", "viz"},
+    "api": {"*"},
     "cli": {"*"},
     "demo": {"*"},
     "__init__": set(),

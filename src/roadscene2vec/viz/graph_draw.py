@@ -112,6 +112,17 @@ def _readable(color: str) -> str:
     return mcolors.to_hex((r * 0.55, g * 0.55, b * 0.55))
 
 
+def _text_on(fill: str) -> str:
+    """Black or white, whichever reads better on ``fill``."""
+    from matplotlib import colors as mcolors
+
+    try:
+        r, g, b = mcolors.to_rgb(_X11.get(fill.lower(), fill))
+    except ValueError:
+        return "black"
+    return "black" if 0.299 * r + 0.587 * g + 0.114 * b >= 0.45 else "white"
+
+
 def _neato_positions(graph: FrameGraph) -> dict[int, tuple[float, float]]:
     """Drawing position [in] per node row: actors at their ego-frame place (forward up, left
     left); nodes without a place (lanes, road) in rows below, under the nodes they connect to."""
@@ -157,8 +168,14 @@ def to_dot(
     ego_kind: str = "ego",
     layout: Layout = "dot",
     title: str | None = None,
+    node_colors: Mapping[int, str] | None = None,
+    node_notes: Mapping[int, str] | None = None,
 ) -> str:
-    """Graphviz source of the drawing (see the module docstring)."""
+    """Graphviz source of the drawing (see the module docstring).
+
+    ``node_colors`` (node row -> ``#rrggbb``) overrides the kind colour of those nodes (e.g.
+    explanation scores) and ``node_notes`` (node row -> text) adds a line to their labels.
+    """
     if layout not in ("dot", "neato"):
         raise ValidationError(f"layout: expected 'dot' or 'neato', found {layout!r}")
     lines = ["digraph frame {", f"  graph [layout={layout}, fontname=Helvetica, fontsize=16, labelloc=t, nodesep=0.5, ranksep=0.9,"]
@@ -171,7 +188,11 @@ def to_dot(
         k = int(graph.node_kind[row])
         kind = node_kinds[k]
         color = present_kinds.setdefault(kind, kind_color(kind, k))
-        attrs = {"label": _quote(_node_label(graph, row, kind)), "fillcolor": _quote(color)}
+        label = _node_label(graph, row, kind) + (f"\n{node_notes[row]}" if node_notes and row in node_notes else "")
+        fill = (node_colors or {}).get(row, color)
+        attrs = {"label": _quote(label), "fillcolor": _quote(fill)}
+        if fill != color:
+            attrs["fontcolor"] = _quote(_text_on(fill))
         is_ego = kind == ego_kind or node_id == "ego"
         if is_ego:
             attrs.update(shape="doubleoctagon", penwidth="3", color='"#c62828"', fontsize="13")
