@@ -35,6 +35,7 @@ ALLOWED: dict[str, set[str]] = {
     "api": {"*"},
     "cli": {"*"},
     "demo": {"*"},
+    "experiment": {"generate", "extract", "store", "train", "images", "models", "tensorize", "sources"},
     "__init__": set(),
 }
 TORCH_FREE = {"types", "util", "errors", "sources", "render", "generate", "extract", "store"}

@@ -33,6 +33,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "fidelity_cmd",
     "visualize_cmd",
     "preprocess_cmd",
+    "experiment_cmd",
 )
 
 

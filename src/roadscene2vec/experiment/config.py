@@ -1,0 +1,282 @@
+"""The experiment file of ``rs2v experiment``: a frozen, validated pydantic schema.
+
+Layout (see ``configs/experiments/tiny.yaml``)::
+
+    name: paper-risk
+    datasets:   {NAME: {generate: {...GenerateConfig fields}} | {path: DATASET} | {store: STORE}}
+    extraction: {VARIANT: {rules: default, config: FILE, overrides: {dotted.key: value},
+                           kinematic_features: true, source: ground_truth | images, detector: oracle}}
+    models:     {NAME: {train_config: FILE, overrides: [dotted=value, ...], frames: {size: 64x64}}}
+    tasks:      {risk: {kind: sequence_classification, models: [...], overrides: [...],
+                        model_overrides: {MODEL: [...]}}}
+    grid:       {cells: [{task, dataset, extraction, model}, ...], exclude: [{model: resnet50}, ...]}
+    protocol:   {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
+                | {kind: kfold, folds: 5, val_fraction: 0.15, seed: 0}
+    transfer:   [{train: DATASET/VARIANT, test: DATASET/VARIANT, tasks: [...], models: [...]}]
+    overrides:  [dotted=value, ...]   # applied to every run's training config
+
+Only the shape is checked here (read by :mod:`roadscene2vec.experiment.loader`);
+:mod:`roadscene2vec.experiment.resolve` checks what needs the other parts of the package
+(generator fields, extraction presets, training configs, models).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, model_validator
+
+#: Names of datasets, variants, models and tasks: used as folder names.
+Name = Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=64)]
+TaskKind = Literal["sequence_classification", "collision_prediction", "graph_classification"]
+#: Variant name of cells whose data is not extracted by a variant: image frames, existing stores.
+IMAGE_VARIANT = "frames"
+STORE_VARIANT = "store"
+#: Task kind of the conventional task names, when ``kind`` is left out.
+TASK_KINDS: dict[str, str] = {"risk": "sequence_classification", "collision": "collision_prediction"}
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class DatasetSpec(_Section):
+    """One dataset: generated from a spec, or an existing dataset folder, or an existing store.
+
+    Attributes:
+        generate: ``GenerateConfig`` fields by name (``simulator``, ``scenarios``, ``clips``,
+            ``seed``, ``duration_s`` [s], ``fps_hz`` [Hz], ``images``, ``risky_share``, ...; any
+            field the generator has); the runner sets ``out_dir``.
+        path: Existing dataset folder (clip folders in the original layout).
+        store: Existing scene-graph store (graph models only; its extraction is fixed).
+    """
+
+    generate: dict[str, Any] | None = None
+    path: str | None = None
+    store: str | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self) -> DatasetSpec:
+        given = [k for k in ("generate", "path", "store") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"expected exactly one of generate, path, store; found {given or 'none'}")
+        if self.generate is not None and "out_dir" in self.generate:
+            raise ValueError("generate.out_dir is set by the runner (DIR/datasets/<name>); remove it")
+        return self
+
+    @property
+    def kind(self) -> str:
+        """``"generate"``, ``"path"`` or ``"store"``."""
+        return next(k for k in ("generate", "path", "store") if getattr(self, k) is not None)
+
+
+class ExtractionSpec(_Section):
+    """One extraction variant (how a dataset becomes a store).
+
+    Attributes:
+        rules: Preset name (``default``, ``compat`` or any preset of ``extract/presets/``); default
+            ``default``, or the ``rules`` of ``config`` when a file is given.
+        config: Extraction YAML (keys left out come from ``rules``).
+        overrides: ``{dotted.key: value}`` applied to the resolved config (mappings only).
+        kinematic_features: Ego-relative kinematic node features on top of the one-hot kinds.
+        source: ``ground_truth`` (the clips' scene files) or ``images`` (camera images through
+            ``detector``).
+        detector: With ``source: images``: ``oracle``, ``precomputed:FILE``, a detector folder, ...
+        bev: With ``source: images``: a BEV file (default: each clip's camera model).
+        score_threshold: With ``source: images``: minimum detection confidence.
+        lanes: With ``source: images``: ``auto``, ``offsets`` or ``markings``.
+    """
+
+    rules: str | None = None
+    config: str | None = None
+    overrides: dict[str, Any] = Field(default_factory=dict)
+    kinematic_features: bool = False
+    source: Literal["ground_truth", "images"] = "ground_truth"
+    detector: str | None = None
+    bev: str | None = None
+    score_threshold: float | None = Field(None, ge=0.0, le=1.0)
+    lanes: Literal["auto", "offsets", "markings"] | None = None
+
+    @model_validator(mode="after")
+    def _image_options(self) -> ExtractionSpec:
+        image_only = [k for k in ("detector", "bev", "score_threshold", "lanes") if getattr(self, k) is not None]
+        if self.source == "ground_truth" and image_only:
+            raise ValueError(f"{image_only} only apply with source: images (this variant reads ground truth)")
+        if self.source == "images" and self.detector is None:
+            raise ValueError("source: images needs a detector (oracle for generated clips, or a detector folder)")
+        return self
+
+
+class FramesSpec(_Section):
+    """Frame tensors of the image baselines (``rs2v preprocess``), cached per dataset and settings.
+
+    Attributes:
+        size: ``WIDTHxHEIGHT`` [px].
+        color: ``rgb``, ``bgr`` or ``gray``.
+        every: Keep every ``every``-th frame first.
+        frames_limit: Then at most this many frames per clip, evenly spaced (``null``: all).
+    """
+
+    size: Annotated[str, StringConstraints(pattern=r"^\d+x\d+$")] = "64x64"
+    color: Literal["rgb", "bgr", "gray"] = "rgb"
+    every: int = Field(1, ge=1)
+    frames_limit: int | None = Field(8, ge=1)
+
+    @property
+    def width_height(self) -> tuple[int, int]:
+        """``(width, height)`` [px]."""
+        width, height = self.size.split("x")
+        return int(width), int(height)
+
+    @property
+    def key(self) -> str:
+        """Folder name of the cached frames (one per setting)."""
+        return f"{self.size}-{self.color}-every{self.every}-limit{self.frames_limit or 'all'}"
+
+
+class ModelSpec(_Section):
+    """One model: a training config plus overrides (the model kind comes from ``model.name``).
+
+    Attributes:
+        train_config: Training YAML, relative to the experiment file (or the working folder).
+        overrides: ``dotted.key=value`` strings applied on top.
+        frames: Frame settings, for models that read images (default 64x64, 8 frames).
+    """
+
+    train_config: str | None = None
+    overrides: tuple[str, ...] = ()
+    frames: FramesSpec | None = None
+
+
+class TaskSpec(_Section):
+    """One task of the grid.
+
+    Attributes:
+        kind: Training task; default from the name (``risk``, ``collision``).
+        models: Models run on this task (default: every model).
+        overrides: ``dotted=value`` for every model of the task (e.g. ``data.horizon_s=2``).
+        model_overrides: Model name -> extra overrides on this task.
+    """
+
+    kind: TaskKind | None = None
+    models: tuple[Name, ...] | None = None
+    overrides: tuple[str, ...] = ()
+    model_overrides: dict[Name, tuple[str, ...]] = Field(default_factory=dict)
+
+
+class CellSelector(_Section):
+    """A (partial) cell: unset fields match anything (in ``exclude``)."""
+
+    task: Name | None = None
+    dataset: Name | None = None
+    extraction: Name | None = None
+    model: Name | None = None
+
+
+class GridSpec(_Section):
+    """Which (dataset, extraction, model, task) combinations run.
+
+    Attributes:
+        cells: Explicit cells (instead of the full product); ``extraction`` may be left out for
+            image models.
+        exclude: Cells matching any of these are dropped.
+    """
+
+    cells: tuple[CellSelector, ...] | None = None
+    exclude: tuple[CellSelector, ...] = ()
+
+
+class PaperProtocol(_Section):
+    """The paper's protocol: ``splits`` stratified train/test splits, validation from the train part.
+
+    Split ``i`` uses seed ``seed + i``; the test part is ``test_fraction`` of all clips, the
+    validation part ``val_fraction`` of the training part (model selection only).
+    """
+
+    kind: Literal["paper"] = "paper"
+    splits: int = Field(5, ge=1, le=100)
+    test_fraction: float = Field(0.3, gt=0.0, lt=1.0)
+    val_fraction: float = Field(0.15, gt=0.0, lt=1.0)
+    seed: int = Field(0, ge=0, lt=2**31)
+
+
+class KFoldProtocol(_Section):
+    """Stratified k-fold: fold ``i`` is the test part; validation comes from the other folds."""
+
+    kind: Literal["kfold"] = "kfold"
+    folds: int = Field(5, ge=2, le=100)
+    val_fraction: float = Field(0.15, gt=0.0, lt=1.0)
+    seed: int = Field(0, ge=0, lt=2**31)
+
+    @property
+    def splits(self) -> int:
+        """Number of runs per cell (one per fold)."""
+        return self.folds
+
+
+class TransferSpec(_Section):
+    """Train on ``train``'s split-i training part, score on all of ``test`` (and ``train``'s test part).
+
+    ``train`` and ``test`` are ``DATASET/VARIANT`` (the variant is ignored by image models).
+    """
+
+    train: Annotated[str, StringConstraints(pattern=r"^[^/]+/[^/]+$")]
+    test: Annotated[str, StringConstraints(pattern=r"^[^/]+/[^/]+$")]
+    tasks: tuple[Name, ...] | None = None
+    models: tuple[Name, ...] | None = None
+
+
+class ExperimentConfig(_Section):
+    """Root of an experiment file (see the module docstring)."""
+
+    name: Name | None = None
+    description: str = ""
+    datasets: dict[Name, DatasetSpec] = Field(min_length=1)
+    extraction: dict[Name, ExtractionSpec] = Field(default_factory=lambda: {"default": ExtractionSpec()})
+    models: dict[Name, ModelSpec] = Field(min_length=1)
+    tasks: dict[Name, TaskSpec] = Field(default_factory=lambda: {"risk": TaskSpec()})
+    grid: GridSpec = GridSpec()
+    protocol: Annotated[PaperProtocol | KFoldProtocol, Field(discriminator="kind")] = PaperProtocol()
+    transfer: tuple[TransferSpec, ...] = ()
+    overrides: tuple[str, ...] = ()
+    run_reports: bool = False
+
+    @model_validator(mode="after")
+    def _references(self) -> ExperimentConfig:
+        for name, task in self.tasks.items():
+            if task.kind is None and name not in TASK_KINDS:
+                raise ValueError(f"tasks.{name}.kind: expected one of {sorted(set(TASK_KINDS.values()))} "
+                                 f"(only tasks named {sorted(TASK_KINDS)} have a default), found none")
+            _known(f"tasks.{name}.models", task.models or (), self.models)
+            _known(f"tasks.{name}.model_overrides", tuple(task.model_overrides), self.models)
+        for where, selectors in (("grid.cells", self.grid.cells or ()), ("grid.exclude", self.grid.exclude)):
+            for i, cell in enumerate(selectors):
+                for field, known in (("task", self.tasks), ("dataset", self.datasets),
+                                     ("extraction", self.extraction), ("model", self.models)):
+                    value = getattr(cell, field)
+                    if value is not None:
+                        _known(f"{where}[{i}].{field}", (value,), known)
+        for i, pair in enumerate(self.transfer):
+            for side in ("train", "test"):
+                dataset, variant = getattr(pair, side).split("/")
+                _known(f"transfer[{i}].{side} (dataset)", (dataset,), self.datasets)
+                if self.datasets[dataset].kind != "store" and variant != IMAGE_VARIANT:
+                    _known(f"transfer[{i}].{side} (extraction variant)", (variant,), self.extraction)
+            _known(f"transfer[{i}].tasks", pair.tasks or (), self.tasks)
+            _known(f"transfer[{i}].models", pair.models or (), self.models)
+        return self
+
+    def task_kind(self, task: str) -> str:
+        """The training task of task ``task``."""
+        return self.tasks[task].kind or TASK_KINDS[task]
+
+    def task_models(self, task: str) -> tuple[str, ...]:
+        """Models of task ``task``, in the order of ``models``."""
+        chosen = self.tasks[task].models
+        return tuple(chosen) if chosen is not None else tuple(self.models)
+
+
+def _known(field: str, values: tuple[str, ...], known: dict[str, Any]) -> None:
+    unknown = [v for v in values if v not in known]
+    if unknown:
+        raise ValueError(f"{field}: expected names among {sorted(known)}, found {unknown}")
