@@ -1,4 +1,5 @@
-"""``rs2v inspect DATASET``: summarise a clip-folder dataset (clips, frames, actors, labels)."""
+"""``rs2v inspect DATASET|STORE``: summarise a clip-folder dataset (clips, frames, actors, labels) or a
+scene-graph store (manifest, counts, extraction config, feature spec, source; ``inspect_store``)."""
 
 from __future__ import annotations
 
@@ -95,7 +96,7 @@ def _render_outcomes(console, outcomes: dict[str, dict[str, int]]) -> None:
 
 def inspect(
     dataset: Annotated[
-        Path, typer.Argument(help="Dataset root: a folder of <integer>_<suffix> clip folders.")
+        Path, typer.Argument(help="Dataset root (a folder of <integer>_<suffix> clip folders) or a scene-graph store.")
     ],
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")] = False,
     on_error: Annotated[
@@ -112,7 +113,7 @@ def inspect(
         ),
     ] = None,
 ) -> None:
-    """Summarise a dataset in the original clip-folder layout (either recorder version) or ours."""
+    """Summarise a dataset in the original clip-folder layout (either recorder version) or ours, or a store."""
     from roadscene2vec.errors import RoadScene2VecError
     from roadscene2vec.sources import dataset_summary, load_dataset
 
@@ -123,6 +124,16 @@ def inspect(
         what = "does not exist" if not dataset.exists() else "is not a folder"
         typer.echo(f"error: dataset folder {dataset} {what}", err=True)
         raise typer.Exit(code=2)
+    from roadscene2vec.cli.inspect_store import is_store, render_store, store_summary
+
+    if is_store(dataset):
+        try:
+            summary = store_summary(dataset)
+        except (RoadScene2VecError, OSError) as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(code=1) from exc
+        typer.echo(json.dumps(summary, indent=2)) if as_json else render_store(summary)
+        return
     try:
         load = load_dataset(dataset, on_error=on_error, risky_threshold=risky_threshold, progress=not as_json)
     except (RoadScene2VecError, OSError) as exc:

@@ -27,6 +27,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "graph_cmd",
     "record_carla_cmd",
     "train_cmd",
+    "explain_cmd",
+    "embed_cmd",
     "demo_cmd",
     "train_detector_cmd",
     "calibrate_bev_cmd",

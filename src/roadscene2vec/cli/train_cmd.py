@@ -209,7 +209,7 @@ def evaluate(
 
 def predict(
     checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
-    source: Annotated[Path, typer.Option("--input", "-i", help="A scene-graph store, a raw dataset (graphs extracted on the fly), or a preprocessed image dataset.")],
+    source: Annotated[Path, typer.Option("--input", "-i", help="A scene-graph store, a raw dataset or one clip folder (graphs extracted on the fly), or a preprocessed image dataset.")],
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write one JSON line per clip here.")] = None,
     threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold (default: the training config's).")] = None,
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Clips per forward pass.")] = 32,
@@ -239,6 +239,11 @@ def predict(
                                              on_error=on_error)
     except (RoadScene2VecError, OSError) as exc:
         raise _fail(exc) from exc
+    if not predictions:
+        for note in notes:
+            Console(stderr=True).print(f"[yellow]note:[/] {note}")
+        raise _fail(ValueError(f"--input: {source}: no clips to predict (expected a store, a dataset of clip "
+                               "folders, or one clip folder with scene_raw/)"))
     lines = "".join(json.dumps(p.to_json()) + "\n" for p in predictions)
     if out is not None:
         write_text(out, lines)

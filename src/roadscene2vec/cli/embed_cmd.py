@@ -1,0 +1,89 @@
+"""``rs2v embed`` (clip or frame embeddings to Parquet) and ``rs2v project`` (their 2-D picture).
+
+    rs2v embed --checkpoint runs/risk/best --store store/ --level clip --out emb.parquet
+    rs2v project emb.parquet --method pca --color-by label --out proj.png
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from roadscene2vec.errors import RoadScene2VecError
+
+COLOR_BY = ("label", "scenario", "collision")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``embed`` and ``project`` commands to ``app``."""
+    app.command("embed")(embed)
+    app.command("project")(project)
+
+
+def embed(
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Parquet file to write.")],
+    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store.")] = None,
+    dataset: Annotated[Path | None, typer.Option("--input", "-i", help="Raw dataset or one clip folder (extracted on the fly).")] = None,
+    level: Annotated[str, typer.Option("--level", help="clip (one vector per clip) | frame (one per frame graph).")] = "clip",
+    clips: Annotated[str | None, typer.Option("--clips", help="Comma-separated clip ids (default: all).")] = None,
+) -> None:
+    """Write embeddings with clip id, frame, labels and scenario (columns e0..e{D-1})."""
+    import pyarrow.parquet as pq
+    from rich.console import Console
+
+    from roadscene2vec.cli.explain_cmd import clip_list, source_of
+    from roadscene2vec.explain import open_inputs
+    from roadscene2vec.explain.embed import embedding_table
+    from roadscene2vec.train.runtime import run_settings
+    from roadscene2vec.util.atomic import atomic_path
+
+    if level not in ("clip", "frame"):
+        typer.echo(f"error: --level: expected 'clip' or 'frame', found {level!r}", err=True)
+        raise typer.Exit(2)
+    source = source_of(store, dataset)
+    console = Console(stderr=True)
+    try:
+        with open_inputs(checkpoint, source, clip_ids=clip_list(clips)) as inputs, run_settings(inputs.config):
+            with console.status(f"embedding {len(inputs.dataset)} clip(s)"):
+                table = embedding_table(inputs, level)  # type: ignore[arg-type]
+    except (RoadScene2VecError, OSError) as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(1) from exc
+    with atomic_path(out) as tmp:
+        pq.write_table(table, tmp)
+    dims = len([c for c in table.column_names if c[:1] == "e" and c[1:].isdigit()])
+    typer.echo(f"{table.num_rows} {level} embedding(s) of {dims} dimensions: {out}")
+
+
+def project(
+    embeddings: Annotated[Path, typer.Argument(help="Parquet file of `rs2v embed`.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="PNG to write.")],
+    method: Annotated[str, typer.Option("--method", help="pca | tsne | umap (umap needs umap-learn).")] = "pca",
+    color_by: Annotated[str, typer.Option("--color-by", help="label | scenario | collision.")] = "label",
+    seed: Annotated[int, typer.Option("--seed", help="Random state of t-SNE / UMAP.")] = 0,
+) -> None:
+    """Draw a 2-D projection of embeddings, coloured by label, scenario or collision."""
+    import pyarrow.parquet as pq
+
+    from roadscene2vec.explain.embed import embedding_matrix
+    from roadscene2vec.explain.embed import project as run_projection
+    from roadscene2vec.viz.projection import plot_projection
+
+    if color_by not in COLOR_BY:
+        typer.echo(f"error: --color-by: expected one of {', '.join(COLOR_BY)}, found {color_by!r}", err=True)
+        raise typer.Exit(2)
+    try:
+        table = pq.read_table(embeddings)
+        if color_by not in table.column_names:
+            raise typer.BadParameter(f"{embeddings}: no column {color_by!r}; found {table.column_names[:8]}")
+        xy = run_projection(embedding_matrix(table), method, seed=seed)
+    except (RoadScene2VecError, OSError) as exc:
+        typer.echo(f"error: {embeddings}: {exc}", err=True)
+        raise typer.Exit(1) from exc
+    names = {"label": {1: "risky", 0: "safe", -1: "unrated"}, "collision": {1: "collision", 0: "no collision", -1: "unknown"}}
+    values = [names.get(color_by, {}).get(v, v) for v in table.column(color_by).to_pylist()]
+    plot_projection(xy, values, out, color_by=color_by, title=f"{method.upper()} of {table.num_rows} embeddings")
+    typer.echo(f"projection: {out}")
