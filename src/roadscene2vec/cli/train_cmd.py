@@ -144,6 +144,7 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
     import shutil
 
     from roadscene2vec.train.fit import cross_validate, fit
+    from roadscene2vec.train.progress import epoch_progress
 
     image = _is_image_dataset(store)
     _check_model_reads(cfg, image, store)
@@ -156,12 +157,14 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
     if not resume and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
         shutil.rmtree(run)
     if cfg.training.n_folds > 1:
-        with console.status(f"{cfg.training.n_folds}-fold cross-validation"):
+        console.print(f"{cfg.training.n_folds}-fold cross-validation")
+        with epoch_progress(console):
             cv = cross_validate(cfg, store, output_dir=run, data=data)
         return {"output_dir": str(run), "report": str(run / "report" / "report.md"),
                 "metrics": {"fold mean": cv.mean, "pooled": cv.pooled},
                 "best_epochs": [f.best_epoch for f in cv.folds]}
-    with console.status(f"training {cfg.model.name} for up to {cfg.training.epochs} epochs"):
+    console.print(f"training {cfg.model.name} for up to {cfg.training.epochs} epochs")
+    with epoch_progress(console):
         result = fit(cfg, store, output_dir=run, resume=resume, data=data)
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")

@@ -101,8 +101,11 @@ def _resume_state(config: TrainConfig, last: Path, notes: list[str]) -> dict[str
 def _trainer(config: TrainConfig, loggers: list, callback: SelectionCallback, max_epochs: int, out: Path):
     import lightning as L
 
+    from roadscene2vec.train.progress import progress_callbacks
+
     return L.Trainer(
-        accelerator="cpu", devices=1, max_epochs=max_epochs, logger=loggers or False, callbacks=[callback],
+        accelerator="cpu", devices=1, max_epochs=max_epochs, logger=loggers or False,
+        callbacks=[callback, *progress_callbacks()],
         enable_checkpointing=False, enable_progress_bar=config.logging.progress_bar, enable_model_summary=False,
         num_sanity_val_steps=0, check_val_every_n_epoch=config.training.eval_every, log_every_n_steps=1,
         gradient_clip_val=config.training.grad_clip_norm, default_root_dir=str(out),
