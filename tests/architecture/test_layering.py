@@ -27,7 +27,8 @@ ALLOWED: dict[str, set[str]] = {
     "store": {"extract", "sources"},
     "tensorize": {"store", "extract"},
     "models": set(),
-    "train": {"models", "tensorize", "store", "extract", "sources", "viz"},
+    "train": {"models", "tensorize", "store", "extract", "sources", "viz", "pretrained"},
+    "pretrained": set(),
     "viz": {"store", "extract", "render", "tensorize", "types"},
     "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate"},
     "app": {"store", "sources", "viz", "extract", "render"},
@@ -38,7 +39,7 @@ ALLOWED: dict[str, set[str]] = {
     "experiment": {"generate", "extract", "store", "train", "images", "models", "tensorize", "sources"},
     "__init__": set(),
 }
-TORCH_FREE = {"types", "util", "errors", "sources", "render", "generate", "extract", "store"}
+TORCH_FREE = {"types", "util", "errors", "sources", "render", "generate", "extract", "store", "pretrained"}
 
 
 def _imports(path: Path) -> set[str]:

@@ -30,6 +30,7 @@ from torch import nn
 from roadscene2vec import __version__
 from roadscene2vec.errors import RoadScene2VecError, SchemaVersionError, ValidationError
 from roadscene2vec.models.weights import load_weights, save_weights
+from roadscene2vec.pretrained import resolve as resolve_pretrained
 from roadscene2vec.util.atomic import atomic_dir, write_json, write_text
 
 SCHEMA_VERSION = 1
@@ -164,7 +165,7 @@ def read_meta(path: str | Path) -> CheckpointMeta:
     Raises:
         CheckpointError: Missing or unreadable file.
     """
-    path = Path(path)
+    path = resolve_pretrained(path)
     meta_path = path / META_FILE if path.is_dir() else path
     try:
         data = json.loads(meta_path.read_text(encoding="utf-8"))
@@ -193,7 +194,7 @@ def load_checkpoint(path: str | Path, *, builder: Callable[[str, dict[str, Any]]
     Raises:
         CheckpointError: Missing files, a hash mismatch, or weights that do not fit the model.
     """
-    folder = Path(path)
+    folder = resolve_pretrained(path)
     meta = read_meta(folder)
     weights = folder / WEIGHTS_FILE
     if not weights.is_file():
@@ -214,7 +215,7 @@ def load_weights_into(model: nn.Module, folder: str | Path) -> nn.Module:
         CheckpointError: Missing file or weights that do not fit ``model``.
     """
     try:
-        return load_weights(model, Path(folder) / WEIGHTS_FILE, strict=True)
+        return load_weights(model, resolve_pretrained(folder) / WEIGHTS_FILE, strict=True)
     except (FileNotFoundError, ValidationError) as exc:
         raise CheckpointError(f"{folder}: {exc}") from None
 
