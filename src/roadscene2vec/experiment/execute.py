@@ -175,12 +175,16 @@ def _execute(spec: dict[str, Any]) -> dict[str, Any]:
         if spec["kind"] == "transfer":
             import torch
 
+            before = torch.get_num_threads()
             torch.set_num_threads(threads)
-            body = run_transfer(spec)
+            try:
+                body = run_transfer(spec)
+            finally:
+                torch.set_num_threads(before)
             loaded = time.perf_counter()
         else:
             tree = spec["train_config"]
-            tree = {**tree, "training": {**tree["training"], "num_threads": threads}}
+            tree = {**tree, "training": {**tree.get("training", {}), "num_threads": threads}}
             config = validate_config(tree, f"run {spec['run_id']}")
             data = _load(spec["data"], config)
             loaded = time.perf_counter()

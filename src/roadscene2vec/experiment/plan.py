@@ -72,15 +72,16 @@ def fit_spec(file: ExperimentFile, cell: Cell, info: CellInfo, split: SplitIds, 
              out: Path, threads: int | None) -> dict[str, Any]:
     """The spec of one (cell, split) training run."""
     seed = file.config.protocol.seed + split.index
-    tree = info.config.to_dict()
-    tree["seed"] = seed
+    # Only the fields that were set: the trainer rejects explicit fields a model does not take.
+    tree = {**info.config.model_dump(mode="json", exclude_unset=True), "seed": seed}
+    full = {**info.config.to_dict(), "seed": seed}
     source, inputs = data_source(prepared, cell.dataset, cell.variant, info)
     inputs = {**inputs, "protocol": file.config.protocol.model_dump(), "split_sha256": split.sha256}
     run_id = f"{cell.cell_id}/split-{split.index}"
     return {"kind": "fit", "run_id": run_id, "cell": _cell_json(cell), "split_index": split.index,
             "out_dir": str(out / "runs" / run_id), "train_config": tree, "data": source,
             "split": split.to_json(), "split_sha256": split.sha256, "inputs": inputs, "threads": threads,
-            "run_reports": file.config.run_reports, "fingerprint": provenance.fingerprint(tree, inputs)}
+            "run_reports": file.config.run_reports, "fingerprint": provenance.fingerprint(full, inputs)}
 
 
 def transfer_spec(file: ExperimentFile, transfer: TransferCell, info: CellInfo, source: dict[str, Any],

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -86,8 +87,11 @@ def store_labels(root: Path, kind: str) -> dict[str, int]:
     return out
 
 
-def make_splits(labels: dict[str, int], protocol: PaperProtocol | KFoldProtocol, *, name: str) -> list[SplitIds]:
+def make_splits(labels: dict[str, int], protocol: PaperProtocol | KFoldProtocol, *, name: str,
+                notes: list[str] | None = None) -> list[SplitIds]:
     """The protocol's splits of the clips in ``labels`` (deterministic for the protocol's seed).
+
+    A part too small to stratify is split without stratification; that is added to ``notes``.
 
     Raises:
         ConfigError: Too few clips, or a class too small for the protocol (the message names the
@@ -100,16 +104,22 @@ def make_splits(labels: dict[str, int], protocol: PaperProtocol | KFoldProtocol,
     counts = {"negative": int((y == 0).sum()), "positive": int((y == 1).sum())}
     if min(counts.values()) == 0:
         raise ConfigError(f"dataset {name!r}: expected clips of both classes to split on, found {counts}")
-    try:
-        if isinstance(protocol, KFoldProtocol):
-            parts = kfold_splits(y, n_folds=protocol.folds, val_fraction=protocol.val_fraction, seed=protocol.seed)
-        else:
-            share_of_all = protocol.val_fraction * (1.0 - protocol.test_fraction)
-            parts = [stratified_split(y, val_fraction=share_of_all, test_fraction=protocol.test_fraction,
-                                      seed=protocol.seed + i) for i in range(protocol.splits)]
-    except ValueError as exc:
-        raise ConfigError(f"dataset {name!r}: protocol ({protocol.kind}) cannot split {len(ids)} clips "
-                          f"{counts}: {exc}") from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            if isinstance(protocol, KFoldProtocol):
+                parts = kfold_splits(y, n_folds=protocol.folds, val_fraction=protocol.val_fraction,
+                                     seed=protocol.seed)
+            else:
+                share_of_all = protocol.val_fraction * (1.0 - protocol.test_fraction)
+                parts = [stratified_split(y, val_fraction=share_of_all, test_fraction=protocol.test_fraction,
+                                          seed=protocol.seed + i) for i in range(protocol.splits)]
+        except ValueError as exc:
+            raise ConfigError(f"dataset {name!r}: protocol ({protocol.kind}) cannot split {len(ids)} clips "
+                              f"{counts}: {exc}") from None
+    if notes is not None:
+        messages = dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, UserWarning))
+        notes += [f"dataset {name!r}: {m}" for m in messages]
 
     def names(idx: np.ndarray) -> tuple[str, ...]:
         return tuple(sorted(ids[int(i)] for i in idx))

@@ -102,6 +102,7 @@ def train_config(file: ExperimentFile, model: str, task: str):
             differs from the task's ``kind``, or ``frames`` set on a graph model.
     """
     from roadscene2vec.train.config import load_train_config
+    from roadscene2vec.train.runtime import model_kwargs
 
     spec = file.config.models[model]
     field = f"models.{model}"
@@ -110,6 +111,7 @@ def train_config(file: ExperimentFile, model: str, task: str):
     try:
         loaded = load_train_config(path, overrides)
         images = reads_images(loaded.config.model.name)
+        model_kwargs(loaded.config, num_node_features=1, num_relations=1)  # the model takes every set field
     except ConfigError as exc:
         raise _wrap(file, f"{field} (on task {task})", exc) from None
     config = loaded.config

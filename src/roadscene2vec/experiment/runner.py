@@ -96,7 +96,7 @@ def prepare_data(file: ExperimentFile, grid: Grid, out: Path, *, workers: int = 
     for dataset, label in dict.fromkeys((c.dataset, infos[c].label) for c in grid.cells):
         data = prepared.datasets[dataset]
         labels = dataset_labels(data.folder, label) if data.folder is not None else store_labels(data.store, label)
-        splits = make_splits(labels, file.config.protocol, name=dataset)
+        splits = make_splits(labels, file.config.protocol, name=dataset, notes=notes)
         prepared.splits[(dataset, label)] = splits
         save_splits(out / "splits" / dataset / f"{label}.json", splits, dataset=dataset, kind=label,
                     protocol=file.config.protocol.model_dump())

@@ -1,0 +1,42 @@
+# Transfer without adaptation (the paper's transfer table, on generated data): train on the source's
+# split-i training part, score the selected checkpoint on all of the target (original = the
+# source's split-i test part). Pairs: SUMO -> highway-env, 271 -> 1043 clips, highway -> urban, and
+# ground-truth graphs -> graphs built from the dash-cam images with the oracle detector (same clips:
+# scored on the split's test clips only). Only the transfer sources are trained (grid.cells: []).
+#   rs2v experiment configs/experiments/paper-transfer.yaml --out runs/paper-transfer --workers 2
+name: paper-transfer
+description: Transfer learning (original / transfer accuracy and AUC), paper protocol.
+datasets:
+  sumo-271:
+    generate: {simulator: sumo, scenarios: [highway-lanechange], clips: 271, seed: 271, duration_s: 10,
+               fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
+  sumo-1043:
+    generate: {simulator: sumo, scenarios: [highway-lanechange], clips: 1043, seed: 1043, duration_s: 10,
+               fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
+  highway-env-271:  # needs the highway extra (pip install roadscene2vec[highway])
+    generate: {simulator: highway-env, scenarios: [highway-lanechange], clips: 271, seed: 27, duration_s: 10,
+               fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
+  urban-271:
+    generate: {simulator: sumo, scenarios: [urban], clips: 271, seed: 2711, duration_s: 10,
+               fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
+extraction:
+  # Placeholder until the risk-assessment preset is chosen from the ablation (issue #10, item 3).
+  risk: {rules: default, kinematic_features: true}
+  risk-oracle: {rules: default, kinematic_features: true, source: images, detector: oracle}
+  # With a detector trained by `rs2v train-detector --out detector/`:
+  # risk-detector: {rules: default, kinematic_features: true, source: images, detector: ../../detector}
+models:
+  mrgcn: {train_config: ../train-risk.yaml}
+  cnn_lstm:
+    train_config: ../train-risk-cnn-lstm.yaml
+    frames: {size: 64x64, color: rgb, frames_limit: 8}
+tasks:
+  risk: {kind: sequence_classification}
+grid: {cells: []}
+protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
+transfer:
+  - {train: sumo-271/risk, test: highway-env-271/risk}   # SUMO -> highway-env
+  - {train: sumo-271/risk, test: sumo-1043/risk}         # 271 -> 1043 clips
+  - {train: sumo-271/risk, test: urban-271/risk}         # highway -> urban
+  - {train: sumo-271/risk, test: sumo-271/risk-oracle}   # ground-truth graphs -> image graphs (oracle boxes)
+overrides: [logging.tensorboard=false]
