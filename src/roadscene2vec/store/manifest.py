@@ -107,6 +107,7 @@ class PartRecord:
     num_nodes: int
     num_edges: int
     written_utc: str
+    raw: bool = False  # the part has raw-frames tables (store.raw)
 
     def to_json(self) -> dict[str, Any]:
         """JSON object."""
@@ -117,6 +118,7 @@ class PartRecord:
             "num_nodes": self.num_nodes,
             "num_edges": self.num_edges,
             "written_utc": self.written_utc,
+            "raw": self.raw,
         }
 
     @staticmethod
@@ -129,6 +131,7 @@ class PartRecord:
             num_nodes=int(data["num_nodes"]),
             num_edges=int(data["num_edges"]),
             written_utc=str(data["written_utc"]),
+            raw=bool(data.get("raw", False)),
         )
 
 

@@ -115,11 +115,14 @@ class ExtractedClip:
         record: The ``clips`` row.
         graphs: One graph per kept frame, in time order.
         timestamps_s: Time of each kept frame since the clip start [s], float64 ``[F]``.
+        raw: All source frames (before ``frames_limit``), for the raw-frames tables; ``None``
+            when the source has none (image extraction).
     """
 
     record: ClipRecord
     graphs: GraphBatch
     timestamps_s: np.ndarray
+    raw: Any = None
 
     def __post_init__(self) -> None:
         owner = f"ExtractedClip({self.record.clip_id!r})"
@@ -157,3 +160,22 @@ class ExtractedClip:
             ) from None
         record = ClipRecord.from_clip(clip, num_frames=graphs.num_frames, source_path=source_path)
         return ExtractedClip(record=record, graphs=graphs, timestamps_s=stamps)
+
+    @staticmethod
+    def from_columns(clip: Any, graphs: GraphBatch, *, source_path: str) -> ExtractedClip:
+        """Pair a :class:`~roadscene2vec.types.columns.ColumnarClip` with its graphs (keeping its raw frames).
+
+        Raises:
+            ValidationError: A graph's frame index is not a frame of the clip.
+        """
+        columns = clip.columns
+        index = np.asarray(graphs.frame_index, dtype=np.int64)
+        at = np.searchsorted(columns.frame_index, index)
+        if index.size and (at.max() >= columns.num_frames or np.any(columns.frame_index[np.minimum(at, columns.num_frames - 1)] != index)):
+            raise ValidationError(f"clip {clip.clip_id!r}: extracted graphs for frames the clip does not have")
+        record = ClipRecord(
+            clip_id=clip.clip_id, sequence_number=clip.sequence_number, action=clip.action,
+            num_frames=graphs.num_frames, frame_period_s=clip.frame_period_s, labels=clip.labels,
+            ignored=clip.ignored, source_path=str(source_path), metadata=dict(clip.metadata),
+        )  # fmt: skip
+        return ExtractedClip(record=record, graphs=graphs, timestamps_s=columns.timestamp_s[at], raw=columns)

@@ -78,6 +78,8 @@ def process_folder(
         The outcome for ``folder``.
     """
     path = Path(folder)
+    if read_clip is None and extractor_factory is None:
+        return _process_columnar(path, config, include_ignored=include_ignored, skip_errors=skip_errors)
     try:
         clip = (read_clip or default_read_clip)(path)
         if clip.ignored and not include_ignored:
@@ -88,6 +90,38 @@ def process_folder(
             return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, reason))
         check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
         return ClipOutcome(folder, clip=ExtractedClip.from_clip(clip, graphs, source_path=folder))
+    except (RoadScene2VecError, OSError) as exc:
+        if not skip_errors:
+            raise
+        return ClipOutcome(folder, skip=SkipRecord(path.name, folder, f"{type(exc).__name__}: {exc}"))
+
+
+def extract_columnar(clip: Any, config: Any, *, source_path: str) -> ClipOutcome:
+    """Extract a :class:`~roadscene2vec.types.columns.ColumnarClip` (no Frame objects on the way)."""
+    from roadscene2vec.extract.columnar import batch_from_columns, select_frames
+    from roadscene2vec.extract.subsample import subsample
+
+    columns = clip.columns
+    positions = subsample(range(columns.num_frames), config.frames_limit)
+    batch = batch_from_columns(select_frames(columns, positions), config, clip_id=clip.clip_id)
+    graphs = _extractor(default_extractor, config).extract_batch(batch)
+    if graphs.num_frames == 0:
+        reason = f"no frames: the extractor kept none of the clip's {columns.num_frames} frames"
+        return ClipOutcome(source_path, skip=SkipRecord(clip.clip_id, source_path, reason))
+    check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
+    return ClipOutcome(source_path, clip=ExtractedClip.from_columns(clip, graphs, source_path=source_path))
+
+
+def _process_columnar(path: Path, config: Any, *, include_ignored: bool, skip_errors: bool) -> ClipOutcome:
+    """Ground-truth scenes: the columnar reader and extractor (the fast path of ``rs2v extract``)."""
+    from roadscene2vec.sources.original.columnar import read_clip_columns
+
+    folder = str(path)
+    try:
+        clip = read_clip_columns(path)
+        if clip.ignored and not include_ignored:
+            return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
+        return extract_columnar(clip, config, source_path=folder)
     except (RoadScene2VecError, OSError) as exc:
         if not skip_errors:
             raise

@@ -37,6 +37,7 @@ from roadscene2vec.store.manifest import (
     utc_now,
     write_manifest,
 )
+from roadscene2vec.store.raw import RAW_TABLES, raw_tables
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.schema import (
     META_SCHEMA_VERSION,
@@ -204,8 +205,13 @@ class StoreWriter:
             raise ValidationError(f"{self.root}: clips already in the store or repeated in this write: {repeated[:10]}")
         info = self.manifest.extraction
         tables = build_tables(clips, info.node_kinds, info.relations)
+        has_raw = all(c.raw is not None for c in clips)
+        if has_raw:  # raw frames only when every clip has them (a part is all or nothing)
+            tables.update(raw_tables([(c.clip_id, c.raw) for c in clips]))
+        names = TABLES + (RAW_TABLES if has_raw else ())
         part = self.manifest.next_part
-        for name in TABLES:
+        for name in names:
+            (self.root / name).mkdir(exist_ok=True)
             meta = {META_SCHEMA_VERSION: str(SCHEMA_VERSION).encode(), META_TABLE: name.encode()}
             table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
             with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
@@ -217,6 +223,7 @@ class StoreWriter:
             num_nodes=tables["nodes"].num_rows,
             num_edges=tables["edges"].num_rows,
             written_utc=utc_now(),
+            raw=has_raw,
         )
         for clip_id in ids:
             self._skipped.pop(clip_id, None)
@@ -224,7 +231,7 @@ class StoreWriter:
         write_manifest(self.root, manifest)  # commit point
         self.manifest = manifest
         self._dirty = False
-        for name in TABLES:
+        for name in names:
             os.replace(self._file(name, part, hidden=True), self._file(name, part))
         self._paths.update((c.clip_id, c.record.source_path) for c in clips)
         return record
@@ -305,10 +312,11 @@ def _check_same_provenance(root: Path, manifest: Manifest, source: Mapping[str, 
 def _recover(root: Path, manifest: Manifest) -> list[str]:
     """Roll committed parts forward, interrupted ones back; return what was changed."""
     committed = {p.part for p in manifest.parts}
+    with_raw = {p.part for p in manifest.parts if p.raw}
     changes: list[str] = []
     for path in atomic.remove_stale_temporaries(root):
         changes.append(f"removed temporary {path.name}")
-    for table in TABLES:
+    for table in TABLES + tuple(t for t in RAW_TABLES if (root / t).is_dir()):
         folder = root / table
         for path in atomic.remove_stale_temporaries(folder):
             changes.append(f"removed temporary {table}/{path.name}")
@@ -323,7 +331,7 @@ def _recover(root: Path, manifest: Manifest) -> list[str]:
             elif part not in committed:
                 path.unlink()
                 changes.append(f"removed uncommitted {table}/{path.name}")
-        for part in sorted(committed):
+        for part in sorted(committed if table in TABLES else with_raw):
             if not (folder / part_file_name(part)).is_file():
                 raise SourceFormatError(
                     f"committed part {part} has no {table} file; the store is damaged: re-extract it "

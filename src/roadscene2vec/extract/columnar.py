@@ -1,0 +1,182 @@
+""":class:`FrameBatch` straight from :class:`~roadscene2vec.types.columns.FrameColumns` (no Frame objects).
+
+Gives exactly the batch :meth:`FrameBatch.from_frames` gives for ``columns.to_frames()`` (same
+slots, same float64 arithmetic before the float32 cast; tested field by field), with numpy
+operations over all entities of a clip instead of a loop over actors. Actor kinds are looked up
+once per distinct ``(kind, display name)`` pair.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from roadscene2vec.extract.actor_types import ActorTyper
+from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap
+from roadscene2vec.extract.config import ExtractionConfig
+from roadscene2vec.types import Actor
+from roadscene2vec.types.columns import INT_NULL, FrameColumns
+
+#: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
+_POLE_M = 0.5
+
+
+def select_frames(columns: FrameColumns, positions: np.ndarray) -> FrameColumns:
+    """The frames at ``positions`` (increasing positions into ``columns``), e.g. after ``frames_limit``."""
+    positions = np.asarray(positions, dtype=np.int64)
+    if positions.shape[0] == columns.num_frames:
+        return columns
+    picked = {}
+    for group, ptr in (("actor", columns.actor_ptr), ("light", columns.light_ptr), ("sign", columns.sign_ptr)):
+        picked[group] = _rows(ptr, positions)
+    lanes = _rows(columns.lane_ptr, positions)
+    points = _rows(columns.waypoint_ptr, lanes)
+    values = {}
+    for name in FrameColumns.__slots__:
+        array = getattr(columns, name)
+        if name in ("frame_index", "timestamp_s", "orig_lane", "invading_lane", "has_layout", "ego_lane_index"):
+            values[name] = array[positions]
+        elif name.endswith("_ptr"):
+            continue
+        elif name.startswith("light_"):
+            values[name] = array[picked["light"]]
+        elif name.startswith("sign_"):
+            values[name] = array[picked["sign"]]
+        elif name.startswith("wp_"):
+            values[name] = array[points]
+        else:
+            values[name] = array[picked["actor"]]
+    for name, ptr, rows in (("actor_ptr", columns.actor_ptr, positions), ("light_ptr", columns.light_ptr, positions),
+                            ("sign_ptr", columns.sign_ptr, positions), ("lane_ptr", columns.lane_ptr, positions),
+                            ("waypoint_ptr", columns.waypoint_ptr, lanes)):  # fmt: skip
+        values[name] = np.concatenate([[0], np.cumsum(np.diff(ptr)[rows])]).astype(np.int64)
+    return FrameColumns(**values)
+
+
+def _rows(ptr: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Row numbers of the selected groups of a ``*_ptr`` layout, in order."""
+    counts = np.diff(ptr)[groups]
+    starts = np.repeat(ptr[:-1][groups] - np.cumsum(counts) + counts, counts)
+    return (starts + np.arange(int(counts.sum()))).astype(np.int64)
+
+
+def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str | None) -> np.ndarray:
+    """int64 ``[A]`` node-kind index of every non-ego row (-1: not a node; egos -2)."""
+    typer = ActorTyper(config)
+    prefix = f"clip {clip_id!r}, " if clip_id else ""
+    is_ego = np.zeros(columns.actor_id.shape[0], dtype=bool)
+    is_ego[columns.ego_rows] = True
+    frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
+    pairs: dict[tuple[str, str], int] = {}
+    codes = np.empty(is_ego.shape[0], dtype=np.int64)
+    for row, key in enumerate(zip(columns.kind.tolist(), columns.name.tolist(), strict=True)):
+        code = pairs.get(key)
+        if code is None:
+            code = len(pairs)
+            pairs[key] = code
+        codes[row] = code
+    first = {}
+    for row in np.flatnonzero(~is_ego).tolist():
+        first.setdefault(int(codes[row]), row)
+    table = np.full(len(pairs) + 1, -1, dtype=np.int64)
+    for code, row in sorted(first.items(), key=lambda item: item[1]):  # in file order: the first failure raises
+        actor = Actor(str(columns.actor_id[row]), str(columns.kind[row]), (0.0, 0.0, 0.0), 0.0, name=str(columns.name[row]))
+        kind = typer(actor, where=f"{prefix}frame {int(columns.frame_index[frame_of[row]])}: ")
+        table[code] = -1 if kind is None else kind
+    out = table[codes]
+    out[is_ego] = -2
+    return out
+
+
+def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_id: str | None = None) -> FrameBatch:
+    """The :class:`FrameBatch` of all frames of ``columns`` (select them first: :func:`select_frames`).
+
+    Raises:
+        roadscene2vec.errors.SceneGraphError: Compat cannot type an actor's display name.
+    """
+    F = columns.num_frames
+    compat = config.rules == "compat"
+    light = None if config.light_kind is None or compat else config.kind_index(config.light_kind)
+    sign = None if config.sign_kind is None or compat else config.kind_index(config.sign_kind)
+    kinds = _actor_kinds(columns, config, clip_id)
+    kinds[kinds == -2] = config.kind_index(config.ego_kind)
+    keep = np.flatnonzero(kinds >= 0)
+    actor_frame = np.repeat(np.arange(F), np.diff(columns.actor_ptr))[keep]
+    names = np.asarray(config.node_kinds, dtype=object)
+    ego_mask = np.zeros(columns.actor_id.shape[0], dtype=bool)
+    ego_mask[columns.ego_rows] = True
+    lane = columns.lane_index[keep]
+    pos, size = columns.position_m[keep], columns.size_m[keep]
+    parts = [(actor_frame, 0, keep, kinds[keep],
+              np.where(ego_mask[keep], "ego", names[kinds[keep]] + "_" + columns.actor_id[keep]),
+              np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
+                               np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0]]))]  # fmt: skip
+    for kind, ptr, ids, position, heading, group in (
+        (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad, 1),
+        (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad, 2),
+    ):
+        if kind is None or ids.shape[0] == 0:
+            continue
+        n = ids.shape[0]
+        fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M], (n, 1))
+        parts.append((np.repeat(np.arange(F), np.diff(ptr)), group, np.arange(n), np.full(n, kind, np.int64),
+                      names[kind] + "_" + ids, np.column_stack([position, heading, fixed])))  # fmt: skip
+    frame = np.concatenate([p[0] for p in parts])
+    order = np.lexsort((np.concatenate([p[2] for p in parts]),
+                        np.concatenate([np.full(p[0].shape[0], p[1]) for p in parts]), frame))  # fmt: skip
+    frame = frame[order]
+    counts = np.bincount(frame, minlength=F).astype(np.int64)
+    ids = np.concatenate([p[4] for p in parts])[order]
+    kind = np.concatenate([p[3] for p in parts])[order]
+    num = np.concatenate([p[5] for p in parts])[order].T
+    return _assemble_columns(columns, config, ids, kind, num, counts, clip_id)
+
+
+def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.ndarray, kinds: np.ndarray,
+                      num: np.ndarray, counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
+    F = columns.num_frames
+    M = int(counts.max()) if F else 1
+    frame_of = np.repeat(np.arange(F), counts)
+    slot_of = np.arange(ids.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+
+    def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
+        out = np.full((F, M), fill, dtype=dtype)
+        out[frame_of, slot_of] = values
+        return out
+
+    valid = padded(np.ones(ids.shape[0], bool), False, bool)
+    kind = padded(kinds.astype(np.int64), -1, np.int64)
+    node_id = np.full((F, M), "", dtype=object)
+    node_id[frame_of, slot_of] = ids
+    x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
+    lane_index = padded(num[7].astype(np.int64), -1, np.int64)
+    length = padded(num[8], np.nan, np.float64)
+    cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
+    dx, dy = x - x[:, :1], y - y[:, :1]
+    dvx, dvy = vx - vx[:, :1], vy - vy[:, :1]
+    xy = np.stack([cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy], axis=-1)
+    v = np.stack([cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy], axis=-1)
+    lane_count = np.diff(columns.lane_ptr)
+    L = int(lane_count.max()) if F and lane_count.size else 0
+    centre, lane_width = np.full((F, L), np.nan), np.full((F, L), np.nan)
+    lane_frame = np.repeat(np.arange(F), lane_count)
+    lane_slot = np.arange(lane_frame.shape[0]) - np.repeat(columns.lane_ptr[:-1], lane_count)
+    current = columns.waypoint_ptr[:-1]  # each lane's first waypoint is its current one
+    px, py = columns.wp_position_m[current, 0], columns.wp_position_m[current, 1]
+    centre[lane_frame, lane_slot] = (-sin_e[lane_frame, 0] * (px - x[lane_frame, 0])
+                                     + cos_e[lane_frame, 0] * (py - y[lane_frame, 0]))  # fmt: skip
+    lane_width[lane_frame, lane_slot] = columns.wp_width_m[current]
+    layout_lane = np.where(columns.has_layout, columns.ego_lane_index, INT_NULL)
+    ego_own = columns.lane_index[columns.ego_rows]
+    ego_lane = np.where(layout_lane != INT_NULL, layout_lane, np.where(ego_own == INT_NULL, -1, ego_own))
+    invading = np.where(columns.invading_lane == INT_NULL, -1, columns.invading_lane)
+    carla = _carla(x, y, z, heading, valid) if config.rules == "compat" else None
+    return FrameBatch(
+        config_sha256=config.sha256, rules=config.rules, clip_id=clip_id,
+        frame_index=columns.frame_index.astype(np.int64), num_entities=counts, valid=valid, kind=kind,
+        node_id=node_id, xy_ego_m=xy.astype(np.float32), heading_ego_rad=_wrap(heading - heading[:, :1]).astype(np.float32),
+        v_ego_mps=v.astype(np.float32), width_m=width.astype(np.float32), lane_index=lane_index,
+        lane_count=lane_count.astype(np.int64), lane_center_y_m=centre.astype(np.float32),
+        lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
+        ego_invading_lane=invading.astype(np.int64), carla=carla,
+        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32),
+    )  # fmt: skip

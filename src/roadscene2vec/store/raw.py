@@ -1,0 +1,206 @@
+"""The raw-frames tables: every source frame of a clip, exact, so a store can be re-extracted.
+
+Written at first ingest next to the graph tables (same part numbers, same commit protocol), one
+Parquet file per table per part; rows are in clip order, then frame order:
+
+=================  ==========================================================================
+``raw_frames``     one row per source frame (all frames, before ``frames_limit``): time [s],
+                   the ego's original/invading lane, whether it has a lane layout, the ego's
+                   lane in it
+``raw_actors``     one row per road user per frame, the ego first (``row`` 0): id, kind,
+                   display name, position [m], heading/pitch/roll [rad], velocity [m/s],
+                   size [m], acceleration [m/s²], angular velocity [rad/s], lane index and
+                   ids, signals (null: unknown); world frame, float64
+``raw_lights``     one row per traffic light per frame (id, name, state, position, heading)
+``raw_signs``      one row per sign per frame (id, name, kind, value, position, heading)
+``raw_waypoints``  one row per lane waypoint per frame: lane position (left to right), role
+                   (0 current, 1 ahead, 2 behind), position [m], width [m], ids, lane type,
+                   markings, allowed changes, junction flag
+=================  ==========================================================================
+
+Missing values are Parquet nulls. :func:`raw_tables` and :func:`columns_of_part` convert
+:class:`~roadscene2vec.types.columns.FrameColumns` to and from these tables exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pyarrow as pa
+
+from roadscene2vec.errors import SourceFormatError
+from roadscene2vec.types.columns import INT_NULL, FrameColumns
+
+RAW_TABLES: tuple[str, ...] = ("raw_frames", "raw_actors", "raw_lights", "raw_signs", "raw_waypoints")
+
+_XYZ = ("x_m", "y_m", "z_m")
+#: Table -> ((column, FrameColumns field, component or None, kind), ...); kind: f float64,
+#: n float64 null where NaN, i int64 null where INT_NULL, s string, b bool, g signal (int8 -> bool).
+_LAYOUT: dict[str, tuple[tuple[str, str, int | None, str], ...]] = {
+    "raw_frames": (("frame_index", "frame_index", None, "i"), ("timestamp_s", "timestamp_s", None, "f"),
+                   ("orig_lane", "orig_lane", None, "i"), ("invading_lane", "invading_lane", None, "i"),
+                   ("has_layout", "has_layout", None, "b"), ("ego_lane_index", "ego_lane_index", None, "i")),
+    "raw_actors": (("actor_id", "actor_id", None, "s"), ("kind", "kind", None, "s"), ("name", "name", None, "s"),
+                   *((c, "position_m", k, "f") for k, c in enumerate(_XYZ)), ("heading_rad", "heading_rad", None, "f"),
+                   *((c, "velocity_mps", k, "f") for k, c in enumerate(("vx_mps", "vy_mps", "vz_mps"))),
+                   *((c, "size_m", k, "f") for k, c in enumerate(("length_m", "width_m", "height_m"))),
+                   *((c, "acceleration_mps2", k, "n") for k, c in enumerate(("ax_mps2", "ay_mps2", "az_mps2"))),
+                   ("pitch_rad", "pitch_rad", None, "f"), ("roll_rad", "roll_rad", None, "f"),
+                   *((c, "angular_velocity_radps", k, "n") for k, c in enumerate(("wx_radps", "wy_radps", "wz_radps"))),
+                   ("lane_index", "lane_index", None, "i"), ("lane_id", "lane_id", None, "i"),
+                   ("road_id", "road_id", None, "i"),
+                   *((c, "signals", k, "g") for k, c in enumerate(("left_blinker", "right_blinker", "brake")))),
+    "raw_lights": (("light_id", "light_id", None, "s"), ("name", "light_name", None, "s"),
+                   ("state", "light_state", None, "s"),
+                   *((c, "light_position_m", k, "f") for k, c in enumerate(_XYZ)),
+                   ("heading_rad", "light_heading_rad", None, "f")),
+    "raw_signs": (("sign_id", "sign_id", None, "s"), ("name", "sign_name", None, "s"), ("kind", "sign_kind", None, "s"),
+                  ("value", "sign_value", None, "n"), *((c, "sign_position_m", k, "f") for k, c in enumerate(_XYZ)),
+                  ("heading_rad", "sign_heading_rad", None, "f")),
+    "raw_waypoints": (("role", "wp_role", None, "r"), *((c, "wp_position_m", k, "f") for k, c in enumerate(_XYZ)),
+                      ("width_m", "wp_width_m", None, "f"), ("lane_id", "wp_lane_id", None, "i"),
+                      ("road_id", "wp_road_id", None, "i"), ("lane_type", "wp_lane_type", None, "s"),
+                      ("left_marking", "wp_left_marking", None, "s"), ("right_marking", "wp_right_marking", None, "s"),
+                      ("lane_change", "wp_lane_change", None, "s"), ("is_junction", "wp_is_junction", None, "b")),
+}  # fmt: skip
+#: Table -> the offsets field whose groups its rows follow (per frame, or per lane for waypoints).
+_GROUPS = {"raw_actors": "actor_ptr", "raw_lights": "light_ptr", "raw_signs": "sign_ptr", "raw_waypoints": "waypoint_ptr"}
+
+
+def _arrow(values: np.ndarray, kind: str) -> pa.Array:
+    if kind == "f":
+        return pa.array(values, pa.float64())
+    if kind == "n":
+        return pa.array(values, pa.float64(), mask=np.isnan(values))
+    if kind == "i":
+        return pa.array(values, pa.int64(), mask=values == INT_NULL)
+    if kind == "g":
+        return pa.array(values == 1, pa.bool_(), mask=values < 0)
+    if kind == "r":
+        return pa.array(values, pa.int8())
+    if kind == "b":
+        return pa.array(values, pa.bool_())
+    return pa.array(values.tolist(), pa.string()).dictionary_encode()
+
+
+def _numpy(column: pa.ChunkedArray, kind: str) -> np.ndarray:
+    if kind in ("f", "n"):
+        return column.to_numpy().astype(np.float64)  # nulls come back as NaN
+    if kind == "i":
+        return column.fill_null(INT_NULL).to_numpy().astype(np.int64)
+    if kind == "g":
+        codes = column.cast(pa.int8()).fill_null(-1)
+        return codes.to_numpy().astype(np.int8)
+    if kind == "r":
+        return column.to_numpy().astype(np.int8)
+    if kind == "b":
+        return column.to_numpy(zero_copy_only=False).astype(bool)
+    out = np.empty(len(column), dtype=object)
+    out[:] = column.cast(pa.string()).to_pylist()
+    return out
+
+
+def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]:
+    """The five raw tables of one part (``clips`` = ``(clip_id, columns)`` in write order)."""
+    tables = {}
+    for table, layout in _LAYOUT.items():
+        lengths, frame_numbers, extra = [], [], []
+        for _, c in clips:
+            rows = _table_rows(c, table)
+            lengths.append(rows.shape[0])
+            frame_numbers.append(rows)
+            extra.append(_position_in_group(c, table))
+        clip_index = np.repeat(np.arange(len(clips)), lengths).astype(np.int32)
+        arrays = [pa.DictionaryArray.from_arrays(pa.array(clip_index), pa.array([cid for cid, _ in clips], pa.string())),
+                  pa.array(np.concatenate(frame_numbers or [np.zeros(0, np.int64)]), pa.int64())]  # fmt: skip
+        names = ["clip_id", "frame_index"]
+        if table != "raw_frames":
+            arrays.append(pa.array(np.concatenate(extra or [np.zeros(0, np.int32)]).astype(np.int32), pa.int32()))
+            names.append("lane" if table == "raw_waypoints" else "row")
+        for column, field, component, kind in layout:
+            if table == "raw_frames" and column == "frame_index":
+                continue
+            parts = [getattr(c, field) if component is None else getattr(c, field)[:, component] for _, c in clips]
+            arrays.append(_arrow(np.concatenate(parts) if parts else np.zeros(0), kind))
+            names.append(column)
+        tables[table] = pa.Table.from_arrays(arrays, names=names)
+    return tables
+
+
+def _table_rows(c: FrameColumns, table: str) -> np.ndarray:
+    """Source frame number of each row of ``table`` for one clip."""
+    if table == "raw_frames":
+        return c.frame_index
+    if table == "raw_waypoints":
+        lane_frame = np.repeat(np.arange(c.num_frames), np.diff(c.lane_ptr))
+        return c.frame_index[np.repeat(lane_frame, np.diff(c.waypoint_ptr))]
+    return c.frame_index[np.repeat(np.arange(c.num_frames), np.diff(getattr(c, _GROUPS[table])))]
+
+
+def _position_in_group(c: FrameColumns, table: str) -> np.ndarray:
+    """Row within the frame (actors, lights, signs) or lane position within the frame (waypoints)."""
+    if table == "raw_frames":
+        return np.zeros(0, np.int32)
+    if table == "raw_waypoints":
+        lanes = np.diff(c.lane_ptr)
+        lane_pos = np.arange(int(lanes.sum())) - np.repeat(c.lane_ptr[:-1], lanes)
+        return np.repeat(lane_pos, np.diff(c.waypoint_ptr))
+    ptr = getattr(c, _GROUPS[table])
+    counts = np.diff(ptr)
+    return np.arange(int(ptr[-1])) - np.repeat(ptr[:-1], counts)
+
+
+def _clip_slices(table: pa.Table) -> dict[str, slice]:
+    ids = table.column("clip_id").combine_chunks()
+    if not isinstance(ids, pa.DictionaryArray):
+        ids = ids.dictionary_encode()
+    codes = ids.indices.to_numpy(zero_copy_only=False)
+    names = ids.dictionary.to_pylist()
+    out: dict[str, slice] = {}
+    if codes.size:
+        starts = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
+        ends = np.r_[starts[1:], codes.size]
+        for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+            out[names[codes[a]]] = slice(a, b)
+    return out
+
+
+def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, where: str) -> dict[str, FrameColumns]:
+    """Inverse of :func:`raw_tables`: the columns of each clip of one part.
+
+    Raises:
+        SourceFormatError: A clip has no rows in ``raw_frames`` (``where`` names the part).
+    """
+    slices = {name: _clip_slices(table) for name, table in tables.items()}
+    out = {}
+    empty = slice(0, 0)
+    for clip_id in clip_ids:
+        if clip_id not in slices["raw_frames"]:
+            raise SourceFormatError(f"clip {clip_id!r} has no rows in raw_frames; expected its source frames", path=where)
+        values: dict[str, np.ndarray] = {}
+        part = {name: tables[name].slice(s.start, s.stop - s.start)
+                for name, s in ((n, slices[n].get(clip_id, empty)) for n in RAW_TABLES)}  # fmt: skip
+        for table, layout in _LAYOUT.items():
+            grouped: dict[str, list[np.ndarray]] = {}
+            for column, field, component, kind in layout:
+                array = _numpy(part[table].column(column), kind)
+                if component is None:
+                    values[field] = array
+                else:
+                    grouped.setdefault(field, []).append(array)
+            for field, arrays in grouped.items():
+                values[field] = np.stack(arrays, axis=1) if arrays[0].size or len(arrays) else np.zeros((0, len(arrays)))
+        frames = values["frame_index"]
+        for table, ptr_name in (("raw_actors", "actor_ptr"), ("raw_lights", "light_ptr"), ("raw_signs", "sign_ptr")):
+            of = np.searchsorted(frames, part[table].column("frame_index").to_numpy())  # frames increase strictly
+            values[ptr_name] = np.concatenate([[0], np.cumsum(np.bincount(of, minlength=frames.size))]).astype(np.int64)
+        wp_frame = np.searchsorted(frames, part["raw_waypoints"].column("frame_index").to_numpy())
+        wp_lane = part["raw_waypoints"].column("lane").to_numpy().astype(np.int64)
+        new_lane = np.r_[True, (wp_frame[1:] != wp_frame[:-1]) | (wp_lane[1:] != wp_lane[:-1])][: wp_frame.size]
+        starts = np.flatnonzero(new_lane)
+        values["waypoint_ptr"] = np.r_[starts, wp_frame.size].astype(np.int64)
+        lanes_per_frame = np.bincount(wp_frame[starts], minlength=frames.size)
+        values["lane_ptr"] = np.concatenate([[0], np.cumsum(lanes_per_frame)]).astype(np.int64)
+        out[clip_id] = FrameColumns(**values)
+    return out

@@ -1,0 +1,336 @@
+"""`FrameColumns`: the frames of one clip as structure-of-arrays (world frame, SI, exact float64).
+
+The same content as a tuple of :class:`Frame` objects, laid out for vectorised work: one row per
+road user (the ego first in each frame), per light, per sign, per lane and per lane waypoint,
+with ``*_ptr`` offsets ``[F + 1]`` giving each frame's rows. Missing optional values are coded:
+
+* integers (lane index, lane/road ids, orig/invading lanes): :data:`INT_NULL`;
+* float vectors and numbers (acceleration, angular velocity, sign value): NaN;
+* signals: int8 ``-1`` unknown, ``0`` off, ``1`` on.
+
+:meth:`FrameColumns.to_frames` and :meth:`FrameColumns.from_frames` convert exactly both ways, so
+``Frame`` objects stay the convenient view while readers and the extractor use the arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from roadscene2vec.errors import ValidationError
+from roadscene2vec.types.actor import Actor, Signals
+from roadscene2vec.types.frame import Frame
+from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Waypoint
+
+#: Code of a missing integer.
+INT_NULL = int(np.iinfo(np.int64).min)
+
+#: Waypoint roles within a lane: level with the ego, ahead, behind.
+ROLE_CURRENT, ROLE_AHEAD, ROLE_BEHIND = 0, 1, 2
+
+_ACTOR_INT = ("lane_index", "lane_id", "road_id")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class FrameColumns:
+    """``F`` frames, ``A`` road-user rows (``F`` of them egos), ``T`` lights, ``S`` signs,
+    ``N`` lanes and ``W`` waypoints.
+
+    Attributes:
+        frame_index: int64 ``[F]`` source frame numbers, strictly increasing.
+        timestamp_s: float64 ``[F]`` time since the clip start [s].
+        orig_lane: int64 ``[F]`` ego lane at the clip's first frame (original recorder).
+        invading_lane: int64 ``[F]`` lane the ego is changing into.
+        actor_ptr: int64 ``[F + 1]`` road-user rows per frame; row ``actor_ptr[f]`` is the ego.
+        actor_id, kind, name: object ``[A]`` strings (``kind`` an ``ActorKind`` value).
+        position_m: float64 ``[A, 3]`` world position [m]; ``velocity_mps`` ``[A, 3]`` [m/s];
+            ``size_m`` ``[A, 3]`` length, width, height [m]; ``acceleration_mps2`` ``[A, 3]``
+            [m/s²]; ``angular_velocity_radps`` ``[A, 3]`` [rad/s].
+        heading_rad, pitch_rad, roll_rad: float64 ``[A]`` [rad].
+        lane_index, lane_id, road_id: int64 ``[A]``.
+        signals: int8 ``[A, 3]`` left blinker, right blinker, brake.
+        light_ptr: int64 ``[F + 1]``; ``light_id``, ``light_name``, ``light_state`` object ``[T]``;
+            ``light_position_m`` float64 ``[T, 3]``; ``light_heading_rad`` ``[T]``.
+        sign_ptr: int64 ``[F + 1]``; ``sign_id``, ``sign_name``, ``sign_kind`` object ``[S]``;
+            ``sign_position_m`` ``[S, 3]``; ``sign_heading_rad``, ``sign_value`` float64 ``[S]``.
+        has_layout: bool ``[F]`` the frame has a lane layout; ``ego_lane_index`` int64 ``[F]``.
+        lane_ptr: int64 ``[F + 1]`` lanes per frame (left to right); ``waypoint_ptr`` int64
+            ``[N + 1]`` waypoints per lane, ordered current, ahead..., behind...
+        wp_role: int8 ``[W]``; ``wp_position_m`` float64 ``[W, 3]``; ``wp_width_m`` ``[W]``;
+            ``wp_lane_id``, ``wp_road_id`` int64 ``[W]``; ``wp_lane_type``, ``wp_left_marking``,
+            ``wp_right_marking``, ``wp_lane_change`` object ``[W]``; ``wp_is_junction`` bool ``[W]``.
+    """
+
+    frame_index: np.ndarray
+    timestamp_s: np.ndarray
+    orig_lane: np.ndarray
+    invading_lane: np.ndarray
+    actor_ptr: np.ndarray
+    actor_id: np.ndarray
+    kind: np.ndarray
+    name: np.ndarray
+    position_m: np.ndarray
+    heading_rad: np.ndarray
+    velocity_mps: np.ndarray
+    size_m: np.ndarray
+    acceleration_mps2: np.ndarray
+    pitch_rad: np.ndarray
+    roll_rad: np.ndarray
+    angular_velocity_radps: np.ndarray
+    lane_index: np.ndarray
+    lane_id: np.ndarray
+    road_id: np.ndarray
+    signals: np.ndarray
+    light_ptr: np.ndarray
+    light_id: np.ndarray
+    light_name: np.ndarray
+    light_state: np.ndarray
+    light_position_m: np.ndarray
+    light_heading_rad: np.ndarray
+    sign_ptr: np.ndarray
+    sign_id: np.ndarray
+    sign_name: np.ndarray
+    sign_kind: np.ndarray
+    sign_position_m: np.ndarray
+    sign_heading_rad: np.ndarray
+    sign_value: np.ndarray
+    has_layout: np.ndarray
+    ego_lane_index: np.ndarray
+    lane_ptr: np.ndarray
+    waypoint_ptr: np.ndarray
+    wp_role: np.ndarray
+    wp_position_m: np.ndarray
+    wp_width_m: np.ndarray
+    wp_lane_id: np.ndarray
+    wp_road_id: np.ndarray
+    wp_lane_type: np.ndarray
+    wp_left_marking: np.ndarray
+    wp_right_marking: np.ndarray
+    wp_lane_change: np.ndarray
+    wp_is_junction: np.ndarray
+
+    @property
+    def num_frames(self) -> int:
+        """Number of frames ``F``."""
+        return int(self.frame_index.shape[0])
+
+    @property
+    def ego_rows(self) -> np.ndarray:
+        """int64 ``[F]`` row of each frame's ego."""
+        return self.actor_ptr[:-1]
+
+    def to_frames(self) -> tuple[Frame, ...]:
+        """The frames as :class:`Frame` objects (validated by their constructors).
+
+        Raises:
+            ValidationError: The arrays break a rule of the data model.
+        """
+        actors = [_actor(self, row) for row in range(self.actor_id.shape[0])]
+        lights = [
+            TrafficLight(str(self.light_id[t]), _vec(self.light_position_m[t]), str(self.light_state[t]),
+                         float(self.light_heading_rad[t]), str(self.light_name[t]))
+            for t in range(self.light_id.shape[0])
+        ]  # fmt: skip
+        signs = [
+            Sign(str(self.sign_id[s]), _vec(self.sign_position_m[s]), str(self.sign_kind[s]),
+                 _opt_float(self.sign_value[s]), float(self.sign_heading_rad[s]), str(self.sign_name[s]))
+            for s in range(self.sign_id.shape[0])
+        ]  # fmt: skip
+        frames = []
+        for f in range(self.num_frames):
+            a0, a1 = int(self.actor_ptr[f]), int(self.actor_ptr[f + 1])
+            frames.append(Frame(
+                frame_index=int(self.frame_index[f]), timestamp_s=float(self.timestamp_s[f]),
+                ego=actors[a0], actors=tuple(actors[a0 + 1 : a1]),
+                lights=tuple(lights[self.light_ptr[f] : self.light_ptr[f + 1]]),
+                signs=tuple(signs[self.sign_ptr[f] : self.sign_ptr[f + 1]]),
+                lanes=_layout(self, f), ego_orig_lane_index=_opt_int(self.orig_lane[f]),
+                ego_invading_lane=_opt_int(self.invading_lane[f]),
+            ))  # fmt: skip
+        return tuple(frames)
+
+    @staticmethod
+    def from_frames(frames: Sequence[Frame]) -> FrameColumns:
+        """The columns of ``frames`` (exact: :meth:`to_frames` gives them back).
+
+        Raises:
+            ValidationError: An integer does not fit 64 bits.
+        """
+        return _from_frames(frames)
+
+
+def _opt_int(value: Any) -> int | None:
+    return None if int(value) == INT_NULL else int(value)
+
+
+def _opt_float(value: Any) -> float | None:
+    return None if np.isnan(value) else float(value)
+
+
+def _vec(row: np.ndarray) -> tuple[float, float, float]:
+    return (float(row[0]), float(row[1]), float(row[2]))
+
+
+def _opt_vec(row: np.ndarray) -> tuple[float, float, float] | None:
+    return None if np.isnan(row[0]) else _vec(row)
+
+
+_FLAG = {-1: None, 0: False, 1: True}
+
+
+def _actor(c: FrameColumns, row: int) -> Actor:
+    s = c.signals[row]
+    return Actor(
+        actor_id=str(c.actor_id[row]), kind=str(c.kind[row]), position_m=_vec(c.position_m[row]),
+        heading_rad=float(c.heading_rad[row]), velocity_mps=_vec(c.velocity_mps[row]), size_m=_vec(c.size_m[row]),
+        acceleration_mps2=_opt_vec(c.acceleration_mps2[row]), pitch_rad=float(c.pitch_rad[row]),
+        roll_rad=float(c.roll_rad[row]), angular_velocity_radps=_opt_vec(c.angular_velocity_radps[row]),
+        lane_index=_opt_int(c.lane_index[row]), lane_id=_opt_int(c.lane_id[row]), road_id=_opt_int(c.road_id[row]),
+        signals=Signals(_FLAG[int(s[0])], _FLAG[int(s[1])], _FLAG[int(s[2])]), name=str(c.name[row]),
+    )  # fmt: skip
+
+
+def _waypoint(c: FrameColumns, w: int) -> Waypoint:
+    return Waypoint(
+        position_m=_vec(c.wp_position_m[w]), lane_id=_opt_int(c.wp_lane_id[w]), road_id=_opt_int(c.wp_road_id[w]),
+        width_m=float(c.wp_width_m[w]), lane_type=str(c.wp_lane_type[w]), left_marking=str(c.wp_left_marking[w]),
+        right_marking=str(c.wp_right_marking[w]), lane_change=str(c.wp_lane_change[w]),
+        is_junction=bool(c.wp_is_junction[w]),
+    )  # fmt: skip
+
+
+def _layout(c: FrameColumns, f: int) -> LaneLayout | None:
+    if not c.has_layout[f]:
+        return None
+    lanes = []
+    for position, n in enumerate(range(int(c.lane_ptr[f]), int(c.lane_ptr[f + 1]))):
+        points = [_waypoint(c, w) for w in range(int(c.waypoint_ptr[n]), int(c.waypoint_ptr[n + 1]))]
+        roles = c.wp_role[c.waypoint_ptr[n] : c.waypoint_ptr[n + 1]]
+        if roles.size == 0 or roles[0] != ROLE_CURRENT:
+            raise ValidationError(f"FrameColumns: lane {position} of frame {int(c.frame_index[f])} has no current waypoint")
+        ahead = tuple(p for p, r in zip(points, roles, strict=True) if r == ROLE_AHEAD)
+        behind = tuple(p for p, r in zip(points, roles, strict=True) if r == ROLE_BEHIND)
+        lanes.append(Lane(position, points[0], ahead, behind))
+    return LaneLayout(tuple(lanes), _opt_int(c.ego_lane_index[f]))
+
+
+def _code(value: int | None) -> int:
+    return INT_NULL if value is None else value
+
+
+def _ints(values: list[int], what: str) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=np.int64).reshape(-1)
+    except OverflowError as exc:
+        raise ValidationError(f"{what}: expected integers that fit 64 bits ({exc})") from None
+
+
+def _ptr(counts: list[int]) -> np.ndarray:
+    return np.concatenate([[0], np.cumsum(np.asarray(counts, dtype=np.int64))]).astype(np.int64)
+
+
+def _floats(rows: list, width: int) -> np.ndarray:
+    return np.asarray(rows, dtype=np.float64).reshape(-1, width) if width > 1 else np.asarray(rows, np.float64).reshape(-1)
+
+
+_NAN3 = (np.nan, np.nan, np.nan)
+_SIG = {None: -1, False: 0, True: 1}
+
+
+def _from_frames(frames: Sequence[Frame]) -> FrameColumns:
+    people = [(fr.ego, *fr.actors) for fr in frames]
+    flat = [a for group in people for a in group]
+    lights = [t for fr in frames for t in fr.lights]
+    signs = [s for fr in frames for s in fr.signs]
+    layouts = [fr.lanes for fr in frames]
+    lanes = [lane for lay in layouts if lay is not None for lane in lay.lanes]
+    points = [(r, wp) for lane in lanes for r, wp in ((ROLE_CURRENT, lane.current), *((ROLE_AHEAD, w) for w in lane.ahead),
+                                                      *((ROLE_BEHIND, w) for w in lane.behind))]  # fmt: skip
+    obj = lambda values: np.asarray(list(values) + [None], dtype=object)[:-1]  # noqa: E731 (1-D even for tuples)
+    return FrameColumns(
+        frame_index=_ints([fr.frame_index for fr in frames], "frame_index"),
+        timestamp_s=_floats([fr.timestamp_s for fr in frames], 1),
+        orig_lane=_ints([_code(fr.ego_orig_lane_index) for fr in frames], "ego_orig_lane_index"),
+        invading_lane=_ints([_code(fr.ego_invading_lane) for fr in frames], "ego_invading_lane"),
+        actor_ptr=_ptr([len(g) for g in people]),
+        actor_id=obj(a.actor_id for a in flat), kind=obj(a.kind.value for a in flat), name=obj(a.name for a in flat),
+        position_m=_floats([a.position_m for a in flat], 3), heading_rad=_floats([a.heading_rad for a in flat], 1),
+        velocity_mps=_floats([a.velocity_mps for a in flat], 3), size_m=_floats([a.size_m for a in flat], 3),
+        acceleration_mps2=_floats([a.acceleration_mps2 or _NAN3 for a in flat], 3),
+        pitch_rad=_floats([a.pitch_rad for a in flat], 1), roll_rad=_floats([a.roll_rad for a in flat], 1),
+        angular_velocity_radps=_floats([a.angular_velocity_radps or _NAN3 for a in flat], 3),
+        **{k: _ints([_code(getattr(a, k)) for a in flat], f"Actor.{k}") for k in _ACTOR_INT},
+        signals=np.asarray([(_SIG[a.signals.left_blinker], _SIG[a.signals.right_blinker], _SIG[a.signals.brake])
+                            for a in flat], dtype=np.int8).reshape(-1, 3),  # fmt: skip
+        light_ptr=_ptr([len(fr.lights) for fr in frames]), light_id=obj(t.light_id for t in lights),
+        light_name=obj(t.name for t in lights), light_state=obj(t.state.value for t in lights),
+        light_position_m=_floats([t.position_m for t in lights], 3), light_heading_rad=_floats([t.heading_rad for t in lights], 1),
+        sign_ptr=_ptr([len(fr.signs) for fr in frames]), sign_id=obj(s.sign_id for s in signs),
+        sign_name=obj(s.name for s in signs), sign_kind=obj(s.kind.value for s in signs),
+        sign_position_m=_floats([s.position_m for s in signs], 3), sign_heading_rad=_floats([s.heading_rad for s in signs], 1),
+        sign_value=_floats([np.nan if s.value is None else s.value for s in signs], 1),
+        has_layout=np.asarray([lay is not None for lay in layouts], dtype=bool).reshape(-1),
+        ego_lane_index=_ints([_code(None if lay is None else lay.ego_lane_index) for lay in layouts], "ego_lane_index"),
+        lane_ptr=_ptr([0 if lay is None else len(lay.lanes) for lay in layouts]),
+        waypoint_ptr=_ptr([1 + len(lane.ahead) + len(lane.behind) for lane in lanes]),
+        wp_role=np.asarray([r for r, _ in points], dtype=np.int8).reshape(-1),
+        wp_position_m=_floats([w.position_m for _, w in points], 3), wp_width_m=_floats([w.width_m for _, w in points], 1),
+        wp_lane_id=_ints([_code(w.lane_id) for _, w in points], "Waypoint.lane_id"),
+        wp_road_id=_ints([_code(w.road_id) for _, w in points], "Waypoint.road_id"),
+        wp_lane_type=obj(w.lane_type for _, w in points), wp_left_marking=obj(w.left_marking.value for _, w in points),
+        wp_right_marking=obj(w.right_marking.value for _, w in points), wp_lane_change=obj(w.lane_change for _, w in points),
+        wp_is_junction=np.asarray([w.is_junction for _, w in points], dtype=bool).reshape(-1),
+    )  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ColumnarClip:
+    """A clip whose frames are :class:`FrameColumns` (what :class:`~roadscene2vec.types.Clip`
+    holds, without image paths).
+
+    Attributes:
+        clip_id: Folder name, ``<integer>`` or ``<integer>_<suffix>``.
+        columns: The frames.
+        frame_period_s: Time between consecutive source frames [s].
+        labels: Risk and collision labels.
+        metadata: JSON-compatible metadata.
+        ignored: The clip is flagged to be left out.
+    """
+
+    clip_id: str
+    columns: FrameColumns
+    frame_period_s: float
+    labels: Any
+    metadata: Any
+    ignored: bool
+
+    @property
+    def sequence_number(self) -> int:
+        """The integer before the first ``_`` of the folder name."""
+        return int(self.clip_id.split("_", 1)[0])
+
+    @property
+    def action(self) -> str:
+        """The folder-name suffix, ``""`` for a bare integer."""
+        return self.clip_id.split("_", 1)[1] if "_" in self.clip_id else ""
+
+    @property
+    def num_frames(self) -> int:
+        """Number of frames."""
+        return self.columns.num_frames
+
+    def to_clip(self) -> Any:
+        """The :class:`~roadscene2vec.types.Clip` view (frames built from the columns)."""
+        from roadscene2vec.types.clip import Clip
+
+        return Clip(self.clip_id, self.columns.to_frames(), self.frame_period_s, self.labels,
+                    self.metadata, self.ignored)  # fmt: skip
+
+    @staticmethod
+    def from_clip(clip: Any) -> ColumnarClip:
+        """The columnar form of a :class:`~roadscene2vec.types.Clip`."""
+        return ColumnarClip(clip.clip_id, FrameColumns.from_frames(clip.frames), clip.frame_period_s,
+                            clip.labels, dict(clip.metadata), clip.ignored)  # fmt: skip

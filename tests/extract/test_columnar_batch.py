@@ -1,0 +1,51 @@
+"""`batch_from_columns` gives `FrameBatch.from_frames`'s batch, field by field, on random clips."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given, settings
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "sources" / "original"))
+import original_strategies as strategies  # noqa: E402
+
+from roadscene2vec.errors import SceneGraphError  # noqa: E402
+from roadscene2vec.extract import load_extraction_config  # noqa: E402
+from roadscene2vec.extract.arrays import FrameBatch  # noqa: E402
+from roadscene2vec.extract.columnar import batch_from_columns, select_frames  # noqa: E402
+from roadscene2vec.types.columns import FrameColumns  # noqa: E402
+
+CONFIGS = [load_extraction_config(rules="default"), load_extraction_config(rules="compat")]
+
+
+def _same(a, b, path: str = "batch") -> None:
+    if dataclasses.is_dataclass(a):
+        for field in dataclasses.fields(a):
+            _same(getattr(a, field.name), getattr(b, field.name), f"{path}.{field.name}")
+    elif isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape, (path, a.dtype, b.dtype, a.shape, b.shape)
+        assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), path
+    else:
+        assert a == b, (path, a, b)
+
+
+@settings(max_examples=150, deadline=None)
+@given(clip=strategies.clips())
+def test_columnar_batch_equals_the_frame_batch(clip):
+    columns = FrameColumns.from_frames(clip.frames)
+    for config in CONFIGS:
+        try:
+            expected = FrameBatch.from_frames(clip.frames, config, clip_id=clip.clip_id)
+        except SceneGraphError as exc:
+            try:
+                batch_from_columns(columns, config, clip_id=clip.clip_id)
+            except SceneGraphError as found:
+                assert str(found) == str(exc)
+                continue
+            raise AssertionError("the columnar batch accepted a clip the frame batch refuses") from exc
+        _same(expected, batch_from_columns(columns, config, clip_id=clip.clip_id))
+    every_other = np.arange(0, clip.num_frames, 2)
+    assert select_frames(columns, every_other).to_frames() == tuple(clip.frames[i] for i in every_other)
