@@ -27,8 +27,9 @@ def register(app: typer.Typer) -> None:
 
 
 def extract(
-    input_root: Annotated[Path, typer.Option("--input", help="Dataset root: a folder of <integer>_<suffix> clip folders.")],
     output: Annotated[Path, typer.Option("--output", help="Store folder (created, or appended to / resumed).")],
+    input_root: Annotated[Path | None, typer.Option("--input", help="Dataset root: a folder of <integer>_<suffix> clip folders.")] = None,
+    from_store: Annotated[Path | None, typer.Option("--from-store", help="Instead of --input: re-extract a store's raw-frames tables (no clip JSON read) with --config/--rules.")] = None,
     config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML (ours or the original's).")] = None,
     rules: Annotated[str | None, typer.Option("--rules", help="Rule set: default (corrected) or compat (original).")] = None,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (1: in this process).")] = 1,
@@ -65,6 +66,13 @@ def extract(
     )
 
     err = Console(stderr=True, soft_wrap=True)
+    if (input_root is None) == (from_store is None):
+        err.print("[red]error:[/red] give exactly one of --input (clip folders) and --from-store (a store)", highlight=False)
+        raise typer.Exit(code=2)
+    if from_store is not None and source != "scenes":
+        err.print("[red]error:[/red] --from-store re-extracts ground-truth raw frames; it cannot be used with --source images",
+                  highlight=False)  # fmt: skip
+        raise typer.Exit(code=2)
     try:
         cfg = load_extraction_config(config, rules=rules)  # type: ignore[arg-type]
         options = ExtractOptions(
@@ -74,7 +82,7 @@ def extract(
         image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold, "device": device,
                          "batch_size": batch_size, "lanes": lanes}
         work_kwargs, source_info = _source_setup(source, image_options, cfg, 1 if scheduler else workers)
-        folders = list_clip_folders(input_root, limit)
+        folders = [] if from_store is not None else list_clip_folders(input_root, limit)
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None
@@ -85,8 +93,13 @@ def extract(
             bar.update(task, completed=done, total=total, description=f"extracting {clip_id}")
 
         try:
-            report = extract_dataset(input_root, output, cfg, options, folders=folders, progress=advance,
-                                     work_kwargs=work_kwargs, source_info=source_info)
+            if from_store is not None:
+                from roadscene2vec.store.reextract import reextract_store
+
+                report = reextract_store(from_store, output, cfg, options, progress=advance)
+            else:
+                report = extract_dataset(input_root, output, cfg, options, folders=folders, progress=advance,
+                                         work_kwargs=work_kwargs, source_info=source_info)
         except KeyboardInterrupt:
             bar.stop()
             _interrupted(err, output)

@@ -1,0 +1,115 @@
+"""Store -> store: extract again with another config from the raw-frames tables (no clip JSON).
+
+A store written by ``rs2v extract`` from ground-truth scenes holds every source frame of its
+clips in its raw tables (:mod:`.raw`). :func:`reextract_store` reads them part by part (memory
+bounded by one part), rebuilds each clip's columns and labels, and extracts and writes them as
+a first ingest would, so the graphs equal those extracted from the clip folders with the same
+config. Resumable like :func:`.pipeline.extract_dataset`: clips already in the output are skipped.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import pyarrow.parquet as pq
+
+from roadscene2vec.errors import ConfigError, RoadScene2VecError
+from roadscene2vec.store.feature_spec import FeatureSpec
+from roadscene2vec.store.manifest import ExtractionInfo, read_manifest
+from roadscene2vec.store.pipeline import ExtractOptions, ExtractReport, ProgressFn, _flush, _take
+from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
+from roadscene2vec.store.records import ClipRecord, ExtractedClip, SkipRecord
+from roadscene2vec.store.schema import part_file_name
+from roadscene2vec.store.workers import ClipOutcome, extract_columnar
+from roadscene2vec.store.writer import StoreWriter
+from roadscene2vec.types.columns import ColumnarClip
+
+
+def reextract_store(
+    source: str | Path,
+    output: str | Path,
+    config: Any,
+    options: ExtractOptions | None = None,
+    *,
+    progress: ProgressFn | None = None,
+) -> ExtractReport:
+    """Extract the clips of the store ``source`` again with ``config`` into the store ``output``.
+
+    Args:
+        source: A store with raw-frames tables (made by ``rs2v extract`` from scenes).
+        output: The new store (created, appended to or resumed; ``options.overwrite`` clears it).
+        config: Extraction config (``extract.ExtractionConfig``).
+        options: (default ``ExtractOptions()``) ``on_error``, ``chunk_clips``, ``overwrite`` and ``kinematic_features`` apply;
+            workers and schedulers do not (the work is one pass over Parquet files).
+        progress: Called after each clip with ``(done, total, clip_id)``.
+
+    Raises:
+        ConfigError: ``source`` has parts without raw tables, or ``output`` is ``source``.
+        SourceFormatError: A raw table is damaged.
+    """
+    started = time.perf_counter()
+    options = options or ExtractOptions()
+    source, output = Path(source), Path(output)
+    if source.resolve() == output.resolve():
+        raise ConfigError(f"--output {output}: is the --from-store store itself; choose another folder")
+    manifest = read_manifest(source)
+    missing = [p.part for p in manifest.parts if not p.raw]
+    if missing:
+        raise ConfigError(
+            f"{source}: parts {missing[:5]} have no raw-frames tables (the store was made from images, or "
+            "before raw tables existed); re-extract from the clip folders with --input instead"
+        )
+    info = ExtractionInfo.from_config(config)
+    spec = (FeatureSpec.with_kinematics if options.kinematic_features else FeatureSpec.one_hot)(info.node_kinds)
+    origin = {"root": str(source.resolve()), "name": source.name, "kind": "scenes", "via": "raw-frames tables"}
+    writer = StoreWriter.open(output, extraction=info, feature_spec=spec, source=origin, overwrite=options.overwrite)
+    total = sum(len(p.clip_ids) for p in manifest.parts)
+    report = ExtractReport(store=output, folders=total, recovered=list(writer.recovered))
+    buffer: list[ExtractedClip] = []
+    done = 0
+    try:
+        for part in manifest.parts:
+            clips = [cid for cid in part.clip_ids if not writer.has_clip(cid)]
+            report.already_stored += len(part.clip_ids) - len(clips)
+            if clips:
+                for clip, clip_source in _part_clips(source, part.part, clips):
+                    outcome = _extract(clip, clip_source, config, options)
+                    _take(outcome, writer, buffer, report)
+                    if len(buffer) >= options.chunk_clips:
+                        _flush(writer, buffer, report)
+                    done += 1
+                    if progress is not None:
+                        progress(done, total, clip.clip_id)
+    finally:
+        try:
+            _flush(writer, buffer, report)
+        finally:
+            writer.close()
+            report.store_counts = writer.manifest.counts()
+            report.seconds = time.perf_counter() - started
+    return report
+
+
+def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[ColumnarClip, str]]:
+    """The clips ``clip_ids`` of one part, rebuilt from its clips and raw tables, with their source folders."""
+    name = part_file_name(part)
+    rows = {r["clip_id"]: ClipRecord.from_row(r) for r in pq.read_table(root / "clips" / name).to_pylist()}
+    tables = {t: pq.read_table(root / t / name) for t in RAW_TABLES}
+    columns = columns_of_part(tables, clip_ids, where=str(root / "raw_frames" / name))
+    out = []
+    for clip_id in clip_ids:
+        r = rows[clip_id]
+        clip = ColumnarClip(clip_id, columns[clip_id], r.frame_period_s, r.labels, dict(r.metadata), r.ignored)
+        out.append((clip, r.source_path))
+    return out
+
+
+def _extract(clip: ColumnarClip, record_path: str, config: Any, options: ExtractOptions) -> ClipOutcome:
+    try:
+        return extract_columnar(clip, config, source_path=record_path)
+    except RoadScene2VecError as exc:
+        if options.on_error != "skip":
+            raise
+        return ClipOutcome(record_path, skip=SkipRecord(clip.clip_id, record_path, f"{type(exc).__name__}: {exc}"))

@@ -1,0 +1,84 @@
+"""``rs2v extract --from-store``: re-extraction from the raw-frames tables equals extraction from JSON."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "sources" / "original"))
+import original_builders as builders  # noqa: E402
+
+from roadscene2vec.cli.main import app  # noqa: E402
+from roadscene2vec.sources import write_clip  # noqa: E402
+from roadscene2vec.store import SceneGraphStore  # noqa: E402
+from roadscene2vec.store.synthetic import synthetic_scene_clip  # noqa: E402
+
+runner = CliRunner()
+_SAME = {"clips": ["clip_id", "num_frames", "risk_mean", "risky", "collision", "source_path", "metadata_json"],
+         "frames": None, "nodes": None, "edges": None}  # fmt: skip
+
+
+def _extract(*args: object) -> None:
+    result = runner.invoke(app, ["extract", *map(str, args)], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+
+
+@pytest.fixture
+def dataset(tmp_path) -> Path:
+    root = tmp_path / "data"
+    for i in range(5):
+        write_clip(synthetic_scene_clip(i, num_frames=7, num_cars=4), root)
+    builders.write_newer_clip(root, "40_lanechange")  # original records (no rs2v), trucks, bikes, signs
+    return root
+
+
+def _table(store: Path, name: str, columns) -> list[dict]:
+    table = pq.read_table(sorted((store / name).glob("part-*.parquet")), columns=columns)
+    return [{k: repr(v) if isinstance(v, float) else v for k, v in row.items()} for row in table.to_pylist()]  # NaN == NaN
+
+
+@pytest.mark.parametrize("target", ["default", "compat", {"units": "metres"}, {"frames_limit": 3}])
+def test_reextraction_equals_extraction_from_json_edge_for_edge(tmp_path, dataset, target):
+    if isinstance(target, dict):
+        config = tmp_path / "other.yaml"
+        config.write_text(yaml.safe_dump(target))
+        flags = ["--config", config]
+    else:
+        flags = ["--rules", target]
+    first = tmp_path / "first"
+    _extract("--input", dataset, "--output", first, "--chunk-clips", 4)
+    again = tmp_path / "again"
+    _extract("--from-store", first, "--output", again, *flags)
+    direct = tmp_path / "direct"
+    _extract("--input", dataset, "--output", direct, *flags)
+    for name, columns in _SAME.items():
+        assert _table(again, name, columns) == _table(direct, name, columns), name
+    store = SceneGraphStore.open(again)
+    assert store.extraction.sha256 == SceneGraphStore.open(direct).extraction.sha256
+    for clip_id in store.clip_ids:
+        assert store.graphs(clip_id).edge_index.tolist() == SceneGraphStore.open(direct).graphs(clip_id).edge_index.tolist()
+
+
+def test_reextracted_store_can_be_reextracted_and_resumes(tmp_path, dataset):
+    first, second, third = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    _extract("--input", dataset, "--output", first)
+    _extract("--from-store", first, "--output", second, "--rules", "compat")
+    _extract("--from-store", second, "--output", third)
+    _extract("--from-store", second, "--output", third)  # resumed: nothing to do
+    assert _table(third, "edges", None) == _table(first, "edges", None)
+
+
+def test_from_store_needs_raw_tables_and_exactly_one_source(tmp_path, dataset):
+    result = runner.invoke(app, ["extract", "--output", str(tmp_path / "x")])
+    assert result.exit_code == 2 and "exactly one of --input" in result.output
+    first = tmp_path / "a"
+    _extract("--input", dataset, "--output", first)
+    for path in (first / "raw_actors").glob("*.parquet"):
+        path.unlink()
+    result = runner.invoke(app, ["extract", "--from-store", str(first), "--output", str(tmp_path / "b")])
+    assert result.exit_code != 0
