@@ -104,12 +104,19 @@ def prepare_data(file: ExperimentFile, grid: Grid, out: Path, *, workers: int = 
 
 
 class _Outputs:
-    """Keeps ``results.csv``, the summaries and the plots current as runs finish."""
+    """Keeps ``results.csv``, the summaries and the plots current as runs finish.
+
+    Tables and the finished cell's ROC figure are rewritten after every run; the bar charts (about
+    a second each on a loaded 2-core machine) at most every :attr:`BARS_EVERY_S` and at the end.
+    """
+
+    BARS_EVERY_S = 20.0
 
     def __init__(self, out: Path, file: ExperimentFile, total: int, notes: list[str]) -> None:
         self.out, self.file, self.total, self.notes = out, file, total, notes
         self.results: dict[str, dict[str, Any]] = {}
         self.failures: dict[str, dict[str, Any]] = {}
+        self._bars_drawn = -float("inf")
 
     def add(self, result: dict[str, Any], *, write: bool = True) -> None:
         run_id = result["run_id"]
@@ -125,8 +132,10 @@ class _Outputs:
         ordered = list(self.results.values())
         summary = results.write_summaries(self.out, self.file, ordered, list(self.failures.values()),
                                           self.total, self.notes)
-        for task, table in summary["tables"].items():
-            plots.bar_chart(self.out / "plots" / f"bars-{task}.png", task, table)
+        if cells is None or time.monotonic() - self._bars_drawn >= self.BARS_EVERY_S:
+            for task, table in summary["tables"].items():
+                plots.bar_chart(self.out / "plots" / f"bars-{task}.png", task, table)
+            self._bars_drawn = time.monotonic()
         by_cell: dict[str, list[dict[str, Any]]] = {}
         for r in ordered:
             by_cell.setdefault(_cell_key(r), []).append(r)

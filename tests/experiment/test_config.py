@@ -1,0 +1,86 @@
+"""Experiment files: validation errors name the YAML file and the field, with expected and found."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import TRAIN_RISK, store_config, write_yaml
+from typer.testing import CliRunner
+
+from roadscene2vec.cli.main import app
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.experiment import load_plan
+
+
+def _error(tmp_path, tree) -> str:
+    path = write_yaml(tmp_path / "exp.yaml", tree)
+    with pytest.raises(ConfigError) as info:
+        load_plan(path)
+    message = str(info.value)
+    assert str(path) in message
+    return message
+
+
+def test_unknown_keys_and_bad_values_name_the_field(tmp_path, stores):
+    assert "field 'modelz'" in _error(tmp_path, {**store_config(stores), "modelz": {}})
+    bad = store_config(stores, protocol={"kind": "paper", "splits": 0})
+    assert "field 'protocol.splits'" in _error(tmp_path, bad)
+    kfold = store_config(stores, protocol={"kind": "kfold", "folds": 1})
+    assert "field 'protocol.folds'" in _error(tmp_path, kfold)
+    both = store_config(stores, datasets={"x": {"store": str(stores["a"]), "path": str(stores["b"])}})
+    message = _error(tmp_path, both)
+    assert "field 'datasets.x'" in message and "exactly one of generate, path, store" in message
+
+
+def test_references_between_sections_are_checked(tmp_path, stores):
+    message = _error(tmp_path, store_config(stores, grid={"exclude": [{"model": "gcn"}]}))
+    assert "grid.exclude[0].model" in message and "gcn" in message and "mrgcn" in message
+    message = _error(tmp_path, store_config(stores, tasks={"risk": {"models": ["nope"]}}))
+    assert "tasks.risk.models" in message
+    message = _error(tmp_path, store_config(stores, tasks={"mine": {}}))
+    assert "tasks.mine.kind" in message
+
+
+def test_generator_fields_pass_through_and_unknown_ones_are_refused(tmp_path, stores):
+    tree = store_config(stores, datasets={"gen": {"generate": {"clips": 4, "images": False, "colision_share": 0.3}}})
+    message = _error(tmp_path, tree)
+    assert "datasets.gen.generate" in message and "colision_share" in message
+    tree = store_config(stores, datasets={"gen": {"generate": {"clips": "many"}}})
+    assert "datasets.gen.generate" in _error(tmp_path, tree)
+
+
+def test_extraction_presets_and_overrides_are_validated(tmp_path, stores):
+    path_ds = {"d": {"path": str(tmp_path)}}
+    message = _error(tmp_path, store_config(stores, datasets=path_ds, extraction={"v": {"rules": "nope"}}))
+    assert "field 'extraction.v'" in message and "nope" in message
+    tree = store_config(stores, datasets=path_ds, extraction={"v": {"overrides": {"frames_limit": 0}}})
+    assert "extraction.v.overrides" in _error(tmp_path, tree)
+    tree = store_config(stores, datasets=path_ds, extraction={"v": {"detector": "oracle"}})
+    assert "extraction.v" in _error(tmp_path, tree)  # a detector without source: images
+
+
+def test_training_configs_and_tasks_must_agree(tmp_path, stores):
+    tree = store_config(stores, tasks={"collision": {}})
+    message = _error(tmp_path, tree)
+    assert "field 'tasks.collision'" in message and "collision_prediction" in message
+    tree = store_config(stores, models={"m": {"train_config": "missing.yaml"}})
+    assert "field 'models.m.train_config'" in _error(tmp_path, tree)
+    tree = store_config(stores, models={"m": {"train_config": str(TRAIN_RISK), "overrides": ["model.hiden_dims=[8]"]}})
+    assert "models.m" in _error(tmp_path, tree)
+    tree = store_config(stores, models={"m": {"train_config": str(TRAIN_RISK), "frames": {"size": "32x32"}}})
+    assert "models.m.frames" in _error(tmp_path, tree)
+
+
+def test_cli_exits_2_with_the_message(tmp_path, stores):
+    path = write_yaml(tmp_path / "exp.yaml", store_config(stores, protocol={"kind": "paper", "splits": 0}))
+    result = CliRunner().invoke(app, ["experiment", str(path), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert "protocol.splits" in result.output and not (tmp_path / "out").exists()
+
+
+def test_dry_run_lists_cells_and_transfer_sources(tmp_path, stores):
+    tree = store_config(stores, grid={"cells": []}, transfer=[{"train": "a/store", "test": "b/store"}])
+    path = write_yaml(tmp_path / "exp.yaml", tree)
+    result = CliRunner().invoke(app, ["experiment", str(path), "--out", str(tmp_path / "out"), "--dry-run"])
+    assert result.exit_code == 0, result.output
+    assert "risk/a/store/mrgcn" in result.output and "transfer risk/mrgin/a@store/b@store" in result.output
+    assert "2 cell(s) x 2 split(s)" in result.output
