@@ -9,6 +9,7 @@ once per distinct ``(kind, display name)`` pair.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from roadscene2vec.extract.actor_types import ActorTyper
 from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap
@@ -66,18 +67,13 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     is_ego = np.zeros(columns.actor_id.shape[0], dtype=bool)
     is_ego[columns.ego_rows] = True
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
-    pairs: dict[tuple[str, str], int] = {}
-    codes = np.empty(is_ego.shape[0], dtype=np.int64)
-    for row, key in enumerate(zip(columns.kind.tolist(), columns.name.tolist(), strict=True)):
-        code = pairs.get(key)
-        if code is None:
-            code = len(pairs)
-            pairs[key] = code
-        codes[row] = code
-    first = {}
-    for row in np.flatnonzero(~is_ego).tolist():
-        first.setdefault(int(codes[row]), row)
-    table = np.full(len(pairs) + 1, -1, dtype=np.int64)
+    # One code per distinct (kind, name) pair; "\x00" cannot occur in a kind value.
+    codes, uniques = pd.factorize(columns.kind + "\x00" + columns.name)
+    codes = codes.astype(np.int64)
+    rows = np.flatnonzero(~is_ego)
+    seen, first_at = np.unique(codes[rows], return_index=True)
+    first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))
+    table = np.full(len(uniques) + 1, -1, dtype=np.int64)
     for code, row in sorted(first.items(), key=lambda item: item[1]):  # in file order: the first failure raises
         actor = Actor(str(columns.actor_id[row]), str(columns.kind[row]), (0.0, 0.0, 0.0), 0.0, name=str(columns.name[row]))
         kind = typer(actor, where=f"{prefix}frame {int(columns.frame_index[frame_of[row]])}: ")

@@ -1,0 +1,122 @@
+"""Clip folders -> store, end to end on one core: ours vs the original's ``CarlaExtractor.load()``.
+
+Generates highway clips (SUMO, no images; or takes ``--data DIR``), then times, each in its own
+process pinned to one core with one thread:
+
+* ``first ingest``: ``extract_dataset`` (read clip JSON, extract, write the store and its raw
+  tables), and the whole ``rs2v extract`` command including interpreter start-up;
+* ``re-extraction``: ``reextract_store`` from that store's raw tables with another config (the
+  default rules with distances in metres);
+* ``original`` (with ``--original PATH``, an export of AICPS/roadscene2vec outside this
+  repository, run with ``PYTHONPATH=PATH`` and ``--original-python``): ``CarlaExtractor.load()``
+  with its default config on the same folders, counting the clips it extracts whole.
+
+Prints seconds, frames/s and the ratios measured in this one run, plus the load average. Run:
+``python benchmarks/bench_ingest.py --original /tmp/rs2v-original --original-python /tmp/venv/bin/python``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+OURS = """
+import json, sys, time
+from pathlib import Path
+from roadscene2vec.extract import load_extraction_config
+from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset
+from roadscene2vec.store.reextract import reextract_store
+data, store, again, other = map(Path, sys.argv[1:5])
+t = time.perf_counter()
+report = extract_dataset(data, store, load_extraction_config(), ExtractOptions(overwrite=True))
+first = time.perf_counter() - t
+t = time.perf_counter()
+re = reextract_store(store, again, load_extraction_config(other), ExtractOptions(overwrite=True))
+second = time.perf_counter() - t
+print(json.dumps({"first_s": first, "frames": report.frames, "clips": report.written,
+                  "re_s": second, "re_frames": re.frames}))
+"""
+
+ORIGINAL = """
+import glob, json, sys, time, io, contextlib
+from roadscene2vec.util.config_parser import configuration
+from roadscene2vec.scene_graph.extraction.carla_extractor import CarlaExtractor
+root, data = sys.argv[1:3]
+conf = configuration(root + "/roadscene2vec/config/scenegraph_extraction_config.yaml", from_function=True)
+conf.dataset_type = "carla"
+conf.location_data["input_path"] = data
+extractor = CarlaExtractor(conf)
+out = io.StringIO()
+t = time.perf_counter()
+with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+    extractor.load()
+seconds = time.perf_counter() - t
+graphs = extractor.dataset.scene_graphs
+whole = 0
+for folder in sorted(glob.glob(data + "/*_*/scene_raw/*.json")):
+    seq = int(folder.split("/")[-3].split("_")[0])
+    whole += len(graphs.get(seq, {})) == len(json.load(open(folder)))
+import roadscene2vec
+print(json.dumps({"s": seconds, "graphs": sum(map(len, graphs.values())), "clips": len(graphs),
+                  "whole": whole, "problems": out.getvalue().count("We have problem"),
+                  "module": roadscene2vec.__file__}))
+"""
+
+
+def _pinned(cmd: list[str], env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    core = min(os.sched_getaffinity(0))
+    full = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", **(env or {})}
+    return subprocess.run(cmd, env=full, capture_output=True, text=True, check=True,
+                          preexec_fn=lambda: os.sched_setaffinity(0, {core}))  # fmt: skip
+
+
+def _last_json(text: str) -> dict:
+    return json.loads(text.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--clips", type=int, default=100)
+    parser.add_argument("--data", type=Path, help="existing clip folders (default: generate --clips highway clips)")
+    parser.add_argument("--original", type=Path, help="export of the original repository (skip its column if absent)")
+    parser.add_argument("--original-python", default=sys.executable, help="interpreter for the original")
+    args = parser.parse_args()
+    work = Path(tempfile.mkdtemp(prefix="rs2v-bench-ingest-"))
+    data = args.data
+    if data is None:
+        data = work / "data"
+        rs2v = str(Path(sys.executable).with_name("rs2v"))
+        _pinned([rs2v, "generate", "--out", str(data), "--clips", str(args.clips), "--no-images", "--seed", "0"])
+    load = os.getloadavg()
+    other = work / "metres.yaml"
+    other.write_text("units: metres\n")
+    ours = _last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"), str(other)]).stdout)
+    started = time.perf_counter()
+    _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--output", str(work / "s3")])
+    cli_s = time.perf_counter() - started
+    frames = ours["frames"]
+    print(f"clips {ours['clips']}, frames {frames}; load average before the run {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    print(f"ours, first ingest (extract_dataset)     {ours['first_s']:7.2f} s  {frames / ours['first_s']:9.0f} frames/s")
+    print(f"ours, rs2v extract command (incl. start) {cli_s:7.2f} s  {frames / cli_s:9.0f} frames/s")
+    print(f"ours, re-extraction from raw (metres)    {ours['re_s']:7.2f} s  {ours['re_frames'] / ours['re_s']:9.0f} frames/s")
+    if args.original is not None:
+        env = {"PYTHONPATH": str(args.original)}
+        orig = _last_json(_pinned([args.original_python, "-c", ORIGINAL, str(args.original), str(data)], env).stdout)
+        assert orig["module"].startswith(str(args.original)), orig["module"]
+        print(f"original CarlaExtractor.load()           {orig['s']:7.2f} s  {orig['graphs'] / orig['s']:9.0f} frames/s "
+              f"({orig['graphs']} graphs; {orig['whole']} of {ours['clips']} clips whole, {orig['problems']} crashed)")
+        per_frame = orig["s"] / max(orig["graphs"], 1)
+        print(f"ratio first ingest / original (per frame): {per_frame * frames / ours['first_s']:.1f}x "
+              f"(command incl. start-up: {per_frame * frames / cli_s:.1f}x)")
+        print(f"ratio re-extraction / original (per frame): {per_frame * ours['re_frames'] / ours['re_s']:.1f}x")
+    print(f"load average after the run {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
