@@ -119,6 +119,7 @@ def _fit_interruptible(trainer, module, train_loader, val_loader) -> None:
     ignored; a library must neither exit its caller's process nor disable its Ctrl+C.
     """
     import signal
+    import threading
 
     handler = signal.getsignal(signal.SIGINT)
     try:
@@ -128,7 +129,8 @@ def _fit_interruptible(trainer, module, train_loader, val_loader) -> None:
             raise
         raise KeyboardInterrupt("training interrupted") from exc
     finally:
-        if handler is not None:
+        # Only the main thread may set handlers (fit also runs in worker threads, e.g. on Dask).
+        if handler is not None and threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, handler)
 
 
