@@ -213,11 +213,11 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
     out.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(out)
     write_text(out / "experiment.yaml", file.path.read_text(encoding="utf-8"))
-    prepared, notes = prepare_data(file, grid, out, workers=workers, scheduler=scheduler, bar=bar)
-    notes = [*grid.notes, *notes]
-    backend = open_backend(workers, scheduler)
+    backend = open_backend(workers, scheduler)  # first: an unreachable scheduler stops the run before any work
     failed = True
     try:
+        prepared, notes = prepare_data(file, grid, out, workers=workers, scheduler=scheduler, bar=bar)
+        notes = [*grid.notes, *notes]
         specs = plan_runs(file, grid, prepared, out, threads=backend.threads)
         write_json(out / "plan.json", {"experiment": file.name, "backend": backend.description, "notes": notes,
                                        "cells": [c.cell_id for c in grid.cells],
