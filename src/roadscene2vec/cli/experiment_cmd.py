@@ -46,7 +46,7 @@ def run_line(result: dict[str, Any]) -> str:
 def experiment(
     config: Annotated[Path, typer.Argument(help="Experiment YAML (see configs/experiments/).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created; rerun the same command to resume).")],
-    workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes; runs go in parallel across processes (each gets cores/N torch threads), and generation/extraction use them too.")] = 1,
+    workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (spawn): runs go in parallel across processes, each with max(1, cores // N) torch threads; 1 runs in this process with the training config's training.num_threads. Generation and extraction use them too.")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address tcp://host:port: runs go to the cluster (paths must be the same on its workers; start workers with --nthreads 1).")] = None,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="Validate the config and list the cells and runs; make nothing.")] = False,
 ) -> None:
