@@ -302,6 +302,7 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
     from roadscene2vec.images.bev_loader import load_bev
     from roadscene2vec.sources.original import labels as label_files
     from roadscene2vec.sources.original.sidecar import read_clip_record
+    from roadscene2vec.sources.original.trim import trim_clip
 
     folder = Path(folder)
     bev = load_bev(source.bev if source.bev is not None else folder)
@@ -316,7 +317,7 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
         later = [k for k in kept if k >= labels.collision_frame]
         labels = replace(labels, collision_frame=later[0] if later else kept[-1])
     period = record.frame_period_s if record is not None else 0.05
-    return Clip(
+    return trim_clip(Clip(
         clip_id=folder.name,
         frames=result.scene_frames,
         frame_period_s=period,
@@ -324,4 +325,4 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
         metadata=label_files.read_metadata(folder),
         ignored=label_files.read_ignore(folder),
         image_paths={f.frame_index: f.path for f in result.frames if f.path is not None},
-    )
+    ), path=folder / label_files.METADATA_FILE)  # rs2v app's non-destructive trim

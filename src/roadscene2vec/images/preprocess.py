@@ -105,8 +105,9 @@ def preprocess_clip(folder: Path, config: PreprocessConfig) -> tuple[dict[str, n
     from roadscene2vec.extract.subsample import subsample
     from roadscene2vec.sources.original import decode_image, list_images
     from roadscene2vec.sources.original.images import RAW_IMAGES
+    from roadscene2vec.sources.original.trim import trim_folder_images
 
-    images = list_images(Path(folder) / RAW_IMAGES)
+    images = trim_folder_images(Path(folder), list_images(Path(folder) / RAW_IMAGES))  # rs2v app's trim
     if not images:
         raise SourceFormatError(f"expected images in {RAW_IMAGES}/, found none", path=folder)
     kept = subsample(list(images.items())[::config.every], config.frames_limit)

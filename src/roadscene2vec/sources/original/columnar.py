@@ -48,6 +48,7 @@ from roadscene2vec.sources.original.lanes import (
 from roadscene2vec.sources.original.names import DEFAULT_SIZE_M, actor_kind_from_name, sign_kind_from_name
 from roadscene2vec.sources.original.reader import SCENE_RAW, _frame_files, _labels, read_clip
 from roadscene2vec.sources.original.sidecar import read_clip_record
+from roadscene2vec.sources.original.trim import is_trimmed
 from roadscene2vec.types import (
     CLIP_ID_PATTERN,
     DEFAULT_RISKY_THRESHOLD,
@@ -96,8 +97,8 @@ def read_clip_columns(folder: Path, *, risky_threshold: float | None = None) -> 
 
 
 def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
-    if not folder.is_dir() or CLIP_ID_PATTERN.match(folder.name) is None:
-        raise _Refused
+    if not folder.is_dir() or CLIP_ID_PATTERN.match(folder.name) is None or is_trimmed(folder):
+        raise _Refused  # a trimmed clip goes to the object reader, which applies the trim
     record = read_clip_record(folder)
     scene = folder / SCENE_RAW
     json_files, txt_files = _frame_files(scene, ".json"), _frame_files(scene, ".txt")

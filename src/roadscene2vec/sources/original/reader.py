@@ -32,6 +32,7 @@ from roadscene2vec.sources.original.frame_json import decode_frame
 from roadscene2vec.sources.original.images import RAW_IMAGES, list_images
 from roadscene2vec.sources.original.legacy import RawFrames, frames_of_file, merge_frame_files
 from roadscene2vec.sources.original.sidecar import ClipRecord, read_clip_record
+from roadscene2vec.sources.original.trim import trim_clip
 from roadscene2vec.types import CLIP_ID_PATTERN, DEFAULT_RISKY_THRESHOLD, Clip, Labels
 from roadscene2vec.util.atomic import is_temporary
 
@@ -168,7 +169,7 @@ def read_clip_with_info(folder: Path, *, risky_threshold: float | None = None) -
         )
     except ValidationError as exc:
         raise SourceFormatError(str(exc), path=folder) from exc
-    return clip, ReadInfo("rs2v" if record is not None else layout, tuple(notes))
+    return trim_clip(clip, path=folder / label_files.METADATA_FILE), ReadInfo("rs2v" if record is not None else layout, tuple(notes))
 
 
 def read_clip(folder: Path, *, risky_threshold: float | None = None) -> Clip:
