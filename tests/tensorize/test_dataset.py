@@ -99,3 +99,25 @@ def test_transform_and_memory(write_store):
     assert ds[0].x.max().item() == 2.0
     assert ds.preload().memory_bytes() > 0
     assert ds[0].x.max().item() == 2.0  # the cache holds untransformed tensors
+
+
+def test_collision_clips_end_at_the_collision_frame_when_asked(write_store):
+    labels = Labels(risk_mean=5.0, risk_count=1, collision=True, collision_frame=10)
+    root = write_store([_clip(1, labels), _clip(2, Labels(risk_mean=1.0, risk_count=1, collision=False))])
+    kept = SceneGraphDataset(root, task="collision", frame_label_mode="horizon", horizon_s=0.05)
+    cut = SceneGraphDataset(root, task="collision", frame_label_mode="horizon", horizon_s=0.05, after_collision="drop")
+    assert kept.get("1_t").num_frames == 2 and kept.get("1_t").y_frame.tolist() == [1, 1]
+    item = cut.get("1_t")
+    item.validate()
+    assert item.num_frames == 1 and item.frame_index.tolist() == [10] and item.y_frame.tolist() == [1]
+    assert item.x.shape[0] == 3 and int(item.edge_index.max()) < 3  # frame 11's nodes and edges are gone
+    assert cut.get("2_t").num_frames == 2  # clips without a collision keep every frame
+
+
+def test_collision_prediction_drops_frames_after_the_crash_by_default():
+    from roadscene2vec.train.config import load_train_config
+
+    assert load_train_config(None, ["task=collision_prediction"]).config.after_collision == "drop"
+    assert load_train_config(None).config.after_collision == "keep"
+    forced = load_train_config(None, ["task=collision_prediction", "data.after_collision=keep"]).config
+    assert forced.after_collision == "keep"

@@ -134,6 +134,8 @@ class ImageClipDataset(Dataset):
         horizon_s: Horizon of ``"horizon"`` mode [s].
         unrated: Unrated clips: ``"exclude"``, ``"safe"`` or ``"risky"``.
         include_ignored: Keep clips flagged in ``ignore.txt``.
+        after_collision: ``"drop"`` ends colliding clips at their collision frame (as the graph
+            datasets do for collision prediction), ``"keep"`` keeps every frame.
 
     Attributes:
         items: The usable clips.
@@ -143,7 +145,8 @@ class ImageClipDataset(Dataset):
     """
 
     def __init__(self, root: str | Path, *, task: str = "risk", frame_label_mode: str = "clip",
-                 horizon_s: float = 2.0, unrated: str = "exclude", include_ignored: bool = False) -> None:
+                 horizon_s: float = 2.0, unrated: str = "exclude", include_ignored: bool = False,
+                 after_collision: str = "keep") -> None:
         if task not in ("risk", "collision") or frame_label_mode not in ("clip", "horizon"):
             raise ConfigError(f"task/frame_label_mode: expected risk|collision and clip|horizon, found "
                               f"{task!r}/{frame_label_mode!r}")
@@ -157,6 +160,10 @@ class ImageClipDataset(Dataset):
         self.frame_period_s: dict[str, float] = {}
         for clip_id in manifest["clips"]:
             tensors, meta = read_clip_tensors(self.root, clip_id)
+            cut = meta.get("collision_frame")
+            if after_collision == "drop" and meta.get("collision") and cut is not None:
+                keep = int(np.count_nonzero(np.asarray(tensors["frame_index"]) <= int(cut)))
+                tensors = {k: v[:keep] if k in ("frames", "frame_index", "timestamp_s") else v for k, v in tensors.items()}
             if meta.get("ignored") and not include_ignored:
                 self.excluded[clip_id] = "ignored"
                 continue
@@ -261,7 +268,8 @@ def load_image_clip_data(root: str | Path, config):
     from roadscene2vec.train.data import ClipData
 
     dataset = ImageClipDataset(root, task="collision" if config.per_frame else "risk",
-                               frame_label_mode=config.data.frame_labels, horizon_s=config.data.horizon_s)
+                               frame_label_mode=config.data.frame_labels, horizon_s=config.data.horizon_s,
+                               after_collision=config.after_collision)
     data = ClipData.from_items(
         dataset.items, dataset.collate, per_frame=config.per_frame, feature_spec=dataset.feature_spec(),
         relations=(), num_node_features=dataset.channels, frame_period_s=dataset.frame_period_s,

@@ -45,6 +45,7 @@ def part_to_clip_graphs(
         if keep is not None and record.clip_id not in keep:
             continue
         f0, f1 = int(part.clip_frame_ptr[c]), int(part.clip_frame_ptr[c + 1])
+        f1 = f0 + policy.frame_count(record, part.frame_index[f0:f1])
         n0, n1 = int(part.frame_node_ptr[f0]), int(part.frame_node_ptr[f1])
         e0, e1 = int(part.frame_edge_ptr[f0]), int(part.frame_edge_ptr[f1])
         frame_index = part.frame_index[f0:f1]

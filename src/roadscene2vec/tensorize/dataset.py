@@ -34,6 +34,7 @@ class SceneGraphDataset(Dataset):
         unrated: Policy for unrated clips (default: excluded, counted in :attr:`excluded`).
         frame_label_mode: ``"clip"`` (original) or ``"horizon"``.
         horizon_s: Horizon of ``"horizon"`` mode [s].
+        after_collision: ``"drop"`` ends colliding clips at their collision frame (see :class:`LabelPolicy`).
         transform: Applied to each :class:`ClipGraphs` on access.
 
     Attributes:
@@ -56,6 +57,7 @@ class SceneGraphDataset(Dataset):
         unrated: UnratedPolicy = "exclude",
         frame_label_mode: FrameLabelMode = "clip",
         horizon_s: float = 2.0,
+        after_collision: str = "keep",
         transform: Callable[[ClipGraphs], ClipGraphs] | None = None,
     ) -> None:
         self.store = store if isinstance(store, SceneGraphStore) else SceneGraphStore(store)
@@ -65,7 +67,8 @@ class SceneGraphDataset(Dataset):
                 f"{self.store.root}: feature spec node kinds {list(self.feature_spec.node_kinds)} differ from "
                 f"the store's vocabulary {list(self.store.node_kinds)}; build the spec from store.node_kinds"
             )
-        self.policy = LabelPolicy(task=task, unrated=unrated, frame_label_mode=frame_label_mode, horizon_s=horizon_s)
+        self.policy = LabelPolicy(task=task, unrated=unrated, frame_label_mode=frame_label_mode, horizon_s=horizon_s,
+                                  after_collision=after_collision)
         self.transform = transform
         wanted = self.store.clip_ids if clip_ids is None else list(clip_ids)
         missing = [c for c in wanted if c not in self.store]

@@ -14,6 +14,7 @@ from roadscene2vec.store.records import ClipRecord
 Task = Literal["risk", "collision"]
 UnratedPolicy = Literal["exclude", "safe", "risky"]
 FrameLabelMode = Literal["clip", "horizon"]
+AfterCollision = Literal["keep", "drop"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,15 +32,20 @@ class LabelPolicy:
             a clip without collision); clips whose collision flag is unknown, or that collide
             without a collision frame, are excluded.
         horizon_s: Prediction horizon of ``"horizon"`` mode [s].
+        after_collision: ``"drop"`` cuts a colliding clip after its collision frame (the clip
+            then ends with the collision, as a prediction task needs: after the crash the wrecks
+            overlap and "predicting" the collision is trivial); ``"keep"`` keeps every frame.
     """
 
     task: Task = "risk"
     unrated: UnratedPolicy = "exclude"
     frame_label_mode: FrameLabelMode = "clip"
     horizon_s: float = 2.0
+    after_collision: AfterCollision = "keep"
 
     def __post_init__(self) -> None:
         for name, allowed in (
+            ("after_collision", ("keep", "drop")),
             ("task", ("risk", "collision")),
             ("unrated", ("exclude", "safe", "risky")),
             ("frame_label_mode", ("clip", "horizon")),
@@ -95,3 +101,10 @@ class LabelPolicy:
         else:
             t_collision = float(timestamp_s[0]) + (labels.collision_frame - int(frame_index[0])) * record.frame_period_s
         return (timestamp_s >= t_collision - self.horizon_s - 1e-9).astype(np.int64)
+
+    def frame_count(self, record: ClipRecord, frame_index: np.ndarray) -> int:
+        """How many of the clip's frames (in order) are used: all, or up to the collision frame."""
+        labels = record.labels
+        if self.after_collision == "keep" or not labels.collision or labels.collision_frame is None:
+            return int(frame_index.shape[0])
+        return int(np.count_nonzero(frame_index <= labels.collision_frame))

@@ -90,6 +90,9 @@ class DataSection(_Section):
     class_weights: Literal["balanced", "none"] | tuple[PositiveFloat, PositiveFloat] = "balanced"
     frame_labels: Literal["clip", "horizon"] = "clip"
     horizon_s: PositiveFloat = 2.0
+    # Frames after the collision frame: "drop" (default for collision prediction: predicting a
+    # crash that already happened is trivial) or "keep" (default for risk: raters saw the crash).
+    after_collision: Literal["keep", "drop"] | None = None
     batch_size: PositiveInt = 32
 
     @model_validator(mode="after")
@@ -164,6 +167,13 @@ class TrainConfig(_Section):
     def temporal_head(self) -> str:
         """The temporal head in use (the task's default when ``model.temporal`` is unset)."""
         return self.model.temporal or DEFAULT_HEAD[self.task]
+
+    @property
+    def after_collision(self) -> str:
+        """``data.after_collision``, or the task's default (drop for collision prediction)."""
+        if self.data.after_collision is not None:
+            return self.data.after_collision
+        return "drop" if self.task == "collision_prediction" else "keep"
 
     @property
     def per_frame(self) -> bool:

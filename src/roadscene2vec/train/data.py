@@ -124,7 +124,8 @@ def open_dataset(store: Any, config: TrainConfig, *, feature_spec: Any = None, u
     if not isinstance(store, SceneGraphStore):
         store = SceneGraphStore(Path(store))
     return SceneGraphDataset(store, feature_spec, dataset_task(config), unrated=unrated,
-                             frame_label_mode=config.data.frame_labels, horizon_s=config.data.horizon_s)
+                             frame_label_mode=config.data.frame_labels, horizon_s=config.data.horizon_s,
+                             after_collision=config.after_collision)
 
 
 def load_clip_data(store: Any, config: TrainConfig, *, feature_spec: Any = None) -> ClipData:
