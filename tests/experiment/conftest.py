@@ -1,21 +1,11 @@
-"""Fixtures: small learnable scene-graph stores (``tests/train/train_synthetic.py``) and experiment YAMLs."""
+"""Fixtures of the experiment tests: two small learnable scene-graph stores (``tests/train/train_synthetic.py``)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
-import yaml
-
-sys.path.insert(0, str(Path(__file__).parents[1] / "train"))
-from train_synthetic import write_store  # noqa: E402
-
-REPO = Path(__file__).parents[2]
-TRAIN_RISK = REPO / "configs" / "train-risk.yaml"
-#: Small, fast training settings for every test run.
-FAST = ["model.hidden_dims=[16,16]", "model.lstm_input_dim=8", "model.lstm_hidden_dim=8",
-        "training.learning_rate=5e-3", "data.batch_size=16", "logging.tensorboard=false", "logging.csv=false"]
+from experiment_helpers import write_store
 
 
 @pytest.fixture(scope="session")
@@ -23,24 +13,3 @@ def stores(tmp_path_factory) -> dict[str, Path]:
     """Two stores of the same kind (``a``: 60 clips, ``b``: 40 clips), half risky."""
     root = tmp_path_factory.mktemp("experiment-stores")
     return {"a": write_store(root / "a", 60, seed=0), "b": write_store(root / "b", 40, seed=5, sha="d" * 64)}
-
-
-def store_config(stores: dict[str, Path], **sections) -> dict:
-    """An experiment tree over the ``stores`` fixture: mrgcn and mrgin, 2 paper splits, 3 epochs."""
-    tree = {
-        "name": "stores",
-        "datasets": {name: {"store": str(path)} for name, path in stores.items()},
-        "models": {"mrgcn": {"train_config": str(TRAIN_RISK)},
-                   "mrgin": {"train_config": str(TRAIN_RISK), "overrides": ["model.name=mrgin"]}},
-        "tasks": {"risk": {}},
-        "protocol": {"kind": "paper", "splits": 2, "test_fraction": 0.3, "val_fraction": 0.2, "seed": 0},
-        "overrides": [*FAST, "training.epochs=3", "training.patience=null"],
-    }
-    tree.update(sections)
-    return tree
-
-
-def write_yaml(path: Path, tree: dict) -> Path:
-    """``tree`` as YAML at ``path``."""
-    path.write_text(yaml.safe_dump(tree, sort_keys=False), encoding="utf-8")
-    return path

@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 
 import pytest
-from conftest import store_config, write_yaml
+from experiment_helpers import store_config, write_yaml
 
 from roadscene2vec.experiment.loader import load_experiment_config
 from roadscene2vec.experiment.results import mean_std, write_summaries

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import TRAIN_RISK, store_config, write_yaml
+from experiment_helpers import TRAIN_RISK, store_config, write_yaml
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.experiment import run_experiment

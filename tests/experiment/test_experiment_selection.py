@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import FAST
+from experiment_helpers import FAST
 
 from roadscene2vec.experiment.config import PaperProtocol
 from roadscene2vec.experiment.execute import run_fit

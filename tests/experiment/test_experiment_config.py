@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import TRAIN_RISK, store_config, write_yaml
+from experiment_helpers import TRAIN_RISK, store_config, write_yaml
 from typer.testing import CliRunner
 
 from roadscene2vec.cli.main import app

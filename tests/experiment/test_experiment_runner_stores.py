@@ -6,7 +6,7 @@ import csv
 import json
 
 import pytest
-from conftest import store_config, write_yaml
+from experiment_helpers import store_config, write_yaml
 from typer.testing import CliRunner
 
 from roadscene2vec.cli.main import app

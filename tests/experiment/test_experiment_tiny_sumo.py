@@ -14,7 +14,7 @@ import sys
 import time
 
 import pytest
-from conftest import REPO
+from experiment_helpers import REPO
 from typer.testing import CliRunner
 
 from roadscene2vec.cli.main import app
