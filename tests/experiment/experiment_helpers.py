@@ -9,6 +9,9 @@ from pathlib import Path
 import yaml
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "train"))
+from train_synthetic import write_store  # noqa: E402
+
+__all__ = ["FAST", "REPO", "TRAIN_RISK", "store_config", "write_store", "write_yaml"]
 
 REPO = Path(__file__).parents[2]
 TRAIN_RISK = REPO / "configs" / "train-risk.yaml"

@@ -43,6 +43,11 @@ def init_worker(threads: int) -> None:
     torch.set_num_threads(max(1, int(threads)))
 
 
+def clear_cache() -> None:
+    """Drop the data kept for consecutive runs (the runner calls it when an experiment ends)."""
+    _CACHE.clear()
+
+
 def _load(source: dict[str, Any], config) -> Any:
     """The run's data (``ClipData``), cached per process for consecutive runs on the same data."""
     path = Path(source["path"])

@@ -23,6 +23,7 @@ from typing import Any
 
 from roadscene2vec.experiment import plots, prepare, results
 from roadscene2vec.experiment.backends import open_backend
+from roadscene2vec.experiment.execute import clear_cache
 from roadscene2vec.experiment.grid import Grid, expand_grid
 from roadscene2vec.experiment.loader import ExperimentFile, load_experiment_config
 from roadscene2vec.experiment.plan import Prepared, cell_info, finished_result, plan_runs
@@ -240,5 +241,6 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
         failed = False
     finally:
         backend.close(failed)
+        clear_cache()
     report.seconds = time.perf_counter() - started
     return report
