@@ -31,7 +31,7 @@ ALLOWED: dict[str, set[str]] = {
     "pretrained": set(),
     "viz": {"store", "extract", "render", "tensorize", "types"},
     "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate"},
-    "app": {"store", "sources", "viz", "extract", "render"},
+    "app": {"store", "sources", "viz", "extract", "render", "explain", "images"},
     "explain": {"models", "tensorize", "store", "extract", "sources", "train", "viz"},
     "api": {"*"},
     "cli": {"*"},
