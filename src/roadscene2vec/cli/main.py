@@ -36,6 +36,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "visualize_cmd",
     "preprocess_cmd",
     "experiment_cmd",
+    "app_cmd",
 )
 
 
