@@ -1,5 +1,9 @@
-# Risk assessment (sequence classification) with an MRGCN, as in the paper (2 layers of 64,
-# SAGPool 0.5, add readout, LSTM + attention). Run:
+# Risk assessment (sequence classification) with an MRGCN: the paper's relational layers (2 x 64)
+# and SAGPool 0.5, with the frame readout and temporal head chosen by the README's ablation: max
+# readout (is a dangerous relation present in the frame?) and the mean of the frame vectors over
+# the clip (how long it lasts). The paper's LSTM-attention head overfits the small generated sets
+# (test ROC-AUC ~0.75 vs ~0.95 on 271 clips); configs/train-risk-paper.yaml keeps it. Extract the
+# store with `--preset risk`. Run:
 #   rs2v train --store STORE --config configs/train-risk.yaml --out runs/risk [training.epochs=5 ...]
 task: sequence_classification
 seed: 0
@@ -10,8 +14,8 @@ model:
   dropout: 0.1
   pooling: sagpool
   pooling_ratio: 0.5
-  readout: add
-  temporal: lstm_attn   # mean | lstm_last | lstm_sum | lstm_attn
+  readout: max          # add | mean | max
+  temporal: mean        # mean | lstm_last | lstm_sum | lstm_attn
   lstm_input_dim: 50
   lstm_hidden_dim: 20
 data:
@@ -21,7 +25,7 @@ data:
   class_weights: balanced   # balanced | none | [w_safe, w_risky]
   batch_size: 32        # clips per optimizer step
 training:
-  epochs: 30
+  epochs: 40
   learning_rate: 0.001
   weight_decay: 0.0005
   n_folds: 1            # >= 2: stratified k-fold cross-validation

@@ -15,8 +15,7 @@ datasets:
                fps_hz: 10, images: true, topdown: false, risky_share: 0.6, collision_share: 0.3,
                collision_retries: 3}
 extraction:
-  # Placeholder until the risk-assessment preset is chosen from the ablation (issue #10, item 3).
-  risk: {rules: default, kinematic_features: true}
+  risk: {rules: risk}
 models:
   mrgcn: {train_config: ../train-collision.yaml}
   mrgin: {train_config: ../train-collision.yaml, overrides: [model.name=mrgin]}

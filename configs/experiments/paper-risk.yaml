@@ -3,6 +3,11 @@
 # (the paper's 271-syn and 1043-syn were CARLA lane changes), MRGCN and MRGIN on scene graphs,
 # CNN+LSTM and ResNet-50 on the dash-cam frames; 5 stratified 7:3 splits, model selection on a
 # validation part carved from each training part only.
+# Graphs: preset "risk" (configs/experiments/ablation-extraction.yaml chose it), one-hot node kinds
+# as in the paper; MRGCN/MRGIN with configs/train-risk.yaml's head. The image baselines run on the
+# 271-clip set (the 1043-clip set is generated without camera images: rendering and training the
+# CNNs on it takes hours on 2 cores; to run them there, set its `images: true` and drop the
+# grid.exclude entries).
 #   rs2v experiment configs/experiments/paper-risk.yaml --out runs/paper-risk --workers 2
 name: paper-risk
 description: Risk assessment (sequence classification), paper protocol, generated highway lane changes.
@@ -12,10 +17,9 @@ datasets:
                fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
   syn-1043:
     generate: {simulator: sumo, scenarios: [highway-lanechange], clips: 1043, seed: 1043, duration_s: 10,
-               fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
+               fps_hz: 10, images: false, topdown: false, risky_share: 0.5}
 extraction:
-  # Placeholder until the risk-assessment preset is chosen from the ablation (issue #10, item 3).
-  risk: {rules: default, kinematic_features: true}
+  risk: {rules: risk}
 models:
   mrgcn: {train_config: ../train-risk.yaml}
   mrgin: {train_config: ../train-risk.yaml, overrides: [model.name=mrgin]}
@@ -27,5 +31,9 @@ models:
     frames: {size: 64x64, color: rgb, frames_limit: 8}
 tasks:
   risk: {kind: sequence_classification}
+grid:
+  exclude:
+    - {dataset: syn-1043, model: cnn_lstm}
+    - {dataset: syn-1043, model: resnet50}
 protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
 overrides: [logging.tensorboard=false]

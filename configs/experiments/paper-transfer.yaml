@@ -20,11 +20,10 @@ datasets:
     generate: {simulator: sumo, scenarios: [urban], clips: 271, seed: 2711, duration_s: 10,
                fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
 extraction:
-  # Placeholder until the risk-assessment preset is chosen from the ablation (issue #10, item 3).
-  risk: {rules: default, kinematic_features: true}
-  risk-oracle: {rules: default, kinematic_features: true, source: images, detector: oracle}
+  risk: {rules: risk}
+  risk-oracle: {rules: risk, source: images, detector: oracle}
   # With a detector trained by `rs2v train-detector --out detector/`:
-  # risk-detector: {rules: default, kinematic_features: true, source: images, detector: ../../detector}
+  # risk-detector: {rules: risk, source: images, detector: ../../detector}
 models:
   mrgcn: {train_config: ../train-risk.yaml}
   cnn_lstm:

@@ -40,6 +40,11 @@ def test_demo_writes_report_metrics_and_pictures(demo):
     assert auc is None or 0.0 <= auc <= 1.0
     assert all(math.isfinite(v) for v in summary.timings_s.values())
     assert messages  # progress lines were logged
+    # The prediction step uses the shipped pretrained risk model on every demo clip.
+    assert summary.pretrained["checkpoint"] == "pretrained:risk-mrgcn" and summary.pretrained["clips"] == 8
+    lines = (out / "pretrained" / "predictions.jsonl").read_text().splitlines()
+    assert len(lines) == 8 and all(0.0 <= json.loads(line)["risk_prob"] <= 1.0 for line in lines)
+    assert "pretrained:risk-mrgcn" in (out / "report.md").read_text()
 
 
 def test_demo_rerun_reuses_finished_steps(demo):

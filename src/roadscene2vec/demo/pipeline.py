@@ -57,6 +57,7 @@ class DemoSummary:
     graph_pictures: list[Path] = field(default_factory=list)
     camera_pictures: list[Path] = field(default_factory=list)
     image_fidelity: dict[str, Any] = field(default_factory=dict)
+    pretrained: dict[str, Any] = field(default_factory=dict)
     report: Path | None = None
 
 
@@ -76,11 +77,11 @@ def _extract(settings: DemoSettings, data_dir: Path, store_dir: Path, progress) 
     from roadscene2vec.extract import load_extraction_config
     from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset
 
-    config = load_extraction_config(None, rules="default")
-    # Kinematic node features (position/velocity relative to the ego) on top of the one-hot
-    # kinds: the risk labels come from time-to-collision and headway, which one-hot graphs only
-    # show through the proximity bins (measured: test AUC 0.83 vs 0.68 on 200 clips).
-    options = ExtractOptions(workers=settings.workers, on_error="skip", kinematic_features=True)
+    # Preset "risk": the default rules in metres plus time-to-collision and headway relations, the
+    # graphs the README's ablation found to carry the risk (one-hot node kinds, as the shipped
+    # pretrained models expect).
+    config = load_extraction_config(preset="risk")
+    options = ExtractOptions(workers=settings.workers, on_error="skip")
     report = extract_dataset(data_dir, store_dir, config, options, progress=progress)
     return dict(report.store_counts)
 
@@ -98,6 +99,32 @@ def _train(settings: DemoSettings, store_dir: Path, run_dir: Path, log: Log):
     if settings.retrain and run_dir.exists():
         shutil.rmtree(run_dir)
     return fit(loaded.config, store_dir, output_dir=run_dir, resume=not settings.retrain)
+
+
+def _pretrained(store_dir: Path, out_dir: Path, log: Log) -> dict[str, Any]:
+    """The shipped risk model on every demo clip: predictions (JSON lines) and its metrics.
+
+    The pretrained model never saw these clips (it was trained on highway lane changes only; the
+    demo mixes in urban clips), so this is also a small transfer test.
+    """
+    from roadscene2vec.pretrained import available
+    from roadscene2vec.train.evaluate import evaluate_checkpoint
+    from roadscene2vec.train.predict import predict
+    from roadscene2vec.util.atomic import write_text
+
+    name = "risk-mrgcn"
+    if name not in available():
+        log(f"[yellow]no pretrained model {name!r} in this installation: `make pretrained` builds it")
+        return {}
+    checkpoint = f"pretrained:{name}"
+    log(f"[bold]predict[/bold] with {checkpoint} on every demo clip ...")
+    predictions, _ = predict(checkpoint, store_dir)
+    import json
+
+    write_text(out_dir / "predictions.jsonl", "".join(json.dumps(p.to_json()) + "\n" for p in predictions))
+    report = evaluate_checkpoint(checkpoint, store_dir, part="all", output_dir=out_dir / "evaluation")
+    return {"checkpoint": checkpoint, "clips": len(predictions), "metrics": dict(report.metrics),
+            "predictions": str(out_dir / "predictions.jsonl")}
 
 
 def _draw_graphs(store_dir: Path, out_dir: Path, count: int = 3) -> list[Path]:
@@ -200,6 +227,7 @@ def run_demo(settings: DemoSettings, *, log: Log = print, progress_factory=None)
     log("[bold]evaluate[/bold] best checkpoint on the held-out test clips ...")
     report = evaluate_checkpoint(fit_result.best_checkpoint, store_dir, output_dir=out / "evaluation")
     summary.test_metrics = dict(report.metrics)
+    summary.pretrained = _pretrained(store_dir, out / "pretrained", log)
     summary.graph_pictures = _draw_graphs(store_dir, out / "graphs")
     summary.camera_pictures = _sample_images(store_dir, data_dir, out / "frames")
     summary.timings_s["evaluate"] = round(time.perf_counter() - start, 2)
@@ -231,5 +259,6 @@ def _summary_json(summary: DemoSummary) -> dict[str, Any]:
         "graph_pictures": [str(p) for p in summary.graph_pictures],
         "camera_pictures": [str(p) for p in summary.camera_pictures],
         "image_fidelity": {k: str(v) if isinstance(v, Path) else v for k, v in summary.image_fidelity.items()},
+        "pretrained": summary.pretrained,
         "report": str(summary.report) if summary.report else None,
     }

@@ -42,6 +42,19 @@ def _balance_rows(balance: dict[str, dict[str, int]]) -> list[str]:
     return rows
 
 
+def _pretrained_rows(figures: dict[str, Any]) -> list[str]:
+    """The report section of the shipped pretrained model's predictions on the demo clips."""
+    return [
+        f"## The shipped model `{figures['checkpoint']}` on every demo clip",
+        "",
+        "No training: the packaged model (trained on generated highway lane changes; see its model card)",
+        f"predicted all {figures['clips']} demo clips (`pretrained/predictions.jsonl`), highway and urban:",
+        "",
+        *_metric_rows({"all demo clips": figures["metrics"]}),
+        "",
+    ]
+
+
 def _image_rows(figures: dict[str, Any], out: Path) -> list[str]:
     """The report section of :func:`roadscene2vec.demo.images.image_fidelity`'s figures."""
     bands = ", ".join(f"{band} {_fmt(m)} m" for band, m in figures["median_position_error_m"].items())
@@ -109,6 +122,8 @@ def write_demo_report(summary, *, fit_result, evaluation_dir: Path) -> Path:
         lines += ["## A risky moment (dash-cam and bird's-eye view, 1 s before the event)", ""]
         lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in summary.camera_pictures]
         lines.append("")
+    if summary.pretrained:
+        lines += _pretrained_rows(summary.pretrained)
     if summary.image_fidelity:
         lines += _image_rows(summary.image_fidelity, out)
     if summary.graph_pictures:

@@ -1,5 +1,6 @@
-# Training config of `make demo` (risk assessment with the paper's MRGCN: 2 relational conv
-# layers of 64, SAGPool 0.5, add readout, LSTM + attention over the frames of a clip).
+# Training config of `make demo`: risk assessment with an MRGCN (the paper's 2 relational conv
+# layers of 64 and SAGPool 0.5) with the head of configs/train-risk.yaml (max readout per frame,
+# mean over the frames of a clip), on graphs of preset "risk" (see the README's ablation).
 task: sequence_classification
 seed: 0
 model:
@@ -9,8 +10,8 @@ model:
   dropout: 0.1
   pooling: sagpool
   pooling_ratio: 0.5
-  readout: add
-  temporal: lstm_attn
+  readout: max
+  temporal: mean
   lstm_input_dim: 50
   lstm_hidden_dim: 20
 data:

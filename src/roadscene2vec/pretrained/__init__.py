@@ -10,7 +10,7 @@ from the shipped experiment configs on generated data. :func:`resolve` turns
 from __future__ import annotations
 
 from importlib import resources
-from pathlib import Path
+from pathlib import Path, PurePath
 
 from roadscene2vec.errors import RoadScene2VecError
 
@@ -35,8 +35,8 @@ def available() -> tuple[str, ...]:
 
 
 def is_reference(path: object) -> bool:
-    """Whether ``path`` is a ``pretrained:NAME`` string."""
-    return isinstance(path, str) and path.startswith(PREFIX)
+    """Whether ``path`` is a ``pretrained:NAME`` reference (a string, or a path made from one)."""
+    return isinstance(path, str | PurePath) and str(path).startswith(PREFIX)
 
 
 def resolve(path: str | Path) -> Path:
