@@ -9,7 +9,7 @@ SYSSTAMP := $(VENV)/.rs2v-system
 PYTEST_ARGS ?= -n 2
 DEMO_DIR ?= demo-output
 
-.PHONY: setup demo test lint bench fidelity lock clean
+.PHONY: setup demo test lint bench fidelity pretrained lock clean
 
 setup: $(STAMP) $(SYSSTAMP)
 
@@ -43,6 +43,15 @@ bench: setup
 # The README's fidelity table: trains a detector (about an hour on 2 cores), then compares.
 fidelity: setup
 	bash scripts/fidelity-highway.sh fidelity-run
+
+# The shipped pretrained models (src/roadscene2vec/pretrained/models/): the MRGCN cells on the
+# 1043-clip sets of the paper configs (5 splits each: the model cards' error bars), split 0's
+# selected checkpoint. Deterministic from the configs' seeds; about 1 h on 2 cores.
+PRETRAINED_DIR ?= runs/pretrained
+pretrained: setup
+	$(VENV)/bin/rs2v experiment configs/experiments/paper-risk.yaml --out $(PRETRAINED_DIR)/risk --workers 2 --cells 'risk/syn-1043/risk/mrgcn'
+	$(VENV)/bin/rs2v experiment configs/experiments/paper-collision.yaml --out $(PRETRAINED_DIR)/collision --workers 2 --cells 'collision/syn-1043/risk/mrgcn'
+	$(PY) scripts/make_pretrained.py risk-mrgcn=$(PRETRAINED_DIR)/risk:risk/syn-1043/risk/mrgcn collision-mrgcn=$(PRETRAINED_DIR)/collision:collision/syn-1043/risk/mrgcn
 
 lock:
 	$(PY) -m pip freeze --exclude-editable | grep -v '^roadscene2vec' > requirements.lock.new

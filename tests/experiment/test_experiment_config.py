@@ -84,3 +84,17 @@ def test_dry_run_lists_cells_and_transfer_sources(tmp_path, stores):
     assert result.exit_code == 0, result.output
     assert "risk/a/store/mrgcn" in result.output and "transfer risk/mrgin/a@store/b@store" in result.output
     assert "2 cell(s) x 2 split(s)" in result.output
+
+
+def test_cells_option_keeps_only_the_matching_cells(tmp_path, stores):
+    path = write_yaml(tmp_path / "exp.yaml", store_config(stores))
+    out = ["--out", str(tmp_path / "out"), "--dry-run"]
+    full = CliRunner().invoke(app, ["experiment", str(path), *out])
+    assert full.exit_code == 0, full.output
+    cells = [line.strip() for line in full.output.splitlines() if line.startswith("  risk/")]
+    assert len(cells) >= 2
+    only = CliRunner().invoke(app, ["experiment", str(path), *out, "--cells", cells[0]])
+    assert only.exit_code == 0, only.output
+    assert cells[0] in only.output and cells[1] not in only.output and "1 cell(s)" in only.output
+    none = CliRunner().invoke(app, ["experiment", str(path), *out, "--cells", "collision/*"])
+    assert none.exit_code == 2 and "matches none" in none.output

@@ -48,6 +48,7 @@ def experiment(
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created; rerun the same command to resume).")],
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (spawn): runs go in parallel across processes, each with max(1, cores // N) torch threads; 1 runs in this process with the training config's training.num_threads. Generation and extraction use them too.")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address tcp://host:port: runs go to the cluster (paths must be the same on its workers; start workers with --nthreads 1).")] = None,
+    cells: Annotated[list[str] | None, typer.Option("--cells", help="Only the cells whose id TASK/DATASET/VARIANT/MODEL matches this shell pattern (repeatable), e.g. 'risk/syn-1043/*/mrgcn'; the summaries then cover those cells only, so use its own --out.")] = None,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="Validate the config and list the cells and runs; make nothing.")] = False,
 ) -> None:
     """Run an experiment grid (datasets x extraction variants x models x tasks x splits) with the paper's protocol or k-fold.
@@ -64,9 +65,9 @@ def experiment(
         raise typer.Exit(code=2)
     try:
         if dry_run:
-            _dry_run(config, err)
+            _dry_run(config, err, cells)
             return
-        report = _run(config, out, workers, scheduler, err)
+        report = _run(config, out, workers, scheduler, err, cells)
     except KeyboardInterrupt:
         err.print(f"[yellow]interrupted[/yellow]: finished runs are saved in {out}; rerun the same command to resume")
         raise typer.Exit(code=130) from None
@@ -82,10 +83,10 @@ def experiment(
         raise typer.Exit(code=1)
 
 
-def _dry_run(config: Path, console) -> None:
+def _dry_run(config: Path, console, cells: list[str] | None = None) -> None:
     from roadscene2vec.experiment.runner import load_plan
 
-    file, grid = load_plan(config)
+    file, grid = load_plan(config, cells)
     splits = file.config.protocol.splits
     console.print(f"{file.path}: {len(grid.cells)} cell(s) x {splits} split(s) = {len(grid.cells) * splits} run(s), "
                   f"{len(grid.transfers)} transfer(s) x {splits}", highlight=False)
@@ -97,7 +98,7 @@ def _dry_run(config: Path, console) -> None:
         console.print(f"[yellow]note:[/yellow] {note}", highlight=False)
 
 
-def _run(config: Path, out: Path, workers: int, scheduler: str | None, console):
+def _run(config: Path, out: Path, workers: int, scheduler: str | None, console, cells: list[str] | None = None):
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -128,4 +129,4 @@ def _run(config: Path, out: Path, workers: int, scheduler: str | None, console):
 
     with progress:
         return run_experiment(config, out, workers=workers, scheduler=scheduler, bar=bar, on_start=on_start,
-                              on_run=on_run)
+                              on_run=on_run, cells=cells)

@@ -15,12 +15,15 @@ command after a kill (even SIGKILL) continues with the unfinished runs only.
 
 from __future__ import annotations
 
+import dataclasses
+import fnmatch
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from roadscene2vec.errors import ConfigError
 from roadscene2vec.experiment import plots, prepare, results
 from roadscene2vec.experiment.backends import open_backend
 from roadscene2vec.experiment.execute import clear_cache
@@ -60,15 +63,29 @@ class ExperimentReport:
     seconds: float = 0.0
 
 
-def load_plan(config_path: str | Path) -> tuple[ExperimentFile, Grid]:
+def load_plan(config_path: str | Path, cells: Sequence[str] | None = None) -> tuple[ExperimentFile, Grid]:
     """Load, validate and expand an experiment file (no data is made).
 
+    Args:
+        config_path: Experiment YAML.
+        cells: Keep only the cells whose id (``task/dataset/variant/model``) matches one of these
+            shell-style patterns, and the transfers from them (``None``: every cell).
+
     Raises:
-        ConfigError: Any invalid field (named with the file).
+        ConfigError: Any invalid field (named with the file), or patterns that match no cell.
     """
     file = load_experiment_config(config_path)
     validate_experiment(file)
-    return file, expand_grid(file)
+    grid = expand_grid(file)
+    if cells is None:
+        return file, grid
+    keep = tuple(c for c in grid.cells if any(fnmatch.fnmatchcase(c.cell_id, p) for p in cells))
+    if not keep:
+        raise ConfigError(f"{file.path}: --cells {list(cells)} matches none of the cells "
+                          f"{[c.cell_id for c in grid.cells]}")
+    transfers = tuple(t for t in grid.transfers if t.source in keep)
+    return file, dataclasses.replace(grid, cells=keep, transfers=transfers,
+                                     notes=(*grid.notes, f"only the cells matching {list(cells)}"))
 
 
 def prepare_data(file: ExperimentFile, grid: Grid, out: Path, *, workers: int = 1, scheduler: str | None = None,
@@ -192,7 +209,7 @@ def _schedule(specs: list[dict[str, Any]], done_ids: set[str], backend, outputs:
 
 def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int = 1, scheduler: str | None = None,
                    bar: prepare.BarFactory | None = None, on_start: Callable[[int, int], None] | None = None,
-                   on_run: RunCallback | None = None) -> ExperimentReport:
+                   on_run: RunCallback | None = None, cells: Sequence[str] | None = None) -> ExperimentReport:
     """Run (or continue) an experiment into ``out_dir``.
 
     Args:
@@ -204,12 +221,14 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
         bar: Progress bars of the data steps.
         on_start: ``(total runs, already finished)`` once the runs are planned.
         on_run: Called after every run that executes.
+        cells: Only the cells matching these patterns (see :func:`load_plan`); the summaries then
+            cover those cells only, so give such a run its own ``out_dir``.
 
     Raises:
         ConfigError: Invalid config, data that cannot be split, an unreachable scheduler.
     """
     started = time.perf_counter()
-    file, grid = load_plan(config_path)
+    file, grid = load_plan(config_path, cells)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(out)
