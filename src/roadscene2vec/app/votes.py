@@ -69,18 +69,20 @@ class VoteStore:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self._lock = threading.Lock()  # one writer at a time in this process: no busy waiting
+        self._local = threading.local()
         with self._connect() as con:
             con.execute("PRAGMA journal_mode=WAL")
             con.executescript(_SCHEMA)
 
     @contextmanager
     def _connect(self) -> Iterator[sqlite3.Connection]:
-        con = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
-        try:
+        # One connection per thread, kept open: opening and closing the last connection of a WAL
+        # database checkpoints it every time (~10 ms per request).
+        con = getattr(self._local, "con", None)
+        if con is None:
+            con = self._local.con = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
             con.execute("PRAGMA busy_timeout=60000")
-            yield con
-        finally:
-            con.close()
+        yield con
 
     @contextmanager
     def _write(self) -> Iterator[sqlite3.Connection]:
