@@ -1,6 +1,7 @@
 # Collision prediction (one output per frame) with an MRGCN and a sequence LSTM head. Frames are
 # positive within `horizon_s` seconds before the collision frame (frame_labels: clip = the
-# original's clip label on every frame). Run:
+# original's clip label on every frame). Colliding clips end at the collision frame
+# (data.after_collision: drop). Extract the store with `--preset risk`. Run:
 #   rs2v train --store STORE --config configs/train-collision.yaml --out runs/collision
 task: collision_prediction
 seed: 0
@@ -10,7 +11,7 @@ model:
   conv: rgcn
   pooling: sagpool
   pooling_ratio: 0.5
-  readout: add
+  readout: max          # is a dangerous relation present in the frame? (add | mean | max)
   temporal: lstm_seq    # lstm_seq | none
 data:
   frame_labels: horizon # horizon | clip

@@ -7,9 +7,10 @@
 #   compat       the original's CARLA rules, defects included
 #   risk         metres + time-to-collision and headway relations to every road user within 150 m
 #   risk-kin     risk + kinematic node features (position and velocity relative to the ego)
-#   timing-only  lane membership + the timing relations only (no distance, direction or lane order)
+#   timing-only  lane membership + the timing relations only (defined here; not in the grid run
+#                for the README: add a cell to try it)
 # Models: mrgcn = configs/train-risk.yaml (max readout, mean over frames); mrgcn-paper = the
-# paper's head (add readout, LSTM + attention), on default and risk.
+# paper's head (add readout, LSTM + attention), on risk.
 name: ablation-extraction
 description: Extraction rules, relation sets, node features and the temporal head, MRGCN risk assessment.
 datasets:
@@ -40,8 +41,6 @@ grid:
     - {task: risk, dataset: syn-271, extraction: compat, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk-kin, model: mrgcn}
-    - {task: risk, dataset: syn-271, extraction: timing-only, model: mrgcn}
-    - {task: risk, dataset: syn-271, extraction: default, model: mrgcn-paper}
     - {task: risk, dataset: syn-271, extraction: risk, model: mrgcn-paper}
 protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
 overrides: [logging.tensorboard=false]
