@@ -62,6 +62,7 @@ export async function annotatorPage(view, { info, clipId }) {
   }
 
   async function act(promise, message) {
+    if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
     try { await promise; await refresh(message); } catch (err) { status(err.message, true); }
   }
   const url = (what) => `/clips/${encodeURIComponent(clip.clip_id)}/${what}`;
@@ -82,7 +83,7 @@ export async function annotatorPage(view, { info, clipId }) {
   }
 
   function onKey(ev) {
-    if (ev.target.closest && ev.target.closest("input[type=text], input[type=search], textarea")) return;
+    if (ev.target.closest && ev.target.closest("input, textarea, select")) return;
     if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
     const actions = { i: () => setIgnored(!clip.ignored), "[": () => trim("start"), "]": () => trim("end"),
       c: () => trim("clear"), n: next };

@@ -92,14 +92,17 @@ export async function createPlayer(container, clip, { info, onFrame = null, scor
   function pause() { if (timer) cancelAnimationFrame(timer); timer = null; playBtn.textContent = "▶ Play"; }
 
   function onKey(ev) {
-    if (ev.target.closest && ev.target.closest("input[type=text], input[type=search], textarea, select")) return;
+    // Keys typed into a field, or handled by the focused control itself (slider, buttons), are not ours.
+    if (ev.target.closest && ev.target.closest("input, textarea, select, button")) return;
+    if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
     const keys = { ArrowRight: () => setFrame(pos + 1), ArrowLeft: () => setFrame(pos - 1), Home: () => setFrame(0),
       End: () => setFrame(n - 1), " ": () => (timer ? pause() : play()) };
     if (keys[ev.key]) { ev.preventDefault(); if (ev.key !== " ") pause(); keys[ev.key](); }
   }
 
-  playBtn.addEventListener("click", () => (timer ? pause() : play()));
+  playBtn.addEventListener("click", () => { playBtn.blur(); if (timer) pause(); else play(); });
   slider.addEventListener("input", () => { pause(); setFrame(+slider.value); });
+  slider.addEventListener("change", () => slider.blur());
   boxesToggle.addEventListener("change", drawBoxes);
   dash.addEventListener("load", drawBoxes);
   document.addEventListener("keydown", onKey);

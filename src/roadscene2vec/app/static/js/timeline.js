@@ -25,7 +25,7 @@ export function createTimeline(clip, onSeek) {
   let cursor = 0;
 
   function draw() {
-    const height = extras ? 150 : 96;
+    const height = extras ? 164 : 96;
     box.setAttribute("viewBox", `0 0 ${W} ${height}`); box.setAttribute("height", height);
     box.replaceChildren();
     const risky = clip.risky === null ? "#b2bec3" : clip.risky ? "#d9483b" : "#2f9e5b";
@@ -87,7 +87,7 @@ export function createTimeline(clip, onSeek) {
         r.append(svg("title", {}, `frame ${f.frame}: attention ${f.attention.toFixed(4)}`));
         box.append(r);
       });
-      box.append(svg("text", { x: W - 22, y: height - 1, "font-size": 9, fill: "#1f6feb", "text-anchor": "end" }, `temporal attention (shade: ${min.toFixed(3)} → ${max.toFixed(3)})`));
+      box.append(svg("text", { x: W - 22, y: top + band + 26, "font-size": 10, fill: "#1f6feb", "text-anchor": "end" }, `temporal attention (shade: ${min.toFixed(3)} → ${max.toFixed(3)})`));
     }
   }
 
