@@ -165,6 +165,15 @@ def test_include_ignored_and_kinematic_features(generated, tmp_path):
     assert store.feature_spec.num_features == len(store.node_kinds) + 7
 
 
+def test_preset_risk_adds_the_timing_relations(generated, tmp_path):
+    result = _run("--input", generated, "--output", tmp_path / "s", "--preset", "risk")
+    assert result.exit_code == 0, result.output
+    store = SceneGraphStore(tmp_path / "s")
+    assert "TTC_Critical" in store.relations and store.extraction.config["units"] == "metres"
+    bad = runner.invoke(app, ["extract", "--input", str(generated), "--output", str(tmp_path / "t"), "--preset", "fast"])
+    assert bad.exit_code == 2 and "preset" in bad.output
+
+
 def test_config_mismatch_and_bad_options(generated, tmp_path):
     assert _run("--input", generated, "--output", tmp_path / "s", "--limit", "1").exit_code == 0
     result = _run("--input", generated, "--output", tmp_path / "s", "--rules", "compat")

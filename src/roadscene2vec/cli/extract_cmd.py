@@ -32,6 +32,7 @@ def extract(
     from_store: Annotated[Path | None, typer.Option("--from-store", help="Instead of --input: re-extract a store's raw-frames tables (no clip JSON read) with --config/--rules.")] = None,
     config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML (ours or the original's).")] = None,
     rules: Annotated[str | None, typer.Option("--rules", help="Rule set: default (corrected) or compat (original).")] = None,
+    preset: Annotated[str | None, typer.Option("--preset", help="Extraction preset: default, compat, metres, or risk (metres + time-to-collision and headway relations; for risk and collision work). With --config: the preset the file's keys override.")] = None,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (1: in this process).")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address, tcp://host:port.")] = None,
     on_error: Annotated[str, typer.Option("--on-error", help="raise: stop at a bad clip; skip: record it and go on.")] = "raise",
@@ -49,12 +50,14 @@ def extract(
     device: Annotated[str | None, typer.Option("--device", help="With --source images: cpu (default), cuda, cuda:N or auto.")] = None,
     batch_size: Annotated[int | None, typer.Option("--batch-size", min=1, help="With --source images: images per forward pass (default 1, fastest on a CPU).")] = None,
     lanes: Annotated[str | None, typer.Option("--lanes", help="With --source images: auto (lane lines where a camera model exists, default), offsets or markings.")] = None,
+    debug: Annotated[bool, typer.Option("--debug", help="On a failed clip, also print the traceback of its cause.")] = False,
 ) -> None:
     """Extract scene graphs from every clip of a dataset into a store, from ground-truth scenes or (--source images) from camera images.
 
     Rerunning the same command after an interruption or a failure resumes: clips already in the store are not extracted again. A store records its source (scenes, or images with the detector and BEV); appending to a store made another way is refused.
     """  # noqa: E501 (one line: Typer keeps docstring line breaks)
     from rich.console import Console
+    from rich.markup import escape
 
     from roadscene2vec.errors import RoadScene2VecError
     from roadscene2vec.extract import load_extraction_config
@@ -74,7 +77,7 @@ def extract(
                   highlight=False)  # fmt: skip
         raise typer.Exit(code=2)
     try:
-        cfg = load_extraction_config(config, rules=rules)  # type: ignore[arg-type]
+        cfg = load_extraction_config(config, rules=rules, preset=preset)  # type: ignore[arg-type]
         options = ExtractOptions(
             workers=workers, scheduler=scheduler, on_error=on_error, include_ignored=include_ignored,  # type: ignore[arg-type]
             limit=limit, chunk_clips=chunk_clips, overwrite=overwrite, kinematic_features=kinematic_features,
@@ -106,7 +109,11 @@ def extract(
             raise typer.Exit(code=130) from None
         except ExtractionFailedError as exc:
             bar.stop()
-            err.print(f"[red]error:[/red] {exc}", highlight=False)
+            if debug:
+                import traceback
+
+                err.print("".join(traceback.format_exception(exc.__cause__ or exc)), highlight=False, markup=False)
+            err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
             err.print("clips before it are stored; fix the clip, or rerun with --on-error skip to record it and go on")
             raise typer.Exit(code=1) from None
         except (RoadScene2VecError, OSError) as exc:
