@@ -1,7 +1,9 @@
 """Dataset folder -> store: list clip folders, extract them (here, in processes or on Dask), write.
 
 Work is per clip folder and results are written in folder order, a part every ``chunk_clips``
-clips. Clips already in the store are not submitted again, so rerunning an interrupted (or
+clips. A clip joins the write buffer only once converted to its Arrow tables
+(:mod:`.prepared`), so with ``on_error="skip"`` a clip that fails anywhere (reading, extraction,
+conversion) is recorded in the manifest with the exception and never takes other clips with it. Clips already in the store are not submitted again, so rerunning an interrupted (or
 failed) extraction resumes it; completed clips are committed before an interruption or error
 propagates.
 """
@@ -17,9 +19,11 @@ from pathlib import Path
 from typing import Any, Literal
 
 from roadscene2vec.errors import ConfigError, RoadScene2VecError, require_module
+from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo
-from roadscene2vec.store.records import ExtractedClip, SkipRecord
+from roadscene2vec.store.prepared import PreparedClip, describe
+from roadscene2vec.store.records import SkipRecord
 from roadscene2vec.store.workers import ClipOutcome, process_folder
 from roadscene2vec.store.writer import StoreWriter
 
@@ -36,7 +40,7 @@ class ExtractionFailedError(RoadScene2VecError, RuntimeError):
 
     def __init__(self, folder: str, cause: BaseException) -> None:
         self.folder = folder
-        super().__init__(f"{folder}: {type(cause).__name__}: {cause}")
+        super().__init__(f"{folder}: {describe(cause)}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +58,8 @@ class ExtractOptions:
         chunk_clips: Clips per written part.
         overwrite: Delete an existing store at the output first.
         kinematic_features: Save a feature spec with kinematic columns (else one-hot only).
+        limits: Plausibility and size limits of a clip (coordinates, actors per frame, frames);
+            a clip beyond them is refused with an error naming the limit.
     """
 
     workers: int = 1
@@ -64,6 +70,7 @@ class ExtractOptions:
     chunk_clips: int = 32
     overwrite: bool = False
     kinematic_features: bool = False
+    limits: ReadLimits = DEFAULT_LIMITS
 
     def __post_init__(self) -> None:
         if self.on_error not in ("raise", "skip"):
@@ -171,12 +178,14 @@ def extract_dataset(
             report.already_stored += 1  # committed by an earlier run: resume past it
         else:
             _skip(writer, report, SkipRecord(folder.name, str(folder), f"duplicate: clip id already stored from {known}"))
-    kwargs = {"include_ignored": options.include_ignored, "skip_errors": options.on_error == "skip", **(work_kwargs or {})}
-    buffer: list[ExtractedClip] = []
+    skip = options.on_error == "skip"
+    kwargs = {"include_ignored": options.include_ignored, "skip_errors": skip, "prepare": True,
+              "limits": options.limits, **(work_kwargs or {})}  # fmt: skip
+    buffer: list[PreparedClip] = []
     try:
         with _backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs)) as results:
             for done, (folder, outcome) in enumerate(results, start=1):
-                _take(outcome, writer, buffer, report)
+                _take(outcome, writer, buffer, report, skip_errors=skip)
                 if len(buffer) >= options.chunk_clips:
                     _flush(writer, buffer, report)
                 if progress is not None:
@@ -196,12 +205,22 @@ def _skip(writer: StoreWriter, report: ExtractReport, skip: SkipRecord) -> None:
     report.skipped.append(skip)
 
 
-def _take(outcome: ClipOutcome, writer: StoreWriter, buffer: list[ExtractedClip], report: ExtractReport) -> None:
+def _take(outcome: ClipOutcome, writer: StoreWriter, buffer: list[PreparedClip], report: ExtractReport, *,
+          skip_errors: bool = False) -> None:
+    """Add a finished clip to ``buffer`` (converting it first if the worker did not) or record its skip."""
     if outcome.skip is not None:
         _skip(writer, report, outcome.skip)
         return
-    clip = outcome.clip
-    assert clip is not None
+    clip = outcome.prepared
+    if clip is None:
+        assert outcome.clip is not None
+        try:
+            clip = writer.prepare(outcome.clip)
+        except Exception as exc:  # this clip's failure, like any in process_folder
+            if not skip_errors:
+                raise ExtractionFailedError(outcome.folder, exc) from exc
+            _skip(writer, report, SkipRecord(outcome.clip.clip_id, outcome.folder, describe(exc)))
+            return
     known = writer.source_path(clip.clip_id)  # a clip id that differs from its folder name
     if known is not None or any(c.clip_id == clip.clip_id for c in buffer):
         _skip(writer, report, SkipRecord(clip.clip_id, outcome.folder, f"duplicate: clip id already stored from {known or 'this run'}"))
@@ -209,11 +228,13 @@ def _take(outcome: ClipOutcome, writer: StoreWriter, buffer: list[ExtractedClip]
     buffer.append(clip)
 
 
-def _flush(writer: StoreWriter, buffer: list[ExtractedClip], report: ExtractReport) -> None:
+def _flush(writer: StoreWriter, buffer: list[PreparedClip], report: ExtractReport) -> None:
     if not buffer:
         return
     clips = list(buffer)
-    buffer.clear()  # a failed write is not retried by the caller's cleanup
+    # Every buffered clip is converted already, so only the store itself (disk, lock) can fail
+    # here; such a write is not retried by the caller's cleanup.
+    buffer.clear()
     part = writer.write(clips)
     assert part is not None
     report.written += len(part.clip_ids)

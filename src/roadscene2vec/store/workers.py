@@ -2,7 +2,12 @@
 
 Runs in the main process, in worker processes or on Dask workers, so everything here is a
 module-level function of picklable arguments: workers get a folder path (each reads its own
-clip) and return an :class:`ClipOutcome` of numpy arrays.
+clip) and return an :class:`ClipOutcome` of numpy arrays (or, with ``prepare=True``, of the
+clip's Arrow tables, so a clip that cannot be stored is refused here, alone).
+
+With ``skip_errors`` every exception raised for one clip (reading, extraction, conversion) becomes
+a skip record naming the exception type and message: a clip folder is untrusted input, and any
+failure on it, typed or not, is that clip's failure and must not stop the others.
 """
 
 from __future__ import annotations
@@ -12,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from roadscene2vec.errors import RoadScene2VecError
+from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, check_columns
+from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.tables import check_graphs
 
@@ -24,11 +30,23 @@ _EXTRACTORS: dict[tuple[Any, str], Any] = {}
 
 @dataclass(frozen=True, slots=True, eq=False)
 class ClipOutcome:
-    """Result of one folder: an extracted clip or a skip record (exactly one is set)."""
+    """Result of one folder: an extracted clip, its prepared tables, or a skip record (one is set)."""
 
     folder: str
     clip: ExtractedClip | None = None
     skip: SkipRecord | None = None
+    prepared: PreparedClip | None = None
+
+
+def _done(clip: ExtractedClip, config: Any, folder: str, prepare: bool) -> ClipOutcome:
+    if not prepare:
+        return ClipOutcome(folder, clip=clip)
+    return ClipOutcome(folder, prepared=prepare_clip(clip, config.node_kinds, config.relations))
+
+
+def _failed(path: Path, exc: Exception) -> ClipOutcome:
+    folder = str(path)
+    return ClipOutcome(folder, skip=SkipRecord(path.name, folder, describe(exc)))
 
 
 def default_read_clip(folder: Path) -> Any:
@@ -61,6 +79,8 @@ def process_folder(
     skip_errors: bool = False,
     read_clip: Callable[[Path], Any] | None = None,
     extractor_factory: Callable[[Any], Any] | None = None,
+    prepare: bool = False,
+    limits: ReadLimits = DEFAULT_LIMITS,
 ) -> ClipOutcome:
     """Read and extract one clip folder.
 
@@ -69,19 +89,27 @@ def process_folder(
         config: Extraction config (``extract.ExtractionConfig``).
         include_ignored: Keep clips flagged in ``ignore.txt`` (the original's CARLA extractor
             kept them by mistake; by default they are skipped with a reason).
-        skip_errors: Turn data errors (``RoadScene2VecError``, ``OSError``) into a skip record;
-            otherwise they propagate (programming errors always propagate).
+        skip_errors: Turn any exception raised for this clip into a skip record (type and
+            message); otherwise it propagates.
         read_clip: Folder -> ``Clip`` (default: the original-layout reader).
         extractor_factory: Config -> object with ``extract_clip(clip) -> GraphBatch``.
+        prepare: Return the clip converted to its Arrow tables (``ClipOutcome.prepared``)
+            instead of its graphs, so conversion failures are this clip's failures.
+        limits: Plausibility limits of clips read by the default reader (``sources.limits``).
 
     Returns:
         The outcome for ``folder``.
     """
     path = Path(folder)
     if read_clip is None and extractor_factory is None:
-        return _process_columnar(path, config, include_ignored=include_ignored, skip_errors=skip_errors)
+        return _process_columnar(path, config, include_ignored=include_ignored, skip_errors=skip_errors, prepare=prepare,
+                                 limits=limits)  # fmt: skip
     try:
         clip = (read_clip or default_read_clip)(path)
+        if read_clip is None:
+            from roadscene2vec.types.columns import ColumnarClip
+
+            check_columns(ColumnarClip.from_clip(clip).columns, path, limits)
         if clip.ignored and not include_ignored:
             return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
         graphs = _extractor(extractor_factory or default_extractor, config).extract_clip(clip)
@@ -89,15 +117,18 @@ def process_folder(
             reason = f"no frames: the extractor kept none of the clip's {clip.num_frames} frames"
             return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, reason))
         check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
-        return ClipOutcome(folder, clip=ExtractedClip.from_clip(clip, graphs, source_path=folder))
-    except (RoadScene2VecError, OSError) as exc:
+        return _done(ExtractedClip.from_clip(clip, graphs, source_path=folder), config, folder, prepare)
+    except Exception as exc:  # any failure on untrusted input is this clip's (module docstring)
         if not skip_errors:
             raise
-        return ClipOutcome(folder, skip=SkipRecord(path.name, folder, f"{type(exc).__name__}: {exc}"))
+        return _failed(path, exc)
 
 
-def extract_columnar(clip: Any, config: Any, *, source_path: str) -> ClipOutcome:
-    """Extract a :class:`~roadscene2vec.types.columns.ColumnarClip` (no Frame objects on the way)."""
+def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool = False) -> ClipOutcome:
+    """Extract a :class:`~roadscene2vec.types.columns.ColumnarClip` (no Frame objects on the way).
+
+    With ``prepare`` the outcome holds the clip's Arrow tables (see :func:`process_folder`).
+    """
     from roadscene2vec.extract.columnar import batch_from_columns, select_frames
     from roadscene2vec.extract.subsample import subsample
 
@@ -109,20 +140,22 @@ def extract_columnar(clip: Any, config: Any, *, source_path: str) -> ClipOutcome
         reason = f"no frames: the extractor kept none of the clip's {columns.num_frames} frames"
         return ClipOutcome(source_path, skip=SkipRecord(clip.clip_id, source_path, reason))
     check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
-    return ClipOutcome(source_path, clip=ExtractedClip.from_columns(clip, graphs, source_path=source_path))
+    return _done(ExtractedClip.from_columns(clip, graphs, source_path=source_path), config, source_path, prepare)
 
 
-def _process_columnar(path: Path, config: Any, *, include_ignored: bool, skip_errors: bool) -> ClipOutcome:
+def _process_columnar(path: Path, config: Any, *, include_ignored: bool, skip_errors: bool, prepare: bool,
+                      limits: ReadLimits) -> ClipOutcome:  # fmt: skip
     """Ground-truth scenes: the columnar reader and extractor (the fast path of ``rs2v extract``)."""
     from roadscene2vec.sources.original.columnar import read_clip_columns
 
     folder = str(path)
     try:
         clip = read_clip_columns(path)
+        check_columns(clip.columns, path, limits)
         if clip.ignored and not include_ignored:
             return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
-        return extract_columnar(clip, config, source_path=folder)
-    except (RoadScene2VecError, OSError) as exc:
+        return extract_columnar(clip, config, source_path=folder, prepare=prepare)
+    except Exception as exc:  # any failure on untrusted input is this clip's (module docstring)
         if not skip_errors:
             raise
-        return ClipOutcome(folder, skip=SkipRecord(path.name, folder, f"{type(exc).__name__}: {exc}"))
+        return _failed(path, exc)

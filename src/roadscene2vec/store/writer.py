@@ -37,7 +37,8 @@ from roadscene2vec.store.manifest import (
     utc_now,
     write_manifest,
 )
-from roadscene2vec.store.raw import RAW_TABLES, raw_tables
+from roadscene2vec.store.prepared import PreparedClip, concat_prepared, prepare_clip
+from roadscene2vec.store.raw import RAW_TABLES
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.schema import (
     META_SCHEMA_VERSION,
@@ -47,7 +48,6 @@ from roadscene2vec.store.schema import (
     parse_part_file_name,
     part_file_name,
 )
-from roadscene2vec.store.tables import build_tables
 from roadscene2vec.util import atomic
 
 LOCK_NAME = ".writer.lock"
@@ -186,8 +186,22 @@ class StoreWriter:
 
     # -- writes ----------------------------------------------------------------------------
 
-    def write(self, clips: Sequence[ExtractedClip]) -> PartRecord | None:
+    def prepare(self, clip: ExtractedClip) -> PreparedClip:
+        """Convert one clip to its tables with this store's vocabularies (see :mod:`.prepared`).
+
+        Raises:
+            SourceFormatError: The clip cannot be converted (names its source and the cause).
+            SceneGraphError: A graph is inconsistent with itself or the vocabularies.
+        """
+        info = self.manifest.extraction
+        return prepare_clip(clip, info.node_kinds, info.relations)
+
+    def write(self, clips: Sequence[ExtractedClip | PreparedClip]) -> PartRecord | None:
         """Write ``clips`` as one new part and commit it.
+
+        Clips already converted (:meth:`prepare`) are concatenated as they are; extracted clips
+        are converted first (one bad clip then fails the whole call: prepare clips one by one
+        to contain it).
 
         Returns:
             The committed part, or ``None`` when ``clips`` is empty.
@@ -195,6 +209,7 @@ class StoreWriter:
         Raises:
             ValidationError: A clip id is already in the store or repeated in ``clips``.
             SceneGraphError: A graph is inconsistent with itself or the vocabularies.
+            SourceFormatError: A clip cannot be converted to the store's tables.
         """
         self._check_open()
         if not clips:
@@ -203,12 +218,9 @@ class StoreWriter:
         repeated = sorted({i for i, n in Counter(ids).items() if n > 1} | {i for i in ids if i in self._paths})
         if repeated:
             raise ValidationError(f"{self.root}: clips already in the store or repeated in this write: {repeated[:10]}")
-        info = self.manifest.extraction
-        tables = build_tables(clips, info.node_kinds, info.relations)
-        has_raw = all(c.raw is not None for c in clips)
-        if has_raw:  # raw frames only when every clip has them (a part is all or nothing)
-            tables.update(raw_tables([(c.clip_id, c.raw) for c in clips]))
-        names = TABLES + (RAW_TABLES if has_raw else ())
+        prepared = [c if isinstance(c, PreparedClip) else self.prepare(c) for c in clips]
+        tables = concat_prepared(prepared)
+        names = TABLES + (RAW_TABLES if all(c.has_raw for c in prepared) else ())
         part = self.manifest.next_part
         for name in names:
             (self.root / name).mkdir(exist_ok=True)
@@ -223,7 +235,7 @@ class StoreWriter:
             num_nodes=tables["nodes"].num_rows,
             num_edges=tables["edges"].num_rows,
             written_utc=utc_now(),
-            raw=has_raw,
+            raw=RAW_TABLES[0] in names,
         )
         for clip_id in ids:
             self._skipped.pop(clip_id, None)
@@ -233,7 +245,7 @@ class StoreWriter:
         self._dirty = False
         for name in names:
             os.replace(self._file(name, part, hidden=True), self._file(name, part))
-        self._paths.update((c.clip_id, c.record.source_path) for c in clips)
+        self._paths.update((c.clip_id, c.source_path) for c in prepared)
         return record
 
     def record_skipped(self, skips: Iterable[SkipRecord]) -> None:

@@ -9,6 +9,7 @@ rejected wherever a number is read (Python's ``json`` module accepts ``NaN`` and
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,17 @@ from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.sources.original._json import duplicates_of
 
 _MISSING = object()
+#: A frame number key: 1-18 ASCII digits (fits int64), nothing else: no sign, space, newline
+#: or non-ASCII digit (``"²"``, ``"٣"``). Leading zeros are allowed (``"07"`` is frame 7; a
+#: file holding both ``"7"`` and ``"07"`` is refused as a repeated frame).
+FRAME_KEY = re.compile(r"[0-9]{1,18}")
+#: Integers kept: int64 without its minimum (the columns' null code).
+INT64_MIN, INT64_MAX = -(2**63) + 1, 2**63 - 1
+
+
+def frame_number(key: str) -> int | None:
+    """The frame number written as ``key``, or ``None`` when ``key`` is not canonical (``"٣"``, ``"4\\n"``, 19+ digits)."""
+    return int(key) if isinstance(key, str) and FRAME_KEY.fullmatch(key) else None
 
 
 def _show(value: Any) -> str:
@@ -79,10 +91,12 @@ def integer(where: Where, value: Any) -> int:
     """A JSON integer (not bool; an integral float such as ``3.0`` is accepted)."""
     if isinstance(value, bool):
         raise where.error(f"expected an integer, found bool {value!r}")
-    if isinstance(value, int):
-        return value
     if isinstance(value, float) and math.isfinite(value) and value.is_integer():
-        return int(value)
+        value = int(value)
+    if isinstance(value, int):
+        if not INT64_MIN <= value <= INT64_MAX:
+            raise where.error(f"expected an integer that fits 64 bits, found {_show(value)}")
+        return value
     raise where.error(f"expected an integer, found {type(value).__name__} {_show(value)}")
 
 
@@ -97,9 +111,14 @@ def optional_number(where: Where, value: Any) -> float | None:
 
 
 def string(where: Where, value: Any) -> str:
-    """A JSON string."""
+    """A JSON string that can be written as UTF-8 (no lone surrogate)."""
     if not isinstance(value, str):
         raise where.error(f"expected a string, found {type(value).__name__} {_show(value)}")
+    if not value.isascii():
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            raise where.error(f"expected encodable text, found a lone surrogate in {_show(value)}") from None
     return value
 
 

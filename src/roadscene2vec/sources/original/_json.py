@@ -15,6 +15,9 @@ from typing import Any
 
 from roadscene2vec.errors import SourceFormatError
 
+#: Largest ``metadata.txt`` read [characters] (the recorder's is a few hundred).
+MAX_DICT_LITERAL_CHARS = 1_000_000
+
 
 class JsonObject(dict):
     """A decoded JSON object; ``duplicates`` lists keys that occurred more than once."""
@@ -72,6 +75,8 @@ def loads(text: str, path: Path) -> Any:
         ) from exc
     except RecursionError as exc:
         raise SourceFormatError("malformed JSON: nested too deeply", path=path) from exc
+    except ValueError as exc:  # the only other one: an integer literal beyond Python's digit limit
+        raise SourceFormatError(f"expected numbers of ordinary size, found {str(exc)[:120]}", path=path) from None
 
 
 def load_file(path: Path) -> Any:
@@ -86,9 +91,14 @@ def load_dict_literal(path: Path) -> Any:
     quotes, ``True``). :func:`ast.literal_eval` evaluates literals only, never code.
     """
     text = read_text(path)
+    if len(text) > MAX_DICT_LITERAL_CHARS:
+        raise SourceFormatError(f"expected at most {MAX_DICT_LITERAL_CHARS:,} characters, found {len(text):,}", path=path)
     try:
         return json.loads(text, object_pairs_hook=JsonObject)
-    except json.JSONDecodeError as json_exc:
+    except (RecursionError, ValueError) as exc:
+        if not isinstance(exc, json.JSONDecodeError):  # too deep, or a huge integer
+            raise SourceFormatError(f"expected a JSON object of ordinary size and depth ({str(exc)[:120]})", path=path) from None
+        json_exc = exc
         try:
             return ast.literal_eval(text.strip())
         except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError) as exc:

@@ -67,7 +67,7 @@ from roadscene2vec.types.columns import (
 )
 
 ORIGINAL_FRAME_PERIOD_S = 0.05
-_FRAME_KEY = re.compile(r"^\d+$")
+_FRAME_KEY = re.compile(r"[0-9]{1,18}\Z")  # ASCII frame numbers that fit int64 (as _fields.FRAME_KEY)
 _KINDS = frozenset(k.value for k in ActorKind)
 _STATES = frozenset(k.value for k in LightState)
 _SIGN_KINDS = frozenset(k.value for k in SignKind)
@@ -92,7 +92,7 @@ def read_clip_columns(folder: Path, *, risky_threshold: float | None = None) -> 
     folder = Path(folder)
     try:
         return _fast(folder, risky_threshold)
-    except (_Refused, msgspec.MsgspecError, ValueError, TypeError, OverflowError, KeyError, OSError):
+    except (_Refused, msgspec.MsgspecError, ValueError, TypeError, OverflowError, KeyError, OSError, RecursionError):
         return ColumnarClip.from_clip(read_clip(folder, risky_threshold=risky_threshold))
 
 

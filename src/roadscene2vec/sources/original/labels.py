@@ -16,13 +16,16 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from roadscene2vec.errors import SourceFormatError, ValidationError
 from roadscene2vec.sources.original import _json
+from roadscene2vec.sources.original._fields import INT64_MAX, INT64_MIN
 from roadscene2vec.types import DEFAULT_RISKY_THRESHOLD, Labels
+from roadscene2vec.util.safe_load import check_tree, source_error
 
 LABEL_FILE = "label.txt"
 IGNORE_FILE = "ignore.txt"
@@ -30,6 +33,9 @@ METADATA_FILE = "metadata.txt"
 
 #: Offset between the 1..5 rating scale and the centred scale of ``label.txt``.
 NEUTRAL_RATING = 3.0
+#: Most ratings of one clip (the store keeps the count as int32).
+MAX_RISK_COUNT = 2**31 - 1
+_IGNORE_TEXT = re.compile(r"-?[0-9]{1,18}")
 
 
 def parse_label_text(text: str, path: Path) -> tuple[float, int]:
@@ -45,9 +51,11 @@ def parse_label_text(text: str, path: Path) -> tuple[float, int]:
     fields = [part.strip() for part in lines[0].split(",")]
     try:
         avg = float(fields[0])
+        if not fields[0].isascii():  # float() also reads "١٫٥"; the annotator writes ASCII
+            raise ValueError(fields[0])
     except ValueError as exc:
         raise SourceFormatError(
-            f"expected '<avg>, <count>' with a number for avg, found {lines[0]!r}", path=path, key="avg"
+            f"expected '<avg>, <count>' with a number for avg, found {lines[0][:60]!r}", path=path, key="avg"
         ) from exc
     if not math.isfinite(avg):
         raise SourceFormatError(f"expected a finite avg, found {fields[0]!r}", path=path, key="avg")
@@ -61,14 +69,17 @@ def parse_label_text(text: str, path: Path) -> tuple[float, int]:
     if len(fields) > 1 and fields[1]:
         try:
             count_value = float(fields[1])
+            if not fields[1].isascii():
+                raise ValueError(fields[1])
         except ValueError as exc:
             raise SourceFormatError(
-                f"expected an integer count of ratings, found {fields[1]!r}", path=path, key="count"
+                f"expected an integer count of ratings, found {fields[1][:40]!r}", path=path, key="count"
             ) from exc
-        if not (math.isfinite(count_value) and count_value.is_integer() and count_value >= 1):
+        if not (math.isfinite(count_value) and count_value.is_integer() and 1 <= count_value <= MAX_RISK_COUNT):
             raise SourceFormatError(
-                f"expected an integer count of ratings >= 1, found {fields[1]!r}", path=path, key="count"
-            )
+                f"expected an integer count of ratings in 1..{MAX_RISK_COUNT}, found {fields[1][:40]!r}",
+                path=path, key="count",
+            )  # fmt: skip
         count = int(count_value)
     return avg + NEUTRAL_RATING, count
 
@@ -98,15 +109,19 @@ def read_ignore(folder: Path) -> bool:
     if not path.is_file():
         return False
     text = _json.read_text(path).strip()
-    try:
-        return int(text) != 0
-    except ValueError as exc:
-        raise SourceFormatError(f"expected an integer (0 or 1), found {text!r}", path=path) from exc
+    if not _IGNORE_TEXT.fullmatch(text):
+        raise SourceFormatError(f"expected an integer (0 or 1), found {text[:40]!r}", path=path)
+    return int(text) != 0
 
 
 def _check_finite(value: Any, path: Path, key: str) -> None:
+    """JSON values only (``ast.literal_eval`` also makes sets, bytes, complex...), finite, int64 integers."""
     if isinstance(value, float) and not math.isfinite(value):
         raise SourceFormatError(f"expected a finite number, found {value!r}", path=path, key=key or None)
+    if isinstance(value, int) and not isinstance(value, bool) and not INT64_MIN <= value <= INT64_MAX:
+        raise SourceFormatError("expected an integer that fits 64 bits, found a larger one", path=path, key=key or None)
+    if not isinstance(value, str | int | float | bool | Mapping | list | tuple) and value is not None:
+        raise SourceFormatError(f"expected a JSON value, found {type(value).__name__}", path=path, key=key or None)
     if isinstance(value, Mapping):
         repeated = _json.duplicates_of(value)
         if repeated:
@@ -127,5 +142,6 @@ def read_metadata(folder: Path) -> dict[str, Any]:
     value = _json.load_dict_literal(path)
     if not isinstance(value, Mapping):
         raise SourceFormatError(f"expected a dict, found {type(value).__name__}", path=path)
+    check_tree(value, path, error=source_error)  # depth, string keys, encodable text (before recursing)
     _check_finite(value, path, "")
     return _json.plain(dict(value))

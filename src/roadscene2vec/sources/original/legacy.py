@@ -11,15 +11,12 @@ twice in one file, is an error naming both places.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
 
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.sources.original import _json
-from roadscene2vec.sources.original._fields import Where, obj
-
-_FRAME_KEY = re.compile(r"^\d+$")
+from roadscene2vec.sources.original._fields import Where, frame_number, obj
 
 #: A frame number -> (its decoded frame dictionary, the file it came from).
 RawFrames = dict[int, tuple[Any, Path]]
@@ -30,20 +27,21 @@ def frames_of_file(path: Path) -> RawFrames:
     top = _json.load_file(path)
     repeated = _json.duplicates_of(top)
     if repeated:
-        frame = int(repeated[0]) if _FRAME_KEY.match(repeated[0]) else repeated[0]
+        frame = frame_number(repeated[0])
+        frame = repeated[0][:40] if frame is None else frame
         raise SourceFormatError(
             "duplicate frame number in the file; expected each frame once", path=path, frame=frame
         )
     top = obj(Where(path), top)
     frames: RawFrames = {}
     for key, value in top.items():
-        if not _FRAME_KEY.match(key):
+        number = frame_number(key)
+        if number is None:
             raise SourceFormatError(
-                f"expected frame numbers (non-negative integers) as top-level keys, found {key!r}",
+                f"expected frame numbers as top-level keys (1 to 18 ASCII digits), found {key[:40]!r}",
                 path=path,
-                key=key,
+                key=key[:40],
             )
-        number = int(key)
         if number in frames:
             raise SourceFormatError(
                 f"frame number {number} appears twice (keys written differently, e.g. '7' and '07')",

@@ -23,12 +23,17 @@ from roadscene2vec.errors import SchemaVersionError, ValidationError
 from roadscene2vec.sources.original import _fields as f
 from roadscene2vec.sources.original import _json
 from roadscene2vec.sources.original._fields import Where
+from roadscene2vec.types import Labels
 
 SIDECAR_DIR = "rs2v"
 CLIP_SIDECAR = "clip"
 CLIP_FORMAT = "roadscene2vec.clip"
 #: Version of ``rs2v/clip.json`` and of the ``rs2v`` records in the frame JSON.
 SCHEMA_VERSION = 1
+#: Frame periods accepted [s] (1 kHz .. one frame a minute).
+MIN_FRAME_PERIOD_S, MAX_FRAME_PERIOD_S = 1e-3, 60.0
+#: Most ratings of one clip (the store keeps the count as int32).
+MAX_RISK_COUNT = 2**31 - 1
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -93,18 +98,15 @@ def read_clip_record(clip_folder: Path) -> ClipRecord | None:
     fmt = f.string(*f.field(where, record, "format"))
     if fmt != CLIP_FORMAT:
         raise where.child("format").error(f"expected {CLIP_FORMAT!r}, found {fmt!r}")
-    period = f.number(*f.field(where, record, "frame_period_s"))
+    period_where, period = f.field(where, record, "frame_period_s")
+    period = f.number(period_where, period)
+    if not MIN_FRAME_PERIOD_S <= period <= MAX_FRAME_PERIOD_S:
+        raise period_where.error(f"expected a frame period in [{MIN_FRAME_PERIOD_S}, {MAX_FRAME_PERIOD_S}] s, found {period!r}")
     stamps_where, stamps = f.field(where, record, "timestamps_s", None)
-    timestamps = None
-    if stamps is not None:
-        timestamps = {}
-        for key, value in f.obj(stamps_where, stamps).items():
-            if not key.isdigit():
-                raise stamps_where.child(key).error("expected a frame number as key")
-            timestamps[int(key)] = f.number(stamps_where.child(key), value)
+    timestamps = None if stamps is None else _timestamps(stamps_where, stamps)
     lw, labels = f.field(where, record, "labels")
     labels = f.obj(lw, labels)
-    return ClipRecord(
+    result = ClipRecord(
         frame_period_s=period,
         timestamps_s=timestamps,
         risk_mean=f.optional_number(*f.field(lw, labels, "risk_mean")),
@@ -113,3 +115,30 @@ def read_clip_record(clip_folder: Path) -> ClipRecord | None:
         collision=f.optional_boolean(*f.field(lw, labels, "collision")),
         collision_frame=f.optional_integer(*f.field(lw, labels, "collision_frame")),
     )
+    try:  # the labels' own rules, so a bad value here is blamed on this file, not label.txt
+        Labels(result.risk_mean, result.risk_count, result.risky_threshold, result.collision, result.collision_frame)
+    except ValidationError as exc:
+        raise lw.error(str(exc)) from None
+    if result.risk_count > MAX_RISK_COUNT:
+        raise lw.child("risk_count").error(f"expected at most {MAX_RISK_COUNT} ratings, found {result.risk_count}")
+    return result
+
+
+def _timestamps(where: Where, stamps: Any) -> dict[int, float]:
+    """``timestamps_s``: frame-number keys, finite times that never decrease with the frame number."""
+    timestamps = {}
+    for key, value in f.obj(where, stamps).items():
+        number = f.frame_number(key)
+        if number is None:
+            raise where.child(key[:40]).error("expected a frame number (1 to 18 ASCII digits) as key")
+        if number in timestamps:
+            raise where.child(key).error(f"frame {number} written twice (keys written differently)")
+        timestamps[number] = f.number(where.child(key), value)
+    ordered = sorted(timestamps)
+    for before, after in zip(ordered, ordered[1:], strict=False):
+        if timestamps[after] < timestamps[before]:
+            raise where.child(str(after)).error(
+                f"expected times that never decrease with the frame number, found {timestamps[after]!r} s at frame "
+                f"{after} after {timestamps[before]!r} s at frame {before}"
+            )
+    return timestamps

@@ -1,0 +1,88 @@
+"""A clip converted to its Arrow tables before it may join a write buffer.
+
+Converting a clip (its ``clips`` row, graph tables and raw-frames tables) is where hostile values
+surface last: an id that cannot be encoded as UTF-8, a count beyond int32, metadata that is not
+JSON. Doing it per clip, in the worker, means a bad clip is refused alone, with a reason naming
+its folder, and a part is only ever the concatenation of clips that converted cleanly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import pyarrow as pa
+
+from roadscene2vec.errors import RoadScene2VecError, SourceFormatError
+from roadscene2vec.store.raw import raw_tables
+from roadscene2vec.store.records import ExtractedClip
+from roadscene2vec.store.tables import build_tables
+
+#: Longest exception message kept in an error or skip reason [characters] (a hostile value can be huge).
+MAX_REASON_CHARS = 500
+
+
+def describe(exc: BaseException) -> str:
+    """``"<ExceptionType>: <message>"``, the message cut to :data:`MAX_REASON_CHARS`."""
+    text = str(exc)
+    if len(text) > MAX_REASON_CHARS:
+        text = text[: MAX_REASON_CHARS - 3] + "..."
+    return f"{type(exc).__name__}: {text}"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PreparedClip:
+    """One clip as Arrow tables, ready to be concatenated into a part.
+
+    Attributes:
+        clip_id: The clip id.
+        source_path: Its clip folder (or other source), as recorded in the ``clips`` row.
+        tables: Table name -> one-clip table (the four graph tables, plus the raw-frames tables
+            when the clip has raw frames).
+    """
+
+    clip_id: str
+    source_path: str
+    tables: dict[str, pa.Table]
+
+    @property
+    def has_raw(self) -> bool:
+        """True when the raw-frames tables are present."""
+        return "raw_frames" in self.tables
+
+
+def prepare_clip(clip: ExtractedClip, node_kinds: Sequence[str], relations: Sequence[str]) -> PreparedClip:
+    """Convert ``clip`` to its tables (the same conversion :class:`StoreWriter` writes).
+
+    Raises:
+        SourceFormatError: The clip cannot be converted; names its source folder and the cause.
+    """
+    try:
+        tables = build_tables([clip], node_kinds, relations)
+        if clip.raw is not None:
+            tables.update(raw_tables([(clip.clip_id, clip.raw)]))
+    except RoadScene2VecError:
+        raise
+    # Why broad: pyarrow and json raise many types (ArrowInvalid, OverflowError, UnicodeEncodeError,
+    # TypeError...) for values a reader let through; each means "this clip cannot be stored".
+    except Exception as exc:
+        raise SourceFormatError(
+            f"cannot convert clip {clip.clip_id!r} to the store's tables ({describe(exc)}); "
+            "a value is out of range or not encodable", path=clip.record.source_path,
+        ) from exc  # fmt: skip
+    return PreparedClip(clip.clip_id, clip.record.source_path, tables)
+
+
+def concat_prepared(clips: Sequence[PreparedClip]) -> dict[str, pa.Table]:
+    """The tables of one part: the clips' tables concatenated, dictionaries unified, one chunk each.
+
+    Raw-frames tables are kept only when every clip has them (a part is all or nothing).
+    """
+    names = list(clips[0].tables)
+    if not all(c.has_raw for c in clips):
+        names = [n for n in names if not n.startswith("raw_")]
+    out = {}
+    for name in names:
+        table = pa.concat_tables([c.tables[name] for c in clips])
+        out[name] = table.unify_dictionaries().combine_chunks()
+    return out
