@@ -112,6 +112,11 @@ def inspect(
             help="Mean rating (1-5) from which a clip is risky (default: the threshold stored with the clip, else 3.0).",
         ),
     ] = None,
+    extract_check: Annotated[
+        bool,
+        typer.Option("--extract-check/--no-extract-check",
+                     help="Also run each clip through extraction (nothing written) and report those it would refuse."),
+    ] = True,
 ) -> None:
     """Summarise a dataset in the original clip-folder layout (either recorder version) or ours, or a store."""
     from roadscene2vec.errors import RoadScene2VecError
@@ -139,6 +144,13 @@ def inspect(
     except (RoadScene2VecError, OSError) as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(code=1) from exc
+    if extract_check and load.clips:
+        from roadscene2vec.cli.inspect_checks import apply_extraction_checks
+
+        load = apply_extraction_checks(load)
+        if on_error == "raise" and load.skipped:
+            typer.echo(f"error: {load.skipped[0].path}: {load.skipped[0].reason}", err=True)
+            raise typer.Exit(code=1)
     if not load.clips and not load.skipped:
         typer.echo(
             f"error: {dataset}: no clip folders found (expected sub-folders named <integer> or "

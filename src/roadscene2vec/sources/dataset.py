@@ -149,6 +149,10 @@ def load_dataset(
                 if on_error == "raise":
                     raise
                 result.skipped.append(SkippedClip(path.name, path, str(exc)))
+            except Exception as exc:  # a reader bug on hostile input is still this clip's failure
+                if on_error == "raise":
+                    raise SourceFormatError(f"cannot read the clip ({type(exc).__name__}: {str(exc)[:300]})", path=path) from exc
+                result.skipped.append(SkippedClip(path.name, path, f"{type(exc).__name__}: {str(exc)[:300]}"))
             else:
                 result.clips.append(clip)
                 result.layouts[clip.clip_id] = info.layout
