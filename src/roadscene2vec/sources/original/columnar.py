@@ -14,6 +14,11 @@ expected and what was found. So both readers accept the same files and give the 
 (tested by hypothesis); only images are not listed or checked here, since scene extraction does
 not use them.
 
+Clips written by our writer also hold ``rs2v/frames.safetensors`` (:mod:`.exact_sidecar`), the
+same columns in binary, bound to the scene JSON by its size and SHA-256. When it matches the JSON
+as it is now, it is read instead of the JSON (several times faster) and passes the same
+whole-array checks; otherwise (absent, stale after an edit of the JSON, unreadable) the JSON is.
+
 Known difference: a key repeated *inside one record* (other than ``velocity_abs``/``rs2v``) is
 an error for the object reader; msgspec keeps its last value.
 """
@@ -39,6 +44,7 @@ from roadscene2vec.sources.original.coords import (
     roll_deg_to_rad,
     yaw_deg_to_heading_rad,
 )
+from roadscene2vec.sources.original.exact_sidecar import read_exact_sidecar
 from roadscene2vec.sources.original.lanes import (
     _LANE_CHANGE_BY_INT,
     _LANE_TYPE_BY_INT,
@@ -47,7 +53,7 @@ from roadscene2vec.sources.original.lanes import (
 )
 from roadscene2vec.sources.original.names import DEFAULT_SIZE_M, actor_kind_from_name, sign_kind_from_name
 from roadscene2vec.sources.original.reader import SCENE_RAW, _frame_files, _labels, read_clip
-from roadscene2vec.sources.original.sidecar import read_clip_record
+from roadscene2vec.sources.original.sidecar import ClipRecord, read_clip_record
 from roadscene2vec.sources.original.trim import is_trimmed
 from roadscene2vec.types import (
     CLIP_ID_PATTERN,
@@ -104,9 +110,62 @@ def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
     json_files, txt_files = _frame_files(scene, ".json"), _frame_files(scene, ".txt")
     if (json_files and txt_files) or len(json_files) > 1 or not (json_files or txt_files):
         raise _Refused
+    period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
+    columns, data = _from_sidecar(folder, json_files, record, period)
+    if columns is None:
+        frames = _decode_files(json_files or txt_files, data)
+        numbers = sorted(frames)
+        columns = _columns(folder, [frames[n] for n in numbers], numbers, _stamps(numbers, record, period))
+    threshold = risky_threshold
+    if threshold is None:
+        threshold = record.risky_threshold if record is not None else DEFAULT_RISKY_THRESHOLD
+    labels = _labels(folder, record, threshold, [])
+    if labels.collision_frame is not None and labels.collision_frame not in set(columns.frame_index.tolist()):
+        raise _Refused
+    if not (isinstance(period, float) and math.isfinite(period) and period > 0):
+        raise _Refused
+    return ColumnarClip(folder.name, columns, period, labels, label_files.read_metadata(folder),
+                        label_files.read_ignore(folder))  # fmt: skip
+
+
+def _stamps(numbers: list[int], record: ClipRecord | None, period: float) -> list[float]:
+    """Timestamps [s] of the frames ``numbers``: ``clip.json``'s, else from the frame period."""
+    if record is not None and record.timestamps_s is not None:
+        return [record.timestamps_s[n] for n in numbers]
+    return [(n - numbers[0]) * period for n in numbers]
+
+
+def _from_sidecar(folder: Path, json_files: list[Path], record: ClipRecord | None,
+                  period: float) -> tuple[FrameColumns | None, bytes | None]:  # fmt: skip
+    """The columns of ``rs2v/frames.safetensors`` when it matches the one scene JSON (and its bytes)."""
+    if len(json_files) != 1:
+        return None, None
+    data = json_files[0].read_bytes()
+    arrays = read_exact_sidecar(folder, json_files[0].relative_to(folder).as_posix(), data)
+    if arrays is None:
+        return None, data
+    if arrays["frame_index"].size == 0 or (np.diff(arrays["frame_index"]) <= 0).any():
+        return None, data
+    numbers = arrays["frame_index"].tolist()
+    columns = FrameColumns(timestamp_s=np.asarray(_stamps(numbers, record, period), dtype=np.float64), **arrays)
+    _validate(columns, _known(columns.acceleration_mps2), _known(columns.angular_velocity_radps),
+              ~np.isnan(columns.sign_value))  # fmt: skip
+    return columns, data
+
+
+def _known(vectors: np.ndarray) -> np.ndarray:
+    """bool ``[n]``: the row's vector is given (NaN codes unknown; a partly NaN row is refused)."""
+    unknown = np.isnan(vectors)
+    if (unknown.any(axis=1) != unknown.all(axis=1)).any():
+        raise _Refused
+    return ~unknown[:, 0]
+
+
+def _decode_files(files: list[Path], data: bytes | None) -> dict[int, s.FrameRecord]:
+    """Frame number -> decoded frame of the frame files (``data``: the first file's bytes, if read)."""
     frames: dict[int, s.FrameRecord] = {}
-    for path in json_files or txt_files:
-        data = path.read_bytes()
+    for i, path in enumerate(files):
+        data = data if i == 0 and data is not None else path.read_bytes()
         decoded = s.CLIP_DECODER.decode(data)
         records = exact = 0
         for key, frame in decoded.items():
@@ -121,23 +180,7 @@ def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
             raise _Refused  # a repeated frame number or id (the decoder kept one of them)
     if not frames:
         raise _Refused
-    numbers = sorted(frames)
-    period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
-    if record is not None and record.timestamps_s is not None:
-        stamps = [record.timestamps_s[n] for n in numbers]
-    else:
-        stamps = [(n - numbers[0]) * period for n in numbers]
-    columns = _columns(folder, [frames[n] for n in numbers], numbers, stamps)
-    threshold = risky_threshold
-    if threshold is None:
-        threshold = record.risky_threshold if record is not None else DEFAULT_RISKY_THRESHOLD
-    labels = _labels(folder, record, threshold, [])
-    if labels.collision_frame is not None and labels.collision_frame not in frames:
-        raise _Refused
-    if not (isinstance(period, float) and math.isfinite(period) and period > 0):
-        raise _Refused
-    return ColumnarClip(folder.name, columns, period, labels, label_files.read_metadata(folder),
-                        label_files.read_ignore(folder))  # fmt: skip
+    return frames
 
 
 def _columns(folder: Path, frames: list[s.FrameRecord], numbers: list[int], stamps: list[float]) -> FrameColumns:
@@ -290,6 +333,12 @@ def _validate(c: FrameColumns, accel_known: list[bool], omega_known: list[bool],
         raise _Refused
     if (c.size_m <= 0).any() or (c.wp_width_m <= 0).any():
         raise _Refused
+    lanes, ego_lane = np.diff(c.lane_ptr), c.ego_lane_index
+    known = ego_lane != INT_NULL
+    if (lanes[~c.has_layout] != 0).any() or (known & ~c.has_layout).any():
+        raise _Refused
+    if ((ego_lane[known] < 0) | (ego_lane[known] >= lanes[known])).any():
+        raise _Refused  # the ego's lane outside its layout
     if not (set(c.kind) <= _KINDS and set(c.light_state) <= _STATES and set(c.sign_kind) <= _SIGN_KINDS):
         raise _Refused
     for ids, ptr in ((c.actor_id, c.actor_ptr), (c.light_id, c.light_ptr), (c.sign_id, c.sign_ptr)):

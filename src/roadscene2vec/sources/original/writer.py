@@ -7,7 +7,8 @@ the temporary folder files are written with plain writes (the rename publishes t
 
 Contents: ``scene_raw/<first>-<last>.json`` (:mod:`.frame_encode`), ``raw_images/<frame:08d>.<fmt>``,
 ``label.txt`` (rated clips only), ``ignore.txt``, ``metadata.txt`` (always, as the original CARLA
-extractor requires it), ``rs2v/clip.json`` (:mod:`.sidecar`), one folder per ``extra_images``
+extractor requires it), ``rs2v/clip.json`` (:mod:`.sidecar`), ``rs2v/frames.safetensors`` (the
+exact frame columns bound to the scene JSON, :mod:`.exact_sidecar`), one folder per ``extra_images``
 entry and ``rs2v/<name>.json`` per sidecar. Reading the folder back with :func:`.reader.read_clip`
 gives a clip equal to the one written (``image_paths`` then point into the new folder).
 """
@@ -23,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from roadscene2vec.errors import ValidationError
+from roadscene2vec.sources.original.exact_sidecar import EXACT_SIDECAR, encode_exact_sidecar
 from roadscene2vec.sources.original.frame_encode import encode_frame
 from roadscene2vec.sources.original.images import IMAGE_SUFFIXES, RAW_IMAGES, encode_image
 from roadscene2vec.sources.original.labels import (
@@ -40,6 +42,7 @@ from roadscene2vec.sources.original.sidecar import (
     check_name,
 )
 from roadscene2vec.types import Clip
+from roadscene2vec.types.columns import FrameColumns
 from roadscene2vec.util.atomic import atomic_dir
 
 _FORMATS = {"jpg": "jpg", "jpeg": "jpg", "png": "png"}
@@ -104,6 +107,16 @@ def _clip_record(clip: Clip) -> dict[str, Any]:
     }
 
 
+def _exact_sidecar(clip: Clip, scene_file: str, scene_bytes: bytes) -> bytes | None:
+    """``rs2v/frames.safetensors`` of the clip (``None`` for the rare clip whose integers exceed
+    64 bits: readers then take the JSON, which holds the same values)."""
+    try:
+        columns = FrameColumns.from_frames(clip.frames)
+    except ValidationError:
+        return None
+    return encode_exact_sidecar(columns, scene_file, scene_bytes)
+
+
 def _check_options(image_format: str, jpeg_quality: int) -> str:
     fmt = _FORMATS.get(str(image_format).lower())
     if fmt is None:
@@ -157,10 +170,13 @@ def write_clip(
         if check_name(name, "sidecar") == CLIP_SIDECAR:
             raise ValidationError(f"sidecar name: {CLIP_SIDECAR!r} is written by write_clip itself")
     frames = clip.frames
+    scene_file = f"{SCENE_RAW}/{frames[0].frame_index}-{frames[-1].frame_index}.json"
+    scene_bytes = _dumps({str(frame.frame_index): encode_frame(frame) for frame in frames}, "clip frames").encode()
+    binaries = {scene_file: scene_bytes}
+    exact = _exact_sidecar(clip, scene_file, scene_bytes)
+    if exact is not None:
+        binaries[f"{SIDECAR_DIR}/{EXACT_SIDECAR}"] = exact
     texts = {
-        f"{SCENE_RAW}/{frames[0].frame_index}-{frames[-1].frame_index}.json": _dumps(
-            {str(frame.frame_index): encode_frame(frame) for frame in frames}, "clip frames"
-        ),
         METADATA_FILE: _dumps(dict(clip.metadata), "clip.metadata"),
         IGNORE_FILE: "1\n" if clip.ignored else "0\n",
         f"{SIDECAR_DIR}/{CLIP_SIDECAR}.json": _dumps(_clip_record(clip), "rs2v/clip.json"),
@@ -174,10 +190,10 @@ def write_clip(
     raw = clip.image_paths if images is None else images
     target = Path(dataset_root) / clip.clip_id
     with atomic_dir(target, replace=replace) as tmp:
-        for relative, text in texts.items():
+        for relative, data in (*((k, v.encode("utf-8")) for k, v in texts.items()), *binaries.items()):
             path = tmp / relative
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text, encoding="utf-8")
+            path.write_bytes(data)
         _write_images(tmp / RAW_IMAGES, raw, indices, fmt, jpeg_quality, "images")
         for name, views in extra_images.items():
             _write_images(tmp / name, views, indices, fmt, jpeg_quality, f"extra_images[{name!r}]")

@@ -1,0 +1,189 @@
+"""``rs2v/frames.safetensors``: a clip's exact frame columns, bound to the scene JSON they came from.
+
+Our writer stores, next to ``scene_raw/<first>-<last>.json``, the same frames as
+:class:`~roadscene2vec.types.columns.FrameColumns` arrays in one safetensors file (a JSON header
+and raw little-endian arrays; no code is ever unpickled). Reading it costs a fraction of parsing
+the 1 MB of JSON; the columnar reader (:mod:`.columnar`) tries it first.
+
+The JSON stays the authority. The file's header records the scene file's relative path, size
+[bytes] and SHA-256, and the sidecar is used only when all three match the JSON as it is now, so a
+hand-edited, replaced or truncated JSON is never shadowed: the reader falls back to the JSON. A
+missing, unreadable, newer-format or malformed sidecar is ignored the same way (it is a cache).
+``timestamp_s`` is not stored; the reader derives it from ``rs2v/clip.json`` as for the JSON.
+
+Layout: one tensor per column of ``FrameColumns`` except ``timestamp_s``, with its dtype; string
+columns as int32 codes into a vocabulary. The safetensors metadata has one entry,
+``"roadscene2vec"``, a JSON object: ``format`` (``roadscene2vec.frames``), ``schema_version``,
+``scene_file``, ``scene_bytes``, ``scene_sha256`` (hex) and ``strings`` (column -> list of values).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import msgspec
+import numpy as np
+
+from roadscene2vec.types.columns import ROLE_BEHIND, ROLE_CURRENT, FrameColumns
+
+#: File name inside ``<clip>/rs2v/``.
+EXACT_SIDECAR = "frames.safetensors"
+EXACT_FORMAT = "roadscene2vec.frames"
+#: Version of the sidecar layout; a newer one is ignored (the JSON is read instead).
+EXACT_VERSION = 1
+
+# Column -> (dtype, row count, width): "F" frames, "F1" frames + 1, "A" road-user rows, "T"
+# lights, "S" signs, "N1" lanes + 1, "W" waypoints; width 0 for 1-D arrays.
+_I8, _I64, _F64, _B, _STR = "int8", "int64", "float64", "bool", "str"
+_SCHEMA: dict[str, tuple[str, str, int]] = {
+    "frame_index": (_I64, "F", 0), "orig_lane": (_I64, "F", 0), "invading_lane": (_I64, "F", 0),
+    "actor_ptr": (_I64, "F1", 0), "actor_id": (_STR, "A", 0), "kind": (_STR, "A", 0), "name": (_STR, "A", 0),
+    "position_m": (_F64, "A", 3), "heading_rad": (_F64, "A", 0), "velocity_mps": (_F64, "A", 3),
+    "size_m": (_F64, "A", 3), "acceleration_mps2": (_F64, "A", 3), "pitch_rad": (_F64, "A", 0),
+    "roll_rad": (_F64, "A", 0), "angular_velocity_radps": (_F64, "A", 3), "lane_index": (_I64, "A", 0),
+    "lane_id": (_I64, "A", 0), "road_id": (_I64, "A", 0), "signals": (_I8, "A", 3),
+    "light_ptr": (_I64, "F1", 0), "light_id": (_STR, "T", 0), "light_name": (_STR, "T", 0),
+    "light_state": (_STR, "T", 0), "light_position_m": (_F64, "T", 3), "light_heading_rad": (_F64, "T", 0),
+    "sign_ptr": (_I64, "F1", 0), "sign_id": (_STR, "S", 0), "sign_name": (_STR, "S", 0), "sign_kind": (_STR, "S", 0),
+    "sign_position_m": (_F64, "S", 3), "sign_heading_rad": (_F64, "S", 0), "sign_value": (_F64, "S", 0),
+    "has_layout": (_B, "F", 0), "ego_lane_index": (_I64, "F", 0), "lane_ptr": (_I64, "F1", 0),
+    "waypoint_ptr": (_I64, "N1", 0), "wp_role": (_I8, "W", 0), "wp_position_m": (_F64, "W", 3),
+    "wp_width_m": (_F64, "W", 0), "wp_lane_id": (_I64, "W", 0), "wp_road_id": (_I64, "W", 0),
+    "wp_lane_type": (_STR, "W", 0), "wp_left_marking": (_STR, "W", 0), "wp_right_marking": (_STR, "W", 0),
+    "wp_lane_change": (_STR, "W", 0), "wp_is_junction": (_B, "W", 0),
+}  # fmt: skip
+_STRINGS = tuple(name for name, (dtype, _, _) in _SCHEMA.items() if dtype == _STR)
+_META_KEY = "roadscene2vec"
+
+
+def encode_exact_sidecar(columns: FrameColumns, scene_file: str, scene_bytes: bytes) -> bytes:
+    """The sidecar file's bytes for ``columns``, bound to the scene JSON ``scene_bytes``.
+
+    Args:
+        columns: The clip's frames (``FrameColumns.from_frames`` of what the JSON holds).
+        scene_file: The JSON's path relative to the clip folder (``scene_raw/40-139.json``).
+        scene_bytes: The JSON file's exact bytes.
+    """
+    from safetensors.numpy import save
+
+    tensors: dict[str, np.ndarray] = {}
+    vocab: dict[str, list[str]] = {}
+    for name, (dtype, _, _) in _SCHEMA.items():
+        array = getattr(columns, name)
+        if dtype == _STR:
+            index: dict[str, int] = {}
+            codes = [index.setdefault(value, len(index)) for value in array.tolist()]
+            tensors[name] = np.asarray(codes, dtype=np.int32)
+            vocab[name] = list(index)
+        else:
+            tensors[name] = np.ascontiguousarray(array, dtype=dtype)
+    header = {
+        "format": EXACT_FORMAT, "schema_version": EXACT_VERSION, "scene_file": scene_file,
+        "scene_bytes": len(scene_bytes), "scene_sha256": hashlib.sha256(scene_bytes).hexdigest(), "strings": vocab,
+    }  # fmt: skip
+    # One metadata entry: safetensors writes several in a random order, and files must be reproducible.
+    metadata = {_META_KEY: msgspec.json.encode(header).decode("utf-8")}
+    return save(tensors, metadata=metadata)
+
+
+def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dict[str, np.ndarray] | None:
+    """The columns of ``<folder>/rs2v/frames.safetensors`` if it belongs to the JSON as it is now.
+
+    Args:
+        folder: The clip folder.
+        scene_file: The clip's scene JSON, relative to ``folder`` (``scene_raw/40-139.json``).
+        scene_bytes: That file's current bytes.
+
+    Returns:
+        Every ``FrameColumns`` field except ``timestamp_s`` (strings as object arrays), with
+        consistent shapes and offsets; ``None`` when there is no usable sidecar for this JSON
+        (absent, stale, unreadable, newer format, malformed): the caller reads the JSON then.
+        Values are not range-checked here (the columnar reader does that for both paths).
+    """
+    path = Path(folder) / "rs2v" / EXACT_SIDECAR
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return None
+    try:
+        meta, tensors = _load(data)
+        if (meta.format, meta.schema_version) != (EXACT_FORMAT, EXACT_VERSION):
+            return None
+        if (meta.scene_file, meta.scene_bytes) != (scene_file, len(scene_bytes)):
+            return None
+        if meta.scene_sha256 != hashlib.sha256(scene_bytes).hexdigest():
+            return None  # the JSON was edited after the sidecar was written: the JSON wins
+        return _columns(tensors, meta.strings)
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
+        return None
+
+
+class _Header(msgspec.Struct):
+    """The sidecar's metadata entry (``strings``: column -> vocabulary of its codes)."""
+
+    format: str
+    schema_version: int
+    scene_file: str = ""
+    scene_bytes: int = -1
+    scene_sha256: str = ""
+    strings: dict[str, list[str]] = {}
+
+
+def _load(data: bytes) -> tuple[_Header, dict[str, np.ndarray]]:
+    """Header and tensors of a sidecar file (``ValueError`` and kin when malformed)."""
+    from safetensors import SafetensorError
+    from safetensors.numpy import load
+
+    if len(data) < 8:
+        raise ValueError("shorter than a safetensors header")
+    size = int.from_bytes(data[:8], "little")
+    entries = msgspec.json.decode(data[8 : 8 + size], type=dict[str, msgspec.Raw])
+    metadata = msgspec.json.decode(entries.get("__metadata__", b"{}"), type=dict[str, str])
+    header = msgspec.json.decode(metadata.get(_META_KEY, "{}"), type=_Header)
+    try:
+        tensors = load(data)
+    except SafetensorError as exc:
+        raise ValueError(str(exc)) from None
+    return header, tensors
+
+
+def _columns(tensors: dict[str, np.ndarray], vocab: dict[str, list[str]]) -> dict[str, np.ndarray]:
+    """Typed, shape-checked columns (``ValueError`` on any inconsistency)."""
+    if set(tensors) != set(_SCHEMA) or set(vocab) != set(_STRINGS):
+        raise ValueError("columns differ from the layout")
+    for name, (dtype, _, width) in _SCHEMA.items():
+        array = tensors[name]
+        want = "int32" if dtype == _STR else dtype
+        if array.dtype != np.dtype(want) or array.ndim != (2 if width else 1) or (width and array.shape[1] != width):
+            raise ValueError(f"{name}: dtype {array.dtype}, shape {array.shape}")
+    frames = tensors["frame_index"].shape[0]
+    counts = {"F": frames, "F1": frames + 1}
+    for ptr, rows in (("actor_ptr", "A"), ("light_ptr", "T"), ("sign_ptr", "S"), ("lane_ptr", "N"), ("waypoint_ptr", "W")):
+        offsets = tensors[ptr]
+        if ptr == "waypoint_ptr" and offsets.shape[0] != counts["N"] + 1:
+            raise ValueError("waypoint_ptr length")
+        if offsets.shape[0] == 0 or offsets[0] != 0 or (np.diff(offsets) < 0).any():
+            raise ValueError(f"{ptr}: not offsets")
+        counts[rows] = int(offsets[-1])
+    counts["N1"] = counts["N"] + 1
+    if (np.diff(tensors["actor_ptr"]) < 1).any() or (np.diff(tensors["waypoint_ptr"]) < 1).any():
+        raise ValueError("a frame without its ego or a lane without waypoints")
+    roles = tensors["wp_role"]
+    if (roles < ROLE_CURRENT).any() or (roles > ROLE_BEHIND).any() or roles.shape[0] != counts["W"]:
+        raise ValueError("wp_role: unknown role")
+    if (roles[tensors["waypoint_ptr"][:-1]] != ROLE_CURRENT).any():
+        raise ValueError("a lane whose first waypoint is not its current one")
+    out: dict[str, np.ndarray] = {}
+    for name, (dtype, rows, _) in _SCHEMA.items():
+        array = tensors[name]
+        if array.shape[0] != counts[rows]:
+            raise ValueError(f"{name}: {array.shape[0]} rows, expected {counts[rows]}")
+        if dtype == _STR:
+            table = np.empty(len(vocab[name]), dtype=object)
+            table[:] = vocab[name]
+            if array.size and (array.min() < 0 or array.max() >= table.shape[0]):
+                raise ValueError(f"{name}: code outside the vocabulary")
+            array = table[array]
+        out[name] = array
+    return out

@@ -1,0 +1,183 @@
+"""``rs2v/frames.safetensors``: sidecar path == JSON path == object reader; a changed JSON is never shadowed."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import fields
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import original_strategies as strategies
+import pytest
+from hypothesis import HealthCheck, given, settings
+from safetensors.numpy import load, save
+
+from roadscene2vec.sources.original import exact_sidecar as sidecar
+from roadscene2vec.sources.original import read_clip, write_clip
+from roadscene2vec.sources.original.columnar import _fast, read_clip_columns
+from roadscene2vec.types import Actor, Clip, Frame, Labels
+from roadscene2vec.types.columns import FrameColumns
+
+
+def _same_columns(a: FrameColumns, b: FrameColumns) -> None:
+    for field in fields(FrameColumns):
+        x, y = getattr(a, field.name), getattr(b, field.name)
+        assert x.dtype == y.dtype and x.shape == y.shape, field.name
+        if x.dtype == object:
+            assert x.tolist() == y.tolist(), field.name
+        else:
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), field.name
+
+
+def _scene(folder: Path) -> Path:
+    (scene,) = (folder / "scene_raw").glob("*.json")
+    return scene
+
+
+def _sidecar_used(folder: Path) -> bool:
+    scene = _scene(folder)
+    return sidecar.read_exact_sidecar(folder, scene.relative_to(folder).as_posix(), scene.read_bytes()) is not None
+
+
+def _json_path(folder: Path, tmp: Path):
+    """The fast path reading the JSON: the same folder without its sidecar."""
+    other = tmp / "json-only" / folder.name
+    shutil.rmtree(other, ignore_errors=True)
+    shutil.copytree(folder, other)
+    (other / "rs2v" / sidecar.EXACT_SIDECAR).unlink()
+    return _fast(other, None)
+
+
+def test_layout_covers_every_column():
+    assert set(sidecar._SCHEMA) | {"timestamp_s"} == {f.name for f in fields(FrameColumns)}
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(clip=strategies.clips())
+def test_sidecar_json_and_object_readers_agree(tmp_path, clip):
+    folder = write_clip(clip, tmp_path / "data", replace=True)
+    assert _sidecar_used(folder)
+    expected = read_clip(folder)
+    fast = _fast(folder, None)
+    _same_columns(fast.columns, _json_path(folder, tmp_path).columns)
+    _same_columns(fast.columns, FrameColumns.from_frames(expected.frames))
+    assert fast.columns.to_frames() == expected.frames == clip.frames
+    assert (fast.clip_id, fast.frame_period_s, fast.labels, fast.metadata, fast.ignored) == (
+        expected.clip_id, expected.frame_period_s, expected.labels, expected.metadata, expected.ignored)  # fmt: skip
+
+
+def _clip() -> Clip:
+    frames = tuple(
+        Frame(frame_index=10 + i, timestamp_s=0.1 * i,
+              ego=Actor("ego", "car", (1.25 * i, 0.5, 0.0), 0.1, velocity_mps=(12.5, 0.0, 0.0)),
+              actors=(Actor("7", "truck", (20.0 + i, 3.5, 0.0), 0.0, velocity_mps=(10.0, 0.0, 0.0), name="Truck"),))
+        for i in range(3)
+    )  # fmt: skip
+    return Clip("4_highway", frames, 0.1, Labels(None, 0, 3.0, None, None))
+
+
+@pytest.fixture
+def written(tmp_path) -> Path:
+    folder = write_clip(_clip(), tmp_path)
+    assert _sidecar_used(folder)
+    return folder
+
+
+def _agrees_with_object_reader(folder: Path) -> FrameColumns:
+    columns = read_clip_columns(folder).columns
+    _same_columns(columns, FrameColumns.from_frames(read_clip(folder).frames))
+    return columns
+
+
+def test_edited_json_is_read_not_the_sidecar(written):
+    scene = _scene(written)
+    frames = json.loads(scene.read_text())
+    frames["11"]["actors"]["7"]["rs2v"]["position_m"][0] = 99.0  # a hand edit of the exact value
+    scene.write_text(json.dumps(frames))
+    assert not _sidecar_used(written)
+    assert _agrees_with_object_reader(written).position_m[3, 0] == 99.0
+
+
+def test_edit_of_the_same_size_is_found(written):
+    scene = _scene(written)
+    text = scene.read_text()
+    edited = text.replace('"position_m": [21.0,', '"position_m": [29.0,', 1)
+    assert edited != text and len(edited) == len(text)
+    scene.write_text(edited)
+    assert not _sidecar_used(written)
+    assert _agrees_with_object_reader(written).position_m[3, 0] == 29.0
+
+
+def test_renamed_json_is_not_bound(written):
+    scene = _scene(written)
+    scene.rename(scene.with_name("10-13.json"))
+    assert not _sidecar_used(written)
+    _agrees_with_object_reader(written)
+
+
+def _rewrite(folder: Path, change) -> None:
+    """Rewrite the sidecar with ``change(tensors, metadata)`` applied, keeping its binding."""
+    path = folder / "rs2v" / sidecar.EXACT_SIDECAR
+    header, tensors = sidecar._load(path.read_bytes())
+    meta = msgspec.structs.asdict(header)
+    change(tensors, meta)
+    path.write_bytes(save(tensors, metadata={sidecar._META_KEY: json.dumps(meta)}))
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda t, m: m.update(schema_version=sidecar.EXACT_VERSION + 1),
+        lambda t, m: m.update(format="something.else"),
+        lambda t, m: m.update(strings="not a mapping"),
+        lambda t, m: m["strings"].pop("kind"),
+        lambda t, m: t.pop("kind"),
+        lambda t, m: t.update(position_m=t["position_m"][:-1]),
+        lambda t, m: t.update(actor_ptr=t["actor_ptr"][::-1].copy()),
+        lambda t, m: t.update(heading_rad=t["heading_rad"].astype(np.float32)),
+        lambda t, m: t.update(kind=t["kind"] + 5),
+        lambda t, m: t["position_m"].__setitem__((0, 0), np.nan),
+        lambda t, m: t["size_m"].__setitem__((1, 1), -1.0),
+        lambda t, m: t["acceleration_mps2"].__setitem__((0, 0), 1.0),  # partly unknown vector
+        lambda t, m: t.update(frame_index=t["frame_index"][::-1].copy()),
+        lambda t, m: t["wp_role"].__setitem__(slice(None), 1) if t["wp_role"].size else t.pop("wp_role"),
+    ],
+)
+def test_bad_sidecar_falls_back_to_the_json(written, change):
+    _rewrite(written, change)
+    _agrees_with_object_reader(written)
+
+
+@pytest.mark.parametrize("content", [b"", b"garbage", b"\xff" * 8 + b"{}", b"\x02\x00\x00\x00\x00\x00\x00\x00{}"])
+def test_unreadable_sidecar_falls_back_to_the_json(written, content):
+    (written / "rs2v" / sidecar.EXACT_SIDECAR).write_bytes(content)
+    assert not _sidecar_used(written)
+    _agrees_with_object_reader(written)
+
+
+def test_timestamps_follow_clip_json(written):
+    record_path = written / "rs2v" / "clip.json"
+    record = json.loads(record_path.read_text())
+    record["timestamps_s"] = {"10": 0.0, "11": 0.25, "12": 0.5}
+    record_path.write_text(json.dumps(record))
+    assert _sidecar_used(written)
+    assert _agrees_with_object_reader(written).timestamp_s.tolist() == [0.0, 0.25, 0.5]
+
+
+def test_unchanged_rewrite_is_still_used(written):
+    _rewrite(written, lambda t, m: None)
+    assert _sidecar_used(written)
+
+
+def test_sidecar_bytes_are_reproducible(tmp_path):
+    first = (write_clip(_clip(), tmp_path / "a") / "rs2v" / sidecar.EXACT_SIDECAR).read_bytes()
+    assert all((write_clip(_clip(), tmp_path / f"b{i}") / "rs2v" / sidecar.EXACT_SIDECAR).read_bytes() == first
+               for i in range(5))  # fmt: skip
+
+
+def test_sidecar_holds_every_column_in_its_dtype(written):
+    tensors = load((written / "rs2v" / sidecar.EXACT_SIDECAR).read_bytes())
+    assert set(tensors) == set(sidecar._SCHEMA)
+    assert tensors["kind"].dtype == np.int32 and tensors["position_m"].dtype == np.float64
