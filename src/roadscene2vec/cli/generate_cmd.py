@@ -100,14 +100,10 @@ def generate(
 
 
 def _file_settings(path: Path) -> dict:
-    import yaml
-
     from roadscene2vec.errors import ConfigError
+    from roadscene2vec.util.safe_load import load_yaml
 
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"--config {path}: cannot read YAML ({exc})") from exc
+    data = load_yaml(path) or {}  # size/depth limits, duplicate keys refused
     if not isinstance(data, dict):
         raise ConfigError(f"--config {path}: expected a mapping of settings, found {type(data).__name__}")
     return dict(data.get("generate", data))

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import ValidationError as PydanticValidationError
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.experiment.config import ExperimentConfig
+from roadscene2vec.util.safe_load import load_yaml
 
 
 @dataclass(frozen=True)
@@ -90,14 +90,7 @@ def load_experiment_config(path: str | Path) -> ExperimentFile:
         ConfigError: Missing file, invalid YAML, or a field that fails validation.
     """
     path = Path(path).resolve()
-    try:
-        tree = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: experiment config not found") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the experiment config ({exc.strerror or exc})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    tree = load_yaml(path)  # size/depth limits, duplicate keys refused (util.safe_load)
     if not isinstance(tree, dict):
         raise ConfigError(f"{path}: expected a mapping of sections at the top, found {type(tree).__name__}")
     try:

@@ -19,6 +19,7 @@ import yaml
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract import original_config
 from roadscene2vec.extract.config import ExtractionConfig, FieldProblem
+from roadscene2vec.util.safe_load import load_yaml
 
 RuleSet = Literal["default", "compat"]
 RULE_SETS: tuple[str, ...] = ("default", "compat")
@@ -96,14 +97,7 @@ def load_extraction_config(path: str | Path | None = None, *, rules: str | None 
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text("utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the extraction config ({exc.strerror or exc})") from exc
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
+    data = load_yaml(path)  # size/depth limits, duplicate keys refused (util.safe_load)
     if not isinstance(data, Mapping):
         raise ConfigError(f"{path}: expected a mapping of config keys at the top level, found {type(data).__name__}")
     return dict(data)

@@ -31,6 +31,8 @@ from roadscene2vec import __version__
 from roadscene2vec.errors import RoadScene2VecError, SchemaVersionError, ValidationError
 from roadscene2vec.models.weights import load_weights, save_weights
 from roadscene2vec.pretrained import resolve as resolve_pretrained
+from roadscene2vec.train import checkpoint_checks as checks
+from roadscene2vec.util import safe_load
 from roadscene2vec.util.atomic import atomic_dir, write_json, write_text
 
 SCHEMA_VERSION = 1
@@ -167,13 +169,16 @@ def read_meta(path: str | Path) -> CheckpointMeta:
     """
     path = resolve_pretrained(path)
     meta_path = path / META_FILE if path.is_dir() else path
-    try:
-        data = json.loads(meta_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CheckpointError(f"{meta_path}: checkpoint metadata not found; expected a folder with {META_FILE} and {WEIGHTS_FILE}") from None
-    except json.JSONDecodeError as exc:
-        raise CheckpointError(f"{meta_path}: not valid JSON ({exc})") from None
-    return CheckpointMeta.from_json(data, str(meta_path))
+    if not meta_path.is_file():
+        raise CheckpointError(f"{meta_path}: checkpoint metadata not found; expected a folder with {META_FILE} and {WEIGHTS_FILE}")
+    data = _read_json(meta_path)
+    return CheckpointMeta.from_json(checks.check_meta_json(data, str(meta_path), CheckpointError), str(meta_path))
+
+
+def _read_json(path: Path) -> Any:
+    """A checkpoint's JSON file through the safe loader (size, depth, duplicate keys, NaN)."""
+    return safe_load.load_json(path, max_bytes=64 * 1024 * 1024, max_depth=64,
+                               error=lambda message, where: CheckpointError(f"{where}: {message}"))  # fmt: skip
 
 
 def _default_builder(name: str, kwargs: dict[str, Any]) -> nn.Module:
@@ -199,11 +204,15 @@ def load_checkpoint(path: str | Path, *, builder: Callable[[str, dict[str, Any]]
     weights = folder / WEIGHTS_FILE
     if not weights.is_file():
         raise CheckpointError(f"{weights}: weights file not found")
-    recorded = json.loads((folder / META_FILE).read_text(encoding="utf-8")).get("weights_sha256")
+    recorded = _read_json(folder / META_FILE).get("weights_sha256")
     if verify_hash and recorded and recorded != _sha256(weights):
         raise CheckpointError(f"{weights}: content does not match the hash in {META_FILE} (corrupt or replaced)")
+    checks.check_weights_fit(meta.model_kwargs, weights, str(folder / META_FILE), CheckpointError)  # before building
     model = (builder or _default_builder)(meta.model_name, dict(meta.model_kwargs))
     load_weights_into(model, folder)
+    for name, tensor in model.state_dict().items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise CheckpointError(f"{weights}: tensor {name!r} holds NaN or infinite values; the weights are damaged")
     model.eval()
     return model, meta
 
@@ -226,22 +235,34 @@ def load_training_state(path: str | Path, optimizer: torch.optim.Optimizer | Non
     state_path = folder / STATE_FILE
     if not state_path.is_file():
         return {}
-    state = json.loads(state_path.read_text(encoding="utf-8"))
+    state = checks.check_state_json(_read_json(state_path), str(state_path), CheckpointError)
     opt = state.get("optimizer")
     if optimizer is not None and opt is not None:
-        tensors = load_file(str(folder / OPTIMIZER_FILE))
-        entries: dict[int, dict[str, Any]] = {}
-        for key, value in tensors.items():
-            pid, name = key.split(".", 1)
-            entries.setdefault(int(pid), {})[name] = value
-        for pid, extra in opt["scalars"].items():
-            entries.setdefault(int(pid), {}).update(extra)
-        ordered = {pid: entries[pid] for pid in sorted(entries)}
-        # JSON turned tuples (Adam's betas) into lists; "params" is the only list-valued entry.
-        groups = [{k: (v if k == "params" or not isinstance(v, list) else tuple(v)) for k, v in g.items()}
-                  for g in opt["param_groups"]]
-        optimizer.load_state_dict({"state": ordered, "param_groups": groups})
+        try:
+            _restore_optimizer(optimizer, folder, opt)
+        except CheckpointError:
+            raise
+        except Exception as exc:  # safetensors/torch errors of a damaged or foreign resume state
+            raise CheckpointError(f"{folder}: cannot restore the optimizer from {OPTIMIZER_FILE} and {STATE_FILE} "
+                                  f"({type(exc).__name__}: {str(exc)[:200]}); resume from another checkpoint "
+                                  "or start again") from None  # fmt: skip
     return dict(state.get("loop", {}))
+
+
+def _restore_optimizer(optimizer: torch.optim.Optimizer, folder: Path, opt: Mapping[str, Any]) -> None:
+    """Load ``optimizer.safetensors`` + the JSON hyper-parameters into ``optimizer``."""
+    tensors = load_file(str(folder / OPTIMIZER_FILE))
+    entries: dict[int, dict[str, Any]] = {}
+    for key, value in tensors.items():
+        pid, name = key.split(".", 1)
+        entries.setdefault(int(pid), {})[name] = value
+    for pid, extra in opt["scalars"].items():
+        entries.setdefault(int(pid), {}).update(extra)
+    ordered = {pid: entries[pid] for pid in sorted(entries)}
+    # JSON turned tuples (Adam's betas) into lists; "params" is the only list-valued entry.
+    groups = [{k: (v if k == "params" or not isinstance(v, list) else tuple(v)) for k, v in g.items()}
+              for g in opt["param_groups"]]
+    optimizer.load_state_dict({"state": ordered, "param_groups": groups})
 
 
 #: ``feature_spec["kind"]`` of data that is not scene graphs; graph feature specs carry no kind.

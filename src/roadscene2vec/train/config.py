@@ -19,16 +19,21 @@ from __future__ import annotations
 import secrets
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PositiveInt, model_validator
 from pydantic import ValidationError as PydanticValidationError
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train.overrides import apply_overrides, parse_overrides
 from roadscene2vec.util.atomic import write_text
+from roadscene2vec.util.safe_load import load_yaml
 
+#: A class weight: finite and within twelve orders of magnitude (1e-300 vs 1e300 makes NaN losses).
+ClassWeight = Annotated[float, Field(ge=1e-6, le=1e6, allow_inf_nan=False)]
+#: A layer width: positive and buildable on a workstation.
+LayerSize = Annotated[int, Field(gt=0, le=65536)]
 Task = Literal["sequence_classification", "collision_prediction", "graph_classification"]
 #: Temporal heads that give one output per clip, and those that give one per frame.
 SEQUENCE_HEADS = ("mean", "lstm_last", "lstm_sum", "lstm_attn")
@@ -57,7 +62,7 @@ class ModelSection(_Section):
     """
 
     name: str = "mrgcn"
-    hidden_dims: tuple[PositiveInt, ...] = Field((64, 64), min_length=1)
+    hidden_dims: tuple[LayerSize, ...] = Field((64, 64), min_length=1, max_length=64)
     conv: str = "rgcn"
     num_bases: PositiveInt | None = None
     activation: str = "relu"
@@ -66,8 +71,8 @@ class ModelSection(_Section):
     pooling_ratio: float = Field(0.5, gt=0.0, le=1.0)
     readout: Literal["add", "mean", "max"] = "add"
     temporal: Literal["mean", "lstm_last", "lstm_sum", "lstm_attn", "lstm_seq", "none"] | None = None
-    lstm_input_dim: PositiveInt = 50
-    lstm_hidden_dim: PositiveInt = 20
+    lstm_input_dim: LayerSize = 50
+    lstm_hidden_dim: LayerSize = 20
     concat_layers: bool = True
     options: dict[str, Any] = Field(default_factory=dict)
 
@@ -87,9 +92,9 @@ class DataSection(_Section):
     val_fraction: float = Field(0.15, gt=0.0, lt=1.0)
     test_fraction: float = Field(0.15, ge=0.0, lt=1.0)
     downsample: bool = False
-    class_weights: Literal["balanced", "none"] | tuple[PositiveFloat, PositiveFloat] = "balanced"
+    class_weights: Literal["balanced", "none"] | tuple[ClassWeight, ClassWeight] = "balanced"
     frame_labels: Literal["clip", "horizon"] = "clip"
-    horizon_s: PositiveFloat = 2.0
+    horizon_s: float = Field(2.0, gt=0.0, allow_inf_nan=False)
     # Frames after the collision frame: "drop" (default for collision prediction: predicting a
     # crash that already happened is trivial) or "keep" (default for risk: raters saw the crash).
     after_collision: Literal["keep", "drop"] | None = None
@@ -109,14 +114,14 @@ class TrainingSection(_Section):
     """Optimisation, model selection and early stopping."""
 
     epochs: PositiveInt = 30
-    learning_rate: PositiveFloat = 1e-3
-    weight_decay: float = Field(5e-4, ge=0.0)
+    learning_rate: float = Field(1e-3, gt=0.0, le=10.0, allow_inf_nan=False)
+    weight_decay: float = Field(5e-4, ge=0.0, le=1e3, allow_inf_nan=False)
     n_folds: PositiveInt = 1
     monitor: Literal["val_loss", "val_auc"] = "val_loss"
     patience: PositiveInt | None = 10
-    min_delta: float = Field(0.0, ge=0.0)
+    min_delta: float = Field(0.0, ge=0.0, allow_inf_nan=False)
     eval_every: PositiveInt = 1
-    grad_clip_norm: PositiveFloat | None = None
+    grad_clip_norm: float | None = Field(None, gt=0.0, allow_inf_nan=False)
     threshold: float = Field(0.5, gt=0.0, lt=1.0)
     lead_time_rule: Literal["sustained", "first"] = "sustained"
     num_threads: PositiveInt = 1  # intra-op threads; more are slower on shared cores (see runtime.py)
@@ -146,7 +151,7 @@ class TrainConfig(_Section):
     """Root training configuration (resolved: ``seed`` is always an integer)."""
 
     task: Task = "sequence_classification"
-    seed: int = Field(0, ge=0, lt=2**32)
+    seed: int = Field(0, ge=0, lt=2**31)  # below 2**31: splits and folds derive seed + 1 + k
     output_dir: str | None = None
     model: ModelSection = ModelSection()
     data: DataSection = DataSection()
@@ -244,12 +249,7 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         ConfigError: The file is missing, not YAML, or not a mapping at the top.
     """
     path = Path(path)
-    try:
-        tree = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: config file not found") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    tree = load_yaml(path)  # size/depth limits, duplicate keys refused (util.safe_load)
     if tree is None:
         return {}
     if not isinstance(tree, dict):

@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from roadscene2vec.errors import ValidationError
 from roadscene2vec.train.metrics import binary_metrics, lead_times
 from roadscene2vec.train.step import EvalOutput, eval_step
 
@@ -99,7 +100,16 @@ def collect_predictions(model: nn.Module, batches: Iterable, *, task: str,
         outputs = [eval_step(model, batch, task=task, class_weights=class_weights) for batch in batches]
     finally:
         model.train(was_training)
-    return Predictions.concat(outputs, task)
+    pred = Predictions.concat(outputs, task)
+    bad = ~np.isfinite(pred.prob)
+    if bad.any():  # NaN would be labelled "safe" and written as bare NaN (not JSON)
+        clip = pred.clip_ids[int(pred.frame_clip[np.argmax(bad)]) if pred.per_frame else int(np.argmax(bad))]
+        raise ValidationError(
+            f"clip {clip!r}: the model output {int(bad.sum())} non-finite probabilities (NaN/inf); "
+            "its weights or the clip's features hold non-finite values; check the checkpoint (rs2v evaluate) "
+            "and the store (verify)"
+        )
+    return pred
 
 
 def score_predictions(pred: Predictions, *, threshold: float = 0.5,

@@ -47,8 +47,7 @@ def read_text(path: str | Path, *, max_bytes: int = MAX_BYTES, error: ErrorFacto
     path = Path(path)
     try:
         if not path.is_file():
-            what = "a folder" if path.is_dir() else "no such file"
-            raise error(f"expected a file, found {what}", path)
+            raise error("cannot read: expected a file, found a folder" if path.is_dir() else "cannot read: file not found", path)
         size = path.stat().st_size
         if size > max_bytes:
             raise error(f"expected at most {max_bytes:,} bytes, found {size:,}", path)
@@ -162,9 +161,9 @@ def loads_yaml(text: str, path: str | Path, *, max_depth: int = MAX_DEPTH, error
     try:
         value = yaml.load(text, Loader=_strict_loader(path, error))  # noqa: S506 (a SafeLoader subclass)
     except RecursionError:
-        raise error(f"malformed YAML: nested too deeply (expected at most {max_depth} levels)", path) from None
+        raise error(f"not valid YAML: nested too deeply (expected at most {max_depth} levels)", path) from None
     except yaml.YAMLError as exc:
-        raise error(f"malformed YAML: {str(exc)[:300]}", path) from None
+        raise error(f"not valid YAML ({str(exc)[:300]})", path) from None
     except ValueError as exc:  # an integer beyond Python's digit limit, a bad timestamp...
         raise error(f"malformed YAML value: {str(exc)[:200]}", path) from None
     return check_tree(value, path, max_depth=max_depth, error=error)

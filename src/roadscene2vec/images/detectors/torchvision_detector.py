@@ -15,7 +15,6 @@ COCO-trained models are mapped to our kinds with :mod:`roadscene2vec.images.coco
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from roadscene2vec.images.coco import TORCHVISION_COCO_NAMES, kinds_for_names
 from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_filter
 from roadscene2vec.images.detectors.model_spec import TORCHVISION_ARCHS, ModelSpec, build_model
 from roadscene2vec.util.atomic import atomic_path, write_json
+from roadscene2vec.util.safe_load import load_json, source_error
 
 #: Kinds one vehicle can be confused between (a person on a bicycle is two objects, so not those).
 VEHICLE_KINDS = frozenset({"car", "truck", "bus", "motorcycle", "bicycle"})
@@ -187,10 +187,7 @@ def save_detector(model, spec: ModelSpec, path: str | Path, *, training: dict[st
 
 def read_detector_json(path: Path) -> tuple[ModelSpec, Path, dict]:
     """Spec, weights path and training record of a roadscene2vec detector file."""
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise SourceFormatError(f"cannot read the detector description: {exc}", path=path) from exc
+    data = load_json(path, error=source_error)  # size/depth limits, duplicate keys refused
     if not isinstance(data, dict) or data.get("format") != DETECTOR_FORMAT:
         raise SourceFormatError(f"expected a JSON object with format {DETECTOR_FORMAT!r}", path=path, key="format")
     if data.get("version") != DETECTOR_VERSION:
@@ -200,8 +197,16 @@ def read_detector_json(path: Path) -> tuple[ModelSpec, Path, dict]:
         spec = ModelSpec.from_json(data.get("model"))
     except ConfigError as exc:
         raise SourceFormatError(str(exc), path=path, key="model") from exc
-    weights = path.parent / str(data.get("weights", path.with_suffix(".safetensors").name))
-    return spec, weights, data.get("training") or {}
+    name = data.get("weights", path.with_suffix(".safetensors").name)
+    folder = path.parent.resolve()
+    weights = (folder / str(name)).resolve()
+    if not isinstance(name, str) or weights.parent != folder:  # a plain file name next to the JSON only
+        raise SourceFormatError(f"expected the name of a weights file in the detector's folder {folder}, found {name!r}",
+                                path=path, key="weights")  # fmt: skip
+    training = data.get("training") or {}
+    if not isinstance(training, dict):
+        raise SourceFormatError(f"expected an object, found {type(training).__name__}", path=path, key="training")
+    return spec, weights, training
 
 
 def _load_safetensors(model, weights: Path) -> None:
