@@ -35,8 +35,10 @@ def _config(config: Any) -> Any:
 
     if isinstance(config, ExtractionConfig):
         return config
-    if config in ("default", "compat"):
-        return load_extraction_config(rules=config)
+    from roadscene2vec.extract.loader import PRESETS
+
+    if isinstance(config, str) and config in PRESETS:
+        return load_extraction_config(preset=config)
     return load_extraction_config(config)
 
 
@@ -45,7 +47,8 @@ def extract(clip: Any, config: Any = "default") -> ClipScene:
 
     Args:
         clip: A ``types.Clip`` (e.g. from :func:`read_clip`) or a clip folder.
-        config: ``"default"`` or ``"compat"`` (the presets), a YAML path, or an ``ExtractionConfig``.
+        config: A preset name (``"default"``, ``"compat"``, ``"metres"``, ``"risk"``), a YAML path, or an
+            ``ExtractionConfig``.
 
     Returns:
         A :class:`ClipScene`; ``.frame(i)`` gives one frame to draw.
