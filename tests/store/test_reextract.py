@@ -82,3 +82,36 @@ def test_from_store_needs_raw_tables_and_exactly_one_source(tmp_path, dataset):
         path.unlink()
     result = runner.invoke(app, ["extract", "--from-store", str(first), "--output", str(tmp_path / "b")])
     assert result.exit_code != 0
+
+
+def _raw_rows(store: Path) -> dict[str, list[dict]]:
+    from roadscene2vec.store.raw import RAW_TABLES
+
+    return {name: _table(store, name, None) for name in RAW_TABLES}
+
+
+def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_path, dataset, monkeypatch):
+    from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.store import reextract
+    from roadscene2vec.store.pipeline import ExtractOptions
+    from roadscene2vec.store.records import SkipRecord
+    from roadscene2vec.store.workers import ClipOutcome
+
+    first, out = tmp_path / "a", tmp_path / "b"
+    _extract("--input", dataset, "--output", first, "--chunk-clips", 4)
+    dropped = SceneGraphStore.open(first).manifest.parts[0].clip_ids[1]
+    real = reextract._extract
+
+    def failing(clip, path, config, options):  # one clip of the first part fails: that part is converted
+        return ClipOutcome(path, skip=SkipRecord(clip.clip_id, path, "x")) if clip.clip_id == dropped else real(
+            clip, path, config, options)
+
+    monkeypatch.setattr(reextract, "_extract", failing)
+    report = reextract.reextract_store(first, out, load_extraction_config(), ExtractOptions(on_error="skip"))
+    assert report.written == 5 and [s.clip_id for s in report.skipped] == [dropped]
+    kept = {name: [r for r in rows if r["clip_id"] != dropped] for name, rows in _raw_rows(first).items()}
+    assert _raw_rows(out) == kept
+    copied, source = (sorted((s / "raw_actors").glob("part-*.parquet"))[-1] for s in (out, first))
+    assert copied.read_bytes() == source.read_bytes()  # the second part, whole: copied as it is
+    assert all(p.raw for p in SceneGraphStore.open(out).manifest.parts)
+    assert _table(out, "edges", None) == [r for r in _table(first, "edges", None) if r["clip_id"] != dropped]

@@ -84,9 +84,12 @@ def _arrow(values: np.ndarray, kind: str) -> pa.Array:
     return pa.array(values.tolist(), pa.string()).dictionary_encode()
 
 
-def _numpy(column: pa.ChunkedArray, kind: str) -> np.ndarray:
+def _numpy(column: pa.ChunkedArray | pa.Array, kind: str) -> np.ndarray:
+    """One column of a whole part as numpy (missing values coded as in :class:`FrameColumns`)."""
+    if isinstance(column, pa.ChunkedArray):
+        column = column.combine_chunks()
     if kind in ("f", "n"):
-        return column.to_numpy().astype(np.float64)  # nulls come back as NaN
+        return column.to_numpy(zero_copy_only=False).astype(np.float64)  # nulls come back as NaN
     if kind == "i":
         return column.fill_null(INT_NULL).to_numpy().astype(np.int64)
     if kind == "g":
@@ -96,9 +99,13 @@ def _numpy(column: pa.ChunkedArray, kind: str) -> np.ndarray:
         return column.to_numpy().astype(np.int8)
     if kind == "b":
         return column.to_numpy(zero_copy_only=False).astype(bool)
-    out = np.empty(len(column), dtype=object)
-    out[:] = column.cast(pa.string()).to_pylist()
-    return out
+    if not isinstance(column, pa.DictionaryArray):
+        column = column.dictionary_encode()
+    if column.null_count:
+        raise ValueError("null in a string column")
+    values = np.empty(len(column.dictionary), dtype=object)
+    values[:] = column.dictionary.cast(pa.string()).to_pylist()
+    return values[column.indices.to_numpy(zero_copy_only=False).astype(np.int64)]
 
 
 def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]:
@@ -169,34 +176,33 @@ def _clip_slices(table: pa.Table) -> dict[str, slice]:
 def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, where: str) -> dict[str, FrameColumns]:
     """Inverse of :func:`raw_tables`: the columns of each clip of one part.
 
+    Every column is converted to numpy once for the whole part; each clip's arrays are slices
+    (views) of those.
+
     Raises:
-        SourceFormatError: A clip has no rows in ``raw_frames`` (``where`` names the part).
+        SourceFormatError: A clip has no rows in ``raw_frames`` (``where`` names the part), or a
+            string column holds nulls.
     """
     slices = {name: _clip_slices(table) for name, table in tables.items()}
+    try:
+        part = {table: _part_fields(tables[table], layout) for table, layout in _LAYOUT.items()}
+    except ValueError as exc:
+        raise SourceFormatError(f"damaged raw table: {exc}", path=where) from None
+    numbers = {table: tables[table].column("frame_index").to_numpy() for table in RAW_TABLES}
+    wp_lanes = tables["raw_waypoints"].column("lane").to_numpy().astype(np.int64)
     out = {}
     empty = slice(0, 0)
     for clip_id in clip_ids:
         if clip_id not in slices["raw_frames"]:
             raise SourceFormatError(f"clip {clip_id!r} has no rows in raw_frames; expected its source frames", path=where)
-        values: dict[str, np.ndarray] = {}
-        part = {name: tables[name].slice(s.start, s.stop - s.start)
-                for name, s in ((n, slices[n].get(clip_id, empty)) for n in RAW_TABLES)}  # fmt: skip
-        for table, layout in _LAYOUT.items():
-            grouped: dict[str, list[np.ndarray]] = {}
-            for column, field, component, kind in layout:
-                array = _numpy(part[table].column(column), kind)
-                if component is None:
-                    values[field] = array
-                else:
-                    grouped.setdefault(field, []).append(array)
-            for field, arrays in grouped.items():
-                values[field] = np.stack(arrays, axis=1) if arrays[0].size or len(arrays) else np.zeros((0, len(arrays)))
+        rows = {table: slices[table].get(clip_id, empty) for table in RAW_TABLES}
+        values = {name: array[rows[table]] for table, fields in part.items() for name, array in fields.items()}
         frames = values["frame_index"]
         for table, ptr_name in (("raw_actors", "actor_ptr"), ("raw_lights", "light_ptr"), ("raw_signs", "sign_ptr")):
-            of = np.searchsorted(frames, part[table].column("frame_index").to_numpy())  # frames increase strictly
+            of = np.searchsorted(frames, numbers[table][rows[table]])  # frames increase strictly
             values[ptr_name] = np.concatenate([[0], np.cumsum(np.bincount(of, minlength=frames.size))]).astype(np.int64)
-        wp_frame = np.searchsorted(frames, part["raw_waypoints"].column("frame_index").to_numpy())
-        wp_lane = part["raw_waypoints"].column("lane").to_numpy().astype(np.int64)
+        wp_frame = np.searchsorted(frames, numbers["raw_waypoints"][rows["raw_waypoints"]])
+        wp_lane = wp_lanes[rows["raw_waypoints"]]
         new_lane = np.r_[True, (wp_frame[1:] != wp_frame[:-1]) | (wp_lane[1:] != wp_lane[:-1])][: wp_frame.size]
         starts = np.flatnonzero(new_lane)
         values["waypoint_ptr"] = np.r_[starts, wp_frame.size].astype(np.int64)
@@ -204,3 +210,18 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
         values["lane_ptr"] = np.concatenate([[0], np.cumsum(lanes_per_frame)]).astype(np.int64)
         out[clip_id] = FrameColumns(**values)
     return out
+
+
+def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...]) -> dict[str, np.ndarray]:
+    """``FrameColumns`` field -> its array over all rows of one raw table of a part."""
+    values: dict[str, np.ndarray] = {}
+    grouped: dict[str, list[np.ndarray]] = {}
+    for column, field, component, kind in layout:
+        array = _numpy(table.column(column), kind)
+        if component is None:
+            values[field] = array
+        else:
+            grouped.setdefault(field, []).append(array)
+    for field, arrays in grouped.items():
+        values[field] = np.stack(arrays, axis=1)
+    return values

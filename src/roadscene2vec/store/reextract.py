@@ -5,11 +5,15 @@ clips in its raw tables (:mod:`.raw`). :func:`reextract_store` reads them part b
 bounded by one part), rebuilds each clip's columns and labels, and extracts and writes them as
 a first ingest would, so the graphs equal those extracted from the clip folders with the same
 config. Resumable like :func:`.pipeline.extract_dataset`: clips already in the output are skipped.
+
+Output parts follow the source's parts, and the raw-frames tables of a part whose clips are all
+re-extracted are copied as they are (not decoded and encoded again).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -17,10 +21,11 @@ import pyarrow.parquet as pq
 
 from roadscene2vec.errors import ConfigError, RoadScene2VecError
 from roadscene2vec.store.feature_spec import FeatureSpec
-from roadscene2vec.store.manifest import ExtractionInfo, read_manifest
+from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
 from roadscene2vec.store.pipeline import ExtractOptions, ExtractReport, ProgressFn, _flush, _take
+from roadscene2vec.store.prepared import PreparedClip
 from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
-from roadscene2vec.store.records import ClipRecord, ExtractedClip, SkipRecord
+from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
 from roadscene2vec.store.workers import ClipOutcome, extract_columnar
 from roadscene2vec.store.writer import StoreWriter
@@ -41,7 +46,8 @@ def reextract_store(
         source: A store with raw-frames tables (made by ``rs2v extract`` from scenes).
         output: The new store (created, appended to or resumed; ``options.overwrite`` clears it).
         config: Extraction config (``extract.ExtractionConfig``).
-        options: (default ``ExtractOptions()``) ``on_error``, ``chunk_clips``, ``overwrite`` and ``kinematic_features`` apply;
+        options: (default ``ExtractOptions()``) ``on_error``, ``overwrite`` and ``kinematic_features`` apply, and
+            ``chunk_clips`` where a part is not copied whole (see the module docstring);
             workers and schedulers do not (the work is one pass over Parquet files).
         progress: Called after each clip with ``(done, total, clip_id)``.
 
@@ -67,21 +73,11 @@ def reextract_store(
     writer = StoreWriter.open(output, extraction=info, feature_spec=spec, source=origin, overwrite=options.overwrite)
     total = sum(len(p.clip_ids) for p in manifest.parts)
     report = ExtractReport(store=output, folders=total, recovered=list(writer.recovered))
-    buffer: list[ExtractedClip] = []
+    buffer: list[PreparedClip] = []
     done = 0
     try:
         for part in manifest.parts:
-            clips = [cid for cid in part.clip_ids if not writer.has_clip(cid)]
-            report.already_stored += len(part.clip_ids) - len(clips)
-            if clips:
-                for clip, clip_source in _part_clips(source, part.part, clips):
-                    outcome = _extract(clip, clip_source, config, options)
-                    _take(outcome, writer, buffer, report)
-                    if len(buffer) >= options.chunk_clips:
-                        _flush(writer, buffer, report)
-                    done += 1
-                    if progress is not None:
-                        progress(done, total, clip.clip_id)
+            done = _reextract_part(source, part, writer, buffer, report, config, options, progress, done, total)
     finally:
         try:
             _flush(writer, buffer, report)
@@ -90,6 +86,47 @@ def reextract_store(
             report.store_counts = writer.manifest.counts()
             report.seconds = time.perf_counter() - started
     return report
+
+
+def _reextract_part(source: Path, part: PartRecord, writer: StoreWriter, buffer: list[PreparedClip],
+                    report: ExtractReport, config: Any, options: ExtractOptions, progress: ProgressFn | None,
+                    done: int, total: int) -> int:  # fmt: skip
+    """Extract the clips of one source part; returns the number of clips done so far.
+
+    When every clip of the part is extracted again and none is skipped, they become one output
+    part whose raw-frames tables are copies of the source part's (same clips, same order: nothing
+    to convert). Otherwise the clips join the write buffer with their raw frames, as at first ingest.
+    """
+    clip_ids = [cid for cid in part.clip_ids if not writer.has_clip(cid)]
+    report.already_stored += len(part.clip_ids) - len(clip_ids)
+    if not clip_ids:
+        return done
+    outcomes = []
+    for clip, clip_source in _part_clips(source, part.part, clip_ids):
+        outcomes.append(_extract(clip, clip_source, config, options))
+        done += 1
+        if progress is not None:
+            progress(done, total, clip.clip_id)
+    if len(clip_ids) == len(part.clip_ids) and all(o.skip is None for o in outcomes):
+        try:
+            graphs_only = [writer.prepare(replace(o.clip, raw=None)) for o in outcomes]
+        except Exception:  # a clip that cannot be converted: the general path below reports it
+            graphs_only = None
+        if graphs_only is not None:
+            _flush(writer, buffer, report)  # keep clip order
+            name = part_file_name(part.part)
+            record = writer.write(graphs_only, raw_files={t: source / t / name for t in RAW_TABLES})
+            assert record is not None
+            report.written += len(record.clip_ids)
+            report.frames += record.num_frames
+            report.nodes += record.num_nodes
+            report.edges += record.num_edges
+            return done
+    for outcome in outcomes:
+        _take(outcome, writer, buffer, report, skip_errors=options.on_error == "skip")
+        if len(buffer) >= options.chunk_clips:
+            _flush(writer, buffer, report)
+    return done
 
 
 def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[ColumnarClip, str]]:

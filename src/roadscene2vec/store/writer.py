@@ -10,14 +10,13 @@ Commit protocol (a crash at any point leaves every clip either fully in the stor
 Opening a store for writing recovers: hidden files of committed parts are renamed (step 3 is
 rolled forward), hidden files of uncommitted parts and temporaries are deleted (the interrupted
 write is rolled back), and the committed clip ids are loaded so a resumed extraction skips them.
-A lock file (``.writer.lock``) keeps a second writer out.
+A lock (an ``flock`` on ``.writer.lock``, :mod:`.lock`) keeps a second writer out.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
-import socket
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -26,7 +25,9 @@ from typing import Any
 import pyarrow.parquet as pq
 
 from roadscene2vec.errors import ConfigError, SourceFormatError, ValidationError
+from roadscene2vec.store import lock as store_lock
 from roadscene2vec.store.feature_spec import FeatureSpec
+from roadscene2vec.store.lock import StoreLock
 from roadscene2vec.store.manifest import (
     ExtractionInfo,
     Manifest,
@@ -59,36 +60,14 @@ class StoreLockedError(ConfigError):
     """Another writer holds the store's lock."""
 
 
-def _acquire_lock(root: Path) -> Path:
-    lock = root / LOCK_NAME
-    me = f"{socket.gethostname()} {os.getpid()}"
-    for _ in range(2):
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            owner = lock.read_text(encoding="utf-8", errors="replace").strip()
-            host, _, pid = owner.partition(" ")
-            if host == socket.gethostname() and pid.isdigit() and not _alive(int(pid)):
-                lock.unlink(missing_ok=True)  # left by a writer that died
-                continue
-            raise StoreLockedError(
-                f"{root}: another writer ({owner or 'unknown'}) is writing this store; wait for it, "
-                f"or delete {lock} if that process no longer exists"
-            ) from None
-        with os.fdopen(fd, "w") as handle:
-            handle.write(me)
-        return lock
-    raise StoreLockedError(f"{root}: could not take the writer lock {lock}")
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+def _acquire_lock(root: Path) -> StoreLock:
+    taken = store_lock.acquire(root / LOCK_NAME)
+    if isinstance(taken, str):
+        raise StoreLockedError(
+            f"{root}: another writer ({taken}) is writing this store; wait for it to finish "
+            "(the lock is released when that process ends, however it ends)"
+        )
+    return taken
 
 
 class StoreWriter:
@@ -100,11 +79,11 @@ class StoreWriter:
         recovered: Files removed or renamed by crash recovery when opening.
     """
 
-    def __init__(self, root: Path, manifest: Manifest, lock: Path, recovered: list[str]) -> None:
+    def __init__(self, root: Path, manifest: Manifest, lock: StoreLock, recovered: list[str]) -> None:
         self.root = root
         self.manifest = manifest
         self.recovered = recovered
-        self._lock: Path | None = lock
+        self._lock: StoreLock | None = lock
         self._paths: dict[str, str] = {}
         self._skipped: dict[str, SkipRecord] = {s.clip_id: s for s in manifest.skipped}
         self._dirty = False
@@ -148,7 +127,7 @@ class StoreWriter:
                 for entry in root.iterdir():  # a store: delete it all but our lock
                     if entry.is_dir():
                         shutil.rmtree(entry)
-                    elif entry != lock:
+                    elif entry != lock.path:
                         entry.unlink()
             if manifest_path(root).is_file():
                 manifest = read_manifest(root)
@@ -165,7 +144,7 @@ class StoreWriter:
             recovered = _recover(root, manifest)
             write_manifest(root, manifest)
         except BaseException:
-            lock.unlink(missing_ok=True)
+            lock.release()
             raise
         return cls(root, manifest, lock, recovered)
 
@@ -196,12 +175,17 @@ class StoreWriter:
         info = self.manifest.extraction
         return prepare_clip(clip, info.node_kinds, info.relations)
 
-    def write(self, clips: Sequence[ExtractedClip | PreparedClip]) -> PartRecord | None:
+    def write(self, clips: Sequence[ExtractedClip | PreparedClip], *,
+              raw_files: Mapping[str, Path] | None = None) -> PartRecord | None:  # fmt: skip
         """Write ``clips`` as one new part and commit it.
 
         Clips already converted (:meth:`prepare`) are concatenated as they are; extracted clips
         are converted first (one bad clip then fails the whole call: prepare clips one by one
         to contain it).
+
+        ``raw_files`` (raw table name -> Parquet file of another store's part) copies existing
+        raw-frames tables instead of converting the clips' raw frames (re-extraction): the
+        caller guarantees they hold exactly ``clips``, in this order.
 
         Returns:
             The committed part, or ``None`` when ``clips`` is empty.
@@ -220,7 +204,7 @@ class StoreWriter:
             raise ValidationError(f"{self.root}: clips already in the store or repeated in this write: {repeated[:10]}")
         prepared = [c if isinstance(c, PreparedClip) else self.prepare(c) for c in clips]
         tables = concat_prepared(prepared)
-        names = TABLES + (RAW_TABLES if all(c.has_raw for c in prepared) else ())
+        names = TABLES + (RAW_TABLES if raw_files is None and all(c.has_raw for c in prepared) else ())
         part = self.manifest.next_part
         for name in names:
             (self.root / name).mkdir(exist_ok=True)
@@ -228,6 +212,12 @@ class StoreWriter:
             table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
             with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
                 pq.write_table(table, tmp, compression="zstd", compression_level=ZSTD_LEVEL)
+        if raw_files is not None:
+            for name in RAW_TABLES:
+                (self.root / name).mkdir(exist_ok=True)
+                with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
+                    shutil.copyfile(raw_files[name], tmp)
+            names = names + RAW_TABLES
         record = PartRecord(
             part=part,
             clip_ids=tuple(ids),
@@ -236,6 +226,7 @@ class StoreWriter:
             num_edges=tables["edges"].num_rows,
             written_utc=utc_now(),
             raw=RAW_TABLES[0] in names,
+            sha256={name: atomic.file_sha256(self._file(name, part, hidden=True)) for name in names},
         )
         for clip_id in ids:
             self._skipped.pop(clip_id, None)
@@ -271,7 +262,7 @@ class StoreWriter:
         try:
             self.flush()
         finally:
-            self._lock.unlink(missing_ok=True)
+            self._lock.release()
             self._lock = None
 
     def __enter__(self) -> StoreWriter:
