@@ -36,4 +36,4 @@ grid:
     - {dataset: syn-1043, model: cnn_lstm}
     - {dataset: syn-1043, model: resnet50}
 protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
-overrides: [logging.tensorboard=false]
+overrides: [logging.tensorboard=false, training.patience=5]  # early stopping after 5 epochs without improvement (compute budget; 10 in the train configs)

@@ -98,3 +98,13 @@ def test_cells_option_keeps_only_the_matching_cells(tmp_path, stores):
     assert cells[0] in only.output and cells[1] not in only.output and "1 cell(s)" in only.output
     none = CliRunner().invoke(app, ["experiment", str(path), *out, "--cells", "collision/*"])
     assert none.exit_code == 2 and "matches none" in none.output
+
+
+def test_splits_option_runs_a_prefix_of_the_protocol(tmp_path, stores):
+    path = write_yaml(tmp_path / "exp.yaml", store_config(stores))
+    out = ["--out", str(tmp_path / "out"), "--dry-run"]
+    one = CliRunner().invoke(app, ["experiment", str(path), *out, "--splits", "1"])
+    assert one.exit_code == 0, one.output
+    assert "x 1 split(s)" in one.output
+    too_many = CliRunner().invoke(app, ["experiment", str(path), *out, "--splits", "9"])
+    assert too_many.exit_code == 2 and "--splits 9" in too_many.output

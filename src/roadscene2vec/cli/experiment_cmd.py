@@ -49,6 +49,7 @@ def experiment(
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (spawn): runs go in parallel across processes, each with max(1, cores // N) torch threads; 1 runs in this process with the training config's training.num_threads. Generation and extraction use them too.")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address tcp://host:port: runs go to the cluster (paths must be the same on its workers; start workers with --nthreads 1).")] = None,
     cells: Annotated[list[str] | None, typer.Option("--cells", help="Only the cells whose id TASK/DATASET/VARIANT/MODEL matches this shell pattern (repeatable), e.g. 'risk/syn-1043/*/mrgcn'; the summaries then cover those cells only, so use its own --out.")] = None,
+    splits: Annotated[int | None, typer.Option("--splits", min=1, help="Run only the first N splits of the paper protocol (a compute budget); a later full run reuses them.")] = None,
     dry_run: Annotated[bool, typer.Option("--dry-run", help="Validate the config and list the cells and runs; make nothing.")] = False,
 ) -> None:
     """Run an experiment grid (datasets x extraction variants x models x tasks x splits) with the paper's protocol or k-fold.
@@ -65,9 +66,9 @@ def experiment(
         raise typer.Exit(code=2)
     try:
         if dry_run:
-            _dry_run(config, err, cells)
+            _dry_run(config, err, cells, splits)
             return
-        report = _run(config, out, workers, scheduler, err, cells)
+        report = _run(config, out, workers, scheduler, err, cells, splits)
     except KeyboardInterrupt:
         err.print(f"[yellow]interrupted[/yellow]: finished runs are saved in {out}; rerun the same command to resume")
         raise typer.Exit(code=130) from None
@@ -83,10 +84,10 @@ def experiment(
         raise typer.Exit(code=1)
 
 
-def _dry_run(config: Path, console, cells: list[str] | None = None) -> None:
+def _dry_run(config: Path, console, cells: list[str] | None = None, splits: int | None = None) -> None:
     from roadscene2vec.experiment.runner import load_plan
 
-    file, grid = load_plan(config, cells)
+    file, grid = load_plan(config, cells, splits)
     splits = file.config.protocol.splits
     console.print(f"{file.path}: {len(grid.cells)} cell(s) x {splits} split(s) = {len(grid.cells) * splits} run(s), "
                   f"{len(grid.transfers)} transfer(s) x {splits}", highlight=False)
@@ -98,7 +99,8 @@ def _dry_run(config: Path, console, cells: list[str] | None = None) -> None:
         console.print(f"[yellow]note:[/yellow] {note}", highlight=False)
 
 
-def _run(config: Path, out: Path, workers: int, scheduler: str | None, console, cells: list[str] | None = None):
+def _run(config: Path, out: Path, workers: int, scheduler: str | None, console, cells: list[str] | None = None,
+         splits: int | None = None):
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -129,4 +131,4 @@ def _run(config: Path, out: Path, workers: int, scheduler: str | None, console, 
 
     with progress:
         return run_experiment(config, out, workers=workers, scheduler=scheduler, bar=bar, on_start=on_start,
-                              on_run=on_run, cells=cells)
+                              on_run=on_run, cells=cells, splits=splits)

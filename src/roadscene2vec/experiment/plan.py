@@ -76,7 +76,10 @@ def fit_spec(file: ExperimentFile, cell: Cell, info: CellInfo, split: SplitIds, 
     tree = {**info.config.model_dump(mode="json", exclude_unset=True), "seed": seed}
     full = {**info.config.to_dict(), "seed": seed}
     source, inputs = data_source(prepared, cell.dataset, cell.variant, info)
-    inputs = {**inputs, "protocol": file.config.protocol.model_dump(), "split_sha256": split.sha256}
+    # The split count is left out: split i of the paper protocol depends on its seed and fractions
+    # only (and the split's own hash is in), so a 3-split run's results count in a later 5-split run.
+    protocol = {k: v for k, v in file.config.protocol.model_dump().items() if k != "splits"}
+    inputs = {**inputs, "protocol": protocol, "split_sha256": split.sha256}
     run_id = f"{cell.cell_id}/split-{split.index}"
     return {"kind": "fit", "run_id": run_id, "cell": _cell_json(cell), "split_index": split.index,
             "out_dir": str(out / "runs" / run_id), "train_config": tree, "data": source,

@@ -63,19 +63,29 @@ class ExperimentReport:
     seconds: float = 0.0
 
 
-def load_plan(config_path: str | Path, cells: Sequence[str] | None = None) -> tuple[ExperimentFile, Grid]:
+def load_plan(config_path: str | Path, cells: Sequence[str] | None = None,
+              splits: int | None = None) -> tuple[ExperimentFile, Grid]:
     """Load, validate and expand an experiment file (no data is made).
 
     Args:
         config_path: Experiment YAML.
         cells: Keep only the cells whose id (``task/dataset/variant/model``) matches one of these
             shell-style patterns, and the transfers from them (``None``: every cell).
+        splits: Run only the first ``splits`` splits of a paper protocol (a compute budget; the
+            results of those splits are the same as in the full run and are reused by it).
 
     Raises:
         ConfigError: Any invalid field (named with the file), or patterns that match no cell.
     """
     file = load_experiment_config(config_path)
     validate_experiment(file)
+    if splits is not None:
+        protocol = file.config.protocol
+        if getattr(protocol, "kind", None) != "paper" or not 1 <= splits <= protocol.splits:
+            raise ConfigError(f"{file.path}: --splits {splits}: expected 1..{getattr(protocol, 'splits', '?')} "
+                              f"with protocol kind 'paper', found kind {getattr(protocol, 'kind', None)!r}")
+        config = file.config.model_copy(update={"protocol": protocol.model_copy(update={"splits": splits})})
+        file = dataclasses.replace(file, config=config)
     grid = expand_grid(file)
     if cells is None:
         return file, grid
@@ -209,7 +219,8 @@ def _schedule(specs: list[dict[str, Any]], done_ids: set[str], backend, outputs:
 
 def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int = 1, scheduler: str | None = None,
                    bar: prepare.BarFactory | None = None, on_start: Callable[[int, int], None] | None = None,
-                   on_run: RunCallback | None = None, cells: Sequence[str] | None = None) -> ExperimentReport:
+                   on_run: RunCallback | None = None, cells: Sequence[str] | None = None,
+                   splits: int | None = None) -> ExperimentReport:
     """Run (or continue) an experiment into ``out_dir``.
 
     Args:
@@ -223,12 +234,13 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
         on_run: Called after every run that executes.
         cells: Only the cells matching these patterns (see :func:`load_plan`); the summaries then
             cover those cells only, so give such a run its own ``out_dir``.
+        splits: Only the first ``splits`` splits (see :func:`load_plan`).
 
     Raises:
         ConfigError: Invalid config, data that cannot be split, an unreachable scheduler.
     """
     started = time.perf_counter()
-    file, grid = load_plan(config_path, cells)
+    file, grid = load_plan(config_path, cells, splits)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(out)
