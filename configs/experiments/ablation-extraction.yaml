@@ -42,5 +42,5 @@ grid:
     - {task: risk, dataset: syn-271, extraction: risk, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk-kin, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk, model: mrgcn-paper}
-protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
+protocol: {kind: paper, splits: 3, test_fraction: 0.3, val_fraction: 0.15, seed: 0}  # 3 of the 5 paper splits (compute budget)
 overrides: [logging.tensorboard=false]
