@@ -6,7 +6,6 @@ listed; a clip is in the store exactly when its part is listed (see ``writer.Sto
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
@@ -14,11 +13,12 @@ from pathlib import Path
 from typing import Any
 
 from roadscene2vec import __version__
-from roadscene2vec.errors import SchemaVersionError, SourceFormatError
+from roadscene2vec.errors import RoadScene2VecError, SchemaVersionError, SourceFormatError
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.records import SkipRecord
 from roadscene2vec.store.schema import SCHEMA_VERSION
 from roadscene2vec.util import atomic
+from roadscene2vec.util.safe_load import load_json, source_error
 
 MANIFEST_NAME = "manifest.json"
 FORMAT_NAME = "roadscene2vec-store"
@@ -108,9 +108,12 @@ class PartRecord:
     num_edges: int
     written_utc: str
     raw: bool = False  # the part has raw-frames tables (store.raw)
+    #: Table -> SHA-256 of its part file (checked by ``verify``; empty for parts written before).
+    sha256: Mapping[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """JSON object."""
+        extra = {"sha256": dict(self.sha256)} if self.sha256 else {}
         return {
             "part": self.part,
             "clip_ids": list(self.clip_ids),
@@ -119,6 +122,7 @@ class PartRecord:
             "num_edges": self.num_edges,
             "written_utc": self.written_utc,
             "raw": self.raw,
+            **extra,
         }
 
     @staticmethod
@@ -132,6 +136,7 @@ class PartRecord:
             num_edges=int(data["num_edges"]),
             written_utc=str(data["written_utc"]),
             raw=bool(data.get("raw", False)),
+            sha256={str(k): str(v) for k, v in (data.get("sha256") or {}).items()},
         )
 
 
@@ -278,13 +283,16 @@ def read_manifest(root: str | Path) -> Manifest:
     path = manifest_path(root)
     if not path.is_file():
         raise FileNotFoundError(f"{root}: not a scene-graph store (no {MANIFEST_NAME}); create one with `rs2v extract`")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise SourceFormatError(f"manifest is not valid JSON ({exc})", path=path) from exc
+    data = load_json(path, max_bytes=512 * 1024 * 1024, error=source_error)  # limits, duplicate keys refused
     if not isinstance(data, dict):
         raise SourceFormatError(f"expected a JSON object, found {type(data).__name__}", path=path)
-    return Manifest.from_json(data, path=path)
+    try:
+        return Manifest.from_json(data, path=path)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        if isinstance(exc, RoadScene2VecError):
+            raise
+        raise SourceFormatError(f"malformed manifest ({type(exc).__name__}: {str(exc)[:200]}); the store is "
+                                "damaged: re-extract it (rs2v extract --overwrite)", path=path) from None
 
 
 def write_manifest(root: str | Path, manifest: Manifest) -> None:

@@ -23,8 +23,12 @@ MAX_REASON_CHARS = 500
 
 
 def describe(exc: BaseException) -> str:
-    """``"<ExceptionType>: <message>"``, the message cut to :data:`MAX_REASON_CHARS`."""
-    text = str(exc)
+    """``"<ExceptionType>: <message>"``, cut to :data:`MAX_REASON_CHARS` and made writable as UTF-8.
+
+    The message may quote the hostile value (a lone surrogate); it is escaped so the manifest
+    that records it stays valid UTF-8 JSON.
+    """
+    text = str(exc).encode("utf-8", "backslashreplace").decode("utf-8")
     if len(text) > MAX_REASON_CHARS:
         text = text[: MAX_REASON_CHARS - 3] + "..."
     return f"{type(exc).__name__}: {text}"

@@ -277,21 +277,14 @@ class SceneGraphStore:
         return con
 
     def verify(self) -> list[str]:
-        """Full consistency check of every part (clip ids of every row, row ranges); problems found."""
-        problems = []
-        for part in self.manifest.parts:
-            try:
-                data = self._load_part(part.part)
-            except SourceFormatError as exc:
-                problems.append(str(exc))
-                continue
-            ids = np.repeat(np.arange(len(part.clip_ids)), np.diff(data.clip_frame_ptr))
-            for name, counts in (("frames", None), ("nodes", np.diff(data.frame_node_ptr)), ("edges", np.diff(data.frame_edge_ptr))):
-                column = self._read(name, self._file(name, part.part), ["clip_id"])["clip_id"].to_pylist()
-                expected = ids if counts is None else np.repeat(ids, counts)
-                if column != [part.clip_ids[i] for i in expected]:
-                    problems.append(f"part {part.part}: {name}.clip_id rows do not follow the clip order")
-        return problems
+        """Full consistency check (:mod:`.verify`): every problem found, as messages; never raises.
+
+        Covers parts or clips listed twice, missing, unreadable or swapped part files (content
+        hashes), row counts, row order and part files the manifest does not list.
+        """
+        from roadscene2vec.store.verify import verify_store
+
+        return verify_store(self)
 
     # -- internals -------------------------------------------------------------------------
 
@@ -311,7 +304,11 @@ class SceneGraphStore:
     def _read(self, table: str, path: Path, columns: list[str] | None = None) -> pa.Table:
         if not path.is_file():
             raise SourceFormatError("committed part file missing; re-extract the store", path=path)
-        schema = pq.read_schema(path)
+        try:
+            schema = pq.read_schema(path)
+        except (pa.ArrowException, OSError) as exc:
+            raise SourceFormatError(f"not a readable Parquet file ({type(exc).__name__}: {str(exc)[:200]}); "
+                                    "run verify() and re-extract the store", path=path) from None  # fmt: skip
         meta = schema.metadata or {}
         found = meta.get(META_SCHEMA_VERSION, b"?").decode("utf-8", "replace")
         check_schema_version(int(found) if found.isdigit() else found, None, path)
@@ -321,7 +318,11 @@ class SceneGraphStore:
                 raise SourceFormatError(
                     f"{table} table lacks column {name!r}; found {schema.names}", path=path, key=name
                 )
-        return pq.read_table(path, columns=columns)
+        try:
+            return pq.read_table(path, columns=columns)
+        except (pa.ArrowException, OSError) as exc:
+            raise SourceFormatError(f"not a readable Parquet file ({type(exc).__name__}: {str(exc)[:200]}); "
+                                    "run verify() and re-extract the store", path=path) from None  # fmt: skip
 
     def _load_part(self, part: int) -> PartData:
         record = next(p for p in self.manifest.parts if p.part == part)

@@ -208,7 +208,11 @@ def load_checkpoint(path: str | Path, *, builder: Callable[[str, dict[str, Any]]
     if verify_hash and recorded and recorded != _sha256(weights):
         raise CheckpointError(f"{weights}: content does not match the hash in {META_FILE} (corrupt or replaced)")
     checks.check_weights_fit(meta.model_kwargs, weights, str(folder / META_FILE), CheckpointError)  # before building
-    model = (builder or _default_builder)(meta.model_name, dict(meta.model_kwargs))
+    try:
+        model = (builder or _default_builder)(meta.model_name, dict(meta.model_kwargs))
+    except (RoadScene2VecError, ValueError, TypeError, KeyError) as exc:  # kwargs from a file: its error
+        raise CheckpointError(f"{folder / META_FILE}: model_kwargs do not build a {meta.model_name!r} model "
+                              f"({type(exc).__name__}: {str(exc)[:300]})") from None  # fmt: skip
     load_weights_into(model, folder)
     for name, tensor in model.state_dict().items():
         if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):

@@ -142,3 +142,14 @@ def is_temporary(path: str | Path) -> bool:
     """True for names made by this module's temporary writers."""
     name = Path(path).name
     return name.startswith(".") and TMP_MARKER in name
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 hex digest of a file's content (read in 1 MiB blocks)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from roadscene2vec.errors import ConfigError, SourceFormatError
+from roadscene2vec.errors import ConfigError, RoadScene2VecError, SourceFormatError
 
 #: Deepest nesting of objects/arrays accepted (configs and metadata are a few levels deep).
 MAX_DEPTH = 32
@@ -130,6 +130,8 @@ def loads_json(text: str, path: str | Path, *, max_depth: int = MAX_DEPTH, error
     hook = object_pairs_hook or _no_duplicates(path, error)
     try:
         value = json.loads(text, object_pairs_hook=hook, parse_constant=_refuse_constant(path, error))
+    except RoadScene2VecError:
+        raise
     except json.JSONDecodeError as exc:
         snippet = text[max(0, exc.pos - 20) : exc.pos + 20].replace("\n", " ")
         raise error(f"malformed JSON at line {exc.lineno}, column {exc.colno}: {exc.msg} (near {snippet!r})", path) from None
@@ -158,8 +160,12 @@ def loads_yaml(text: str, path: str | Path, *, max_depth: int = MAX_DEPTH, error
     import yaml
 
     path = Path(path)
+    if _flow_depth(text) > max_depth:  # PyYAML takes seconds to reach RecursionError on 3,000 levels
+        raise error(f"not valid YAML: nested too deeply (expected at most {max_depth} levels of [ and {{)", path)
     try:
         value = yaml.load(text, Loader=_strict_loader(path, error))  # noqa: S506 (a SafeLoader subclass)
+    except RoadScene2VecError:
+        raise
     except RecursionError:
         raise error(f"not valid YAML: nested too deeply (expected at most {max_depth} levels)", path) from None
     except yaml.YAMLError as exc:
@@ -175,10 +181,23 @@ def load_yaml(path: str | Path, *, max_bytes: int = MAX_BYTES, max_depth: int = 
     return loads_yaml(read_text(path, max_bytes=max_bytes, error=error), path, max_depth=max_depth, error=error)
 
 
+def _flow_depth(text: str) -> int:
+    """Deepest nesting of ``[``/``{`` in ``text`` (brackets inside quoted strings count too: a bound)."""
+    import numpy as np
+
+    data = np.frombuffer(text.encode("utf-8", "surrogatepass"), dtype=np.uint8)
+    step = np.zeros(data.shape, dtype=np.int32)
+    step[(data == ord("[")) | (data == ord("{"))] = 1
+    step[(data == ord("]")) | (data == ord("}"))] = -1
+    return int(np.cumsum(step).max(initial=0))
+
+
 def _strict_loader(path: Path, error: ErrorFactory) -> type:
     import yaml
 
-    class StrictLoader(yaml.SafeLoader):
+    base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's parser when built with it (faster)
+
+    class StrictLoader(base):  # type: ignore[misc, valid-type]
         """PyYAML's safe loader refusing repeated mapping keys."""
 
         def construct_mapping(self, node, deep=False):  # type: ignore[override]
