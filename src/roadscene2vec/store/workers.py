@@ -17,7 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, check_columns
+from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
 from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.tables import check_graphs
@@ -124,18 +127,25 @@ def process_folder(
         return _failed(path, exc)
 
 
-def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool = False) -> ClipOutcome:
+def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool = False,
+                     pair_budget: int = DEFAULT_PAIR_BUDGET) -> ClipOutcome:  # fmt: skip
     """Extract a :class:`~roadscene2vec.types.columns.ColumnarClip` (no Frame objects on the way).
 
-    With ``prepare`` the outcome holds the clip's Arrow tables (see :func:`process_folder`).
+    Long or crowded clips are extracted in frame chunks of at most ``pair_budget`` padded actor
+    pairs (:mod:`.chunks`), so peak memory does not grow with the clip. With ``prepare`` the
+    outcome holds the clip's Arrow tables (see :func:`process_folder`).
     """
     from roadscene2vec.extract.columnar import batch_from_columns, select_frames
     from roadscene2vec.extract.subsample import subsample
 
     columns = clip.columns
     positions = subsample(range(columns.num_frames), config.frames_limit)
-    batch = batch_from_columns(select_frames(columns, positions), config, clip_id=clip.clip_id)
-    graphs = _extractor(default_extractor, config).extract_batch(batch)
+    extractor = _extractor(default_extractor, config)
+
+    def extract(chunk):
+        return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config, clip_id=clip.clip_id))
+
+    graphs = extract_in_chunks(positions, np.diff(columns.actor_ptr), pair_budget, extract)
     if graphs.num_frames == 0:
         reason = f"no frames: the extractor kept none of the clip's {columns.num_frames} frames"
         return ClipOutcome(source_path, skip=SkipRecord(clip.clip_id, source_path, reason))

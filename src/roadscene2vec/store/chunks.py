@@ -1,0 +1,67 @@
+"""Extraction of long or crowded clips in frame chunks, so peak memory is set by a budget, not the clip.
+
+The relation rules work on padded ``[F, M, M]`` pair arrays (``F`` frames, ``M`` actors of the
+most crowded frame), so a whole clip of 4,000 actors x 100 frames needs tens of gigabytes at
+once. Frames are independent for the rules, so the kept frames are cut into consecutive chunks
+whose padded pair count ``frames x M_chunk^2`` stays within ``pair_budget`` (at least one frame
+per chunk), each chunk is extracted alone and the graphs are concatenated: the same graphs as
+one pass (tested), with memory bounded by the budget.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+
+import numpy as np
+
+from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
+
+#: Default padded actor pairs per chunk (about 4,000 actors x 1 frame, or 450 x 20).
+DEFAULT_PAIR_BUDGET = 16_000_000
+
+
+def chunk_positions(positions: Sequence[int], actors_per_frame: np.ndarray, pair_budget: int) -> Iterator[np.ndarray]:
+    """Consecutive runs of ``positions`` whose ``len(run) * max(actors)^2`` fits ``pair_budget``.
+
+    Args:
+        positions: Kept frame positions, increasing.
+        actors_per_frame: Actors (ego included) of every frame of the clip, indexed by position.
+        pair_budget: Padded pairs allowed per chunk (a single frame above it is its own chunk).
+    """
+    positions = np.asarray(positions, dtype=np.int64)
+    start, widest = 0, 0
+    for i, position in enumerate(positions):
+        wide = max(widest, int(actors_per_frame[position]) + 1)  # + 1: lanes/road nodes pad too
+        if i > start and (i - start + 1) * wide * wide > pair_budget:
+            yield positions[start:i]
+            start, wide = i, int(actors_per_frame[position]) + 1
+        widest = wide
+    if start < positions.shape[0]:
+        yield positions[start:]
+
+
+def concat_graphs(batches: Sequence[GraphBatch]) -> GraphBatch:
+    """One :class:`GraphBatch` of consecutive batches' frames (edge rows are frame-local: unchanged)."""
+    if len(batches) == 1:
+        return batches[0]
+
+    def ptr(name: str) -> np.ndarray:
+        offsets = np.cumsum([0] + [int(getattr(b, name)[-1]) for b in batches])
+        return np.concatenate([[0]] + [np.asarray(getattr(b, name))[1:] + off for b, off in zip(batches, offsets, strict=False)])
+
+    return GraphBatch(
+        frame_index=np.concatenate([b.frame_index for b in batches]).astype(np.int64),
+        node_ptr=ptr("node_ptr").astype(np.int64),
+        node_ids=tuple(i for b in batches for i in b.node_ids),
+        node_kind=np.concatenate([b.node_kind for b in batches]),
+        node_values={k: np.concatenate([np.asarray(b.node_values[k]) for b in batches]) for k in NODE_COLUMNS},
+        edge_ptr=ptr("edge_ptr").astype(np.int64),
+        edge_index=np.concatenate([b.edge_index for b in batches], axis=1),
+        edge_type=np.concatenate([b.edge_type for b in batches]),
+    )
+
+
+def extract_in_chunks(positions: Sequence[int], actors_per_frame: np.ndarray, pair_budget: int,
+                      extract: Callable[[np.ndarray], GraphBatch]) -> GraphBatch:  # fmt: skip
+    """``extract(chunk_positions)`` per chunk (see :func:`chunk_positions`), concatenated."""
+    return concat_graphs([extract(chunk) for chunk in chunk_positions(positions, actors_per_frame, pair_budget)])
