@@ -126,14 +126,19 @@ def _label(dataset: Path):
     return label_files.read_labels(dataset / HIGHWAY)
 
 
+def rate_as(pg, url: str, name: str, rating: int) -> None:
+    """Open the annotator in a fresh profile, enter the labeller's name, press the rating key."""
+    pg.goto(f"{url}#/annotate/{HIGHWAY}")
+    pg.fill("[data-testid=labeller-input]", name)
+    pg.click("[data-testid=labeller-form] button")
+    pg.wait_for_selector("[data-testid=label-mean]")
+    pg.keyboard.press(str(rating))
+    pg.wait_for_function(f"document.querySelector('.stars button.sel')?.dataset.rating === '{rating}'")
+
+
 def test_rating_with_the_keyboard_trim_and_a_second_labeller(live, browser, page, shots):
     before = _label(live.dataset)
-    page.goto(f"{live.url}#/annotate/{HIGHWAY}")
-    page.fill("[data-testid=labeller-input]", "alice")
-    page.click("[data-testid=labeller-form] button")
-    page.wait_for_selector("[data-testid=label-mean]")
-    page.keyboard.press("4")
-    page.wait_for_function("document.querySelector('.stars button.sel')?.dataset.rating === '4'")
+    rate_as(page, live.url, "alice", 4)
     after_alice = _label(live.dataset)
     assert after_alice.risk_count == before.risk_count + 1
     assert after_alice.risk_mean == pytest.approx((before.risk_mean * before.risk_count + 4) / (before.risk_count + 1))
@@ -152,12 +157,7 @@ def test_rating_with_the_keyboard_trim_and_a_second_labeller(live, browser, page
     page.keyboard.press("Home")
 
     second = browser.new_context(viewport={"width": 1280, "height": 860}).new_page()  # another browser profile
-    second.goto(f"{live.url}#/annotate/{HIGHWAY}")
-    second.fill("[data-testid=labeller-input]", "bob")
-    second.click("[data-testid=labeller-form] button")
-    second.wait_for_selector("[data-testid=label-mean]")
-    second.keyboard.press("1")
-    second.wait_for_function("document.querySelector('.stars button.sel')?.dataset.rating === '1'")
+    rate_as(second, live.url, "bob", 1)
     both = _label(live.dataset)
     expected = (before.risk_mean * before.risk_count + 4 + 1) / (before.risk_count + 2)
     assert both.risk_count == before.risk_count + 2 and both.risk_mean == pytest.approx(expected)
