@@ -11,8 +11,9 @@ import harness
 import pytest
 from issue_cases import ISSUE_CASES
 
-from roadscene2vec.errors import RoadScene2VecError
+from roadscene2vec.errors import RoadScene2VecError, SourceFormatError
 from roadscene2vec.extract import load_extraction_config
+from roadscene2vec.sources.limits import ReadLimits
 from roadscene2vec.sources.original.writer import write_clip
 from roadscene2vec.store import ExtractOptions, SceneGraphStore, extract_dataset, read_manifest
 from roadscene2vec.store.pipeline import ExtractionFailedError
@@ -103,3 +104,12 @@ def test_inspect_reports_what_extraction_refuses(tmp_path, config):
     assert [c.clip_id for c in load.clips] == ["0_lanechange", "2_lanechange"]
     assert [s.clip_id for s in load.skipped] == ["1_lanechange"]
     assert load.skipped[0].reason.startswith("extraction: ")
+
+
+@pytest.mark.parametrize(("limits", "name"), [(ReadLimits(max_actors_per_frame=2), "max_actors_per_frame"),
+                                              (ReadLimits(max_frames=3), "max_frames")])
+def test_size_limits_end_with_a_clear_error(tmp_path, config, limits, name):
+    folder = _good(tmp_path, 0)
+    with pytest.raises(SourceFormatError, match=name) as info:
+        process_folder(str(folder), config, limits=limits)
+    assert str(folder) in str(info.value)

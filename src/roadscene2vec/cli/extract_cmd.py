@@ -51,6 +51,8 @@ def extract(
     batch_size: Annotated[int | None, typer.Option("--batch-size", min=1, help="With --source images: images per forward pass (default 1, fastest on a CPU).")] = None,
     lanes: Annotated[str | None, typer.Option("--lanes", help="With --source images: auto (lane lines where a camera model exists, default), offsets or markings.")] = None,
     debug: Annotated[bool, typer.Option("--debug", help="On a failed clip, also print the traceback of its cause.")] = False,
+    max_actors_per_frame: Annotated[int, typer.Option("--max-actors-per-frame", min=1, help="Refuse clips with more road users in a frame (default 10000).")] = 10_000,
+    max_frames: Annotated[int, typer.Option("--max-frames", min=1, help="Refuse clips with more frames (default 200000).")] = 200_000,
 ) -> None:
     """Extract scene graphs from every clip of a dataset into a store, from ground-truth scenes or (--source images) from camera images.
 
@@ -61,6 +63,7 @@ def extract(
 
     from roadscene2vec.errors import RoadScene2VecError
     from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.sources.limits import ReadLimits
     from roadscene2vec.store.pipeline import (
         ExtractionFailedError,
         ExtractOptions,
@@ -81,6 +84,7 @@ def extract(
         options = ExtractOptions(
             workers=workers, scheduler=scheduler, on_error=on_error, include_ignored=include_ignored,  # type: ignore[arg-type]
             limit=limit, chunk_clips=chunk_clips, overwrite=overwrite, kinematic_features=kinematic_features,
+            limits=ReadLimits(max_actors_per_frame=max_actors_per_frame, max_frames=max_frames),
         )  # fmt: skip
         image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold, "device": device,
                          "batch_size": batch_size, "lanes": lanes}
