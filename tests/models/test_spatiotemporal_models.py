@@ -56,9 +56,12 @@ def test_every_combination_runs_forward_and_backward(name, temporal, pooling, cl
         nodes_per_frame = torch.bincount(batch.batch, minlength=num_graphs)
         assert kept_per_frame.tolist() == torch.ceil(nodes_per_frame / 2).long().tolist()
         assert torch.all(out.node_scores.abs() <= 1)
-    if temporal == "lstm_attn":
+    if temporal in ("lstm_attn", "mean"):
         sums = torch.zeros(num_clips).index_add_(0, batch.frame_clip, out.temporal_weights)
         torch.testing.assert_close(sums, torch.ones(num_clips))
+        if temporal == "mean":  # the average weighs every frame of a clip the same
+            lengths = torch.bincount(batch.frame_clip, minlength=num_clips).float()
+            torch.testing.assert_close(out.temporal_weights, 1.0 / lengths[batch.frame_clip])
     else:
         assert out.temporal_weights is None
     _loss(out, batch).backward()

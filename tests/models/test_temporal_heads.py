@@ -87,7 +87,7 @@ def test_batched_head_equals_one_clip_at_a_time(kind):
     torch.testing.assert_close(together.features, expected, atol=1e-6, rtol=1e-5)
     rows = sum(LENGTHS) if head.per_frame else 3
     assert together.features.shape == (rows, 4)
-    if kind == "lstm_attn":
+    if kind in ("lstm_attn", "mean"):
         torch.testing.assert_close(together.weights, torch.cat(weights), atol=1e-6, rtol=1e-5)
         sums = torch.zeros(3).index_add_(0, frame_clip, together.weights)
         torch.testing.assert_close(sums, torch.ones(3))

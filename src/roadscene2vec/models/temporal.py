@@ -11,7 +11,7 @@ lstm_sum      no          no      sum of the LSTM outputs over each clip's frame
 lstm_attn     no          no      attention over the LSTM outputs (final state as query), fed
                                   for one step into a decoder LSTM started from the final state
 lstm_seq      yes         yes     the LSTM output at every frame (collision prediction)
-mean          no          no      average frame vector -> Linear -> activation
+mean          no          no      average frame vector -> Linear -> activation (weights 1/T)
 none          yes         yes     every frame on its own: Linear -> activation
 ============  ==========  ======  ===============================================================
 
@@ -169,7 +169,11 @@ class LSTMSequence(_LSTMHead):
 
 
 class MeanOverTime(TemporalHead):
-    """Average of each clip's frame vectors, then ``Linear(D, H)`` and the activation."""
+    """Average of each clip's frame vectors, then ``Linear(D, H)`` and the activation.
+
+    Its frame weights are the uniform ``1 / T`` of the average (reported as ``weights``, so
+    explanations show what the head does: every frame counts the same).
+    """
 
     kind = "mean"
 
@@ -181,7 +185,8 @@ class MeanOverTime(TemporalHead):
         sums = frames.new_zeros(layout.num_clips, frames.size(1)).index_add_(0, layout.frame_clip, frames)
         means = sums / layout.lengths.to(frames.device, frames.dtype).unsqueeze(1)
         clip = self.act(self.proj(means))
-        return TemporalOutput(clip, clip)
+        weights = 1.0 / layout.lengths.to(frames.device, frames.dtype)[layout.frame_clip]
+        return TemporalOutput(clip, clip, weights)
 
 
 class PerFrame(TemporalHead):
