@@ -290,7 +290,9 @@ def read_manifest(root: str | Path) -> Manifest:
         return Manifest.from_json(data, path=path)
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         if isinstance(exc, RoadScene2VecError):
-            raise
+            if str(path) in str(exc):
+                raise
+            raise type(exc)(f"{path}: {str(exc)[:300]}") from None  # a nested part's error: name the file
         raise SourceFormatError(f"malformed manifest ({type(exc).__name__}: {str(exc)[:200]}); the store is "
                                 "damaged: re-extract it (rs2v extract --overwrite)", path=path) from None
 
