@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "src" / "roadscene2vec" / "pretrained" / "models"
 MAX_BYTES = 5 * 1024 * 1024
 CARD_METRICS = ("roc_auc", "average_precision", "accuracy", "balanced_accuracy", "mcc", "f1",
-                "lead_time_median_s", "lead_time_s")
+                "lead_time.median_lead_time_s", "lead_time.alarm_rate", "lead_time.false_alarm_rate")
 COPIED = ("model.safetensors", "checkpoint.json", "config.yaml")
 
 
@@ -47,14 +47,21 @@ def _test_metrics(result: dict[str, Any]) -> dict[str, Any]:
     return metrics.get("test") or {}
 
 
+def _value(metrics: dict[str, Any], dotted: str) -> Any:
+    for part in dotted.split("."):
+        metrics = metrics.get(part) if isinstance(metrics, dict) else None
+    return metrics
+
+
 def _stats(results: list[dict[str, Any]]) -> dict[str, tuple[float, float, int]]:
+    """Mean and sample standard deviation (as in the experiment's summary) of each test metric."""
     out = {}
     for name in CARD_METRICS:
-        values = [float(v) for v in (_test_metrics(r).get(name) for r in results)
+        values = [float(v) for v in (_value(_test_metrics(r), name) for r in results)
                   if isinstance(v, int | float) and math.isfinite(float(v))]
         if values:
             mean = sum(values) / len(values)
-            std = math.sqrt(sum((v - mean) ** 2 for v in values) / len(values))
+            std = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1)) if len(values) > 1 else 0.0
             out[name] = (mean, std, len(values))
     return out
 
@@ -82,10 +89,10 @@ def _card(name: str, cell_id: str, experiment: dict[str, Any], meta: dict[str, A
         f"- **Node features / relations:** {len(meta.get('feature_spec', {}).get('columns', []) or [])} feature "
         f"columns, {len(meta.get('relations', []))} relations (`checkpoint.json`).",
         "",
-        f"## Test metrics over the protocol ({protocol.get('kind')}: {n_splits} stratified splits, "
+        f"## Test metrics over the protocol ({protocol.get('kind')}: {n_splits} of its stratified splits, "
         f"test {protocol.get('test_fraction')}, validation {protocol.get('val_fraction')} of the training part)",
         "",
-        "| metric | mean ± std |",
+        "| metric | mean ± sample std |",
         "|---|---|",
         *rows,
         "",

@@ -243,7 +243,8 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
     file, grid = load_plan(config_path, cells, splits)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    remove_stale_temporaries(out)
+    for folder in (out, out / "plots", out / "plots" / "roc"):  # leftovers of a killed run's atomic writes
+        remove_stale_temporaries(folder)
     write_text(out / "experiment.yaml", file.path.read_text(encoding="utf-8"))
     backend = open_backend(workers, scheduler)  # first: an unreachable scheduler stops the run before any work
     failed = True
