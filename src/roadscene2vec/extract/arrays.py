@@ -160,6 +160,23 @@ class FrameBatch:
         return _assemble(frames, config, ids, kinds, numbers, counts, lanes_per_frame, clip_id)
 
 
+def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray,
+                 heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """World positions and velocities ``[F, M]`` (slot 0 = the ego) in each frame's ego frame.
+
+    Returns:
+        ``(xy [F, M, 2], v [F, M, 2], cos [F, 1], sin [F, 1])``: position [m] and velocity [m/s]
+        relative to the ego, ``x`` along its heading and ``y`` to its left, and the cosine/sine
+        of the ego heading used for the rotation.
+    """
+    cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
+    dx, dy = x - x[:, :1], y - y[:, :1]
+    dvx, dvy = vx - vx[:, :1], vy - vy[:, :1]
+    xy = np.stack([cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy], axis=-1)
+    v = np.stack([cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy], axis=-1)
+    return xy, v, cos_e, sin_e
+
+
 def _lane(index: int | None) -> int:
     return -1 if index is None else index
 
@@ -190,11 +207,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
-    cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
-    dx, dy = x - x[:, :1], y - y[:, :1]
-    dvx, dvy = vx - vx[:, :1], vy - vy[:, :1]
-    xy = np.stack([cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy], axis=-1)
-    v = np.stack([cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy], axis=-1)
+    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading)
     L = max([len(lanes) for lanes in lanes_per_frame], default=0)
     centre = np.full((F, L), np.nan)
     lane_width = np.full((F, L), np.nan)

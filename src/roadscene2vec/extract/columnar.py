@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from roadscene2vec.extract.actor_types import ActorTyper
-from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap
+from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor
 from roadscene2vec.types.columns import INT_NULL, FrameColumns
@@ -146,11 +146,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
-    cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
-    dx, dy = x - x[:, :1], y - y[:, :1]
-    dvx, dvy = vx - vx[:, :1], vy - vy[:, :1]
-    xy = np.stack([cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy], axis=-1)
-    v = np.stack([cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy], axis=-1)
+    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading)
     lane_count = np.diff(columns.lane_ptr)
     L = int(lane_count.max()) if F and lane_count.size else 0
     centre, lane_width = np.full((F, L), np.nan), np.full((F, L), np.nan)
