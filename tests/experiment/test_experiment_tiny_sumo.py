@@ -25,7 +25,13 @@ RUNS = 8
 
 
 def _results(out):
-    return {p: p.stat().st_mtime_ns for p in out.glob("runs/**/result.json")}
+    # The runner renames temporary folders while we walk the tree: a vanished entry means "look again".
+    for _ in range(20):
+        try:
+            return {p: p.stat().st_mtime_ns for p in out.glob("runs/**/result.json")}
+        except FileNotFoundError:
+            time.sleep(0.05)
+    raise AssertionError(f"{out}: the run tree kept changing while it was listed")
 
 
 def _start(out, log):
