@@ -9,7 +9,6 @@ once per distinct ``(kind, display name)`` pair.
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 
 from roadscene2vec.extract.actor_types import ActorTyper
 from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, to_ego_frame
@@ -67,9 +66,10 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     is_ego = np.zeros(columns.actor_id.shape[0], dtype=bool)
     is_ego[columns.ego_rows] = True
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
-    # One code per distinct (kind, name) pair; "\x00" cannot occur in a kind value.
-    codes, uniques = pd.factorize(columns.kind + "\x00" + columns.name)
-    codes = codes.astype(np.int64)
+    # One code per distinct (kind, name) pair, in order of first appearance.
+    uniques: dict[tuple[str, str], int] = {}
+    pairs = zip(columns.kind.tolist(), columns.name.tolist(), strict=True)
+    codes = np.fromiter((uniques.setdefault(p, len(uniques)) for p in pairs), dtype=np.int64, count=columns.kind.shape[0])
     rows = np.flatnonzero(~is_ego)
     seen, first_at = np.unique(codes[rows], return_index=True)
     first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))

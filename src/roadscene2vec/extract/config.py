@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from functools import cached_property
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -229,11 +230,21 @@ class ExtractionConfig(_Frozen):
         """The full resolved config as a JSON-compatible dict (saved in the store manifest)."""
         return self.model_dump(mode="json")
 
-    @property
+    @cached_property
     def sha256(self) -> str:
-        """SHA-256 of the canonical JSON (sorted keys, no spaces)."""
+        """SHA-256 of the canonical JSON (sorted keys, no spaces).
+
+        Computed once per config object: the model is frozen, and every clip of a run asks for it.
+        """
         text = json.dumps(self.to_json(), sort_keys=True, separators=(",", ":"), ensure_ascii=True)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+    def model_copy(self, *, update: dict[str, Any] | None = None, deep: bool = False) -> ExtractionConfig:
+        """As ``BaseModel.model_copy``; a copy with changed fields does not keep the cached :attr:`sha256`."""
+        copy = super().model_copy(update=update, deep=deep)
+        if update:
+            copy.__dict__.pop("sha256", None)
+        return copy
 
     # ------------------------------------------------------------------ validation
 
