@@ -6,9 +6,7 @@ from pathlib import Path
 
 import pytest
 
-TINY_MODEL = ["model.hidden_dims=[16,16]", "model.lstm_input_dim=8", "model.lstm_hidden_dim=8",
-              "training.learning_rate=5e-3", "data.batch_size=8", "logging.tensorboard=false",
-              "logging.csv=false", "data.val_fraction=0.25", "data.test_fraction=0.25", "training.epochs=2"]
+from fixtures.tiny_model import TINY_MODEL
 
 
 @pytest.fixture(scope="session")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-from conftest import TINY_MODEL
 from rich.console import Console
 
+from fixtures.tiny_model import TINY_MODEL
 from roadscene2vec.train import fit, load_train_config
 from roadscene2vec.train.progress import EpochProgress, epoch_progress, progress_callbacks
 

@@ -20,9 +20,10 @@ ALLOWED: dict[str, set[str]] = {
     "types": set(),
     "util": set(),
     "errors": set(),
-    "sources": {"generate", "render"},
+    "safety": set(),
+    "sources": {"safety"},
     "render": set(),
-    "generate": {"sources", "render"},
+    "generate": {"sources", "render", "safety"},
     "extract": set(),
     "store": {"extract", "sources"},
     "tensorize": {"store", "extract"},
@@ -30,7 +31,7 @@ ALLOWED: dict[str, set[str]] = {
     "train": {"models", "tensorize", "store", "extract", "sources", "viz", "pretrained"},
     "pretrained": set(),
     "viz": {"store", "extract", "render", "tensorize", "types"},
-    "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate"},
+    "images": {"render", "extract", "store", "sources", "tensorize", "models", "train", "viz", "generate", "safety"},
     "app": {"store", "sources", "viz", "extract", "render", "explain", "images"},
     "explain": {"models", "tensorize", "store", "extract", "sources", "train", "viz"},
     "api": {"*"},
@@ -39,7 +40,7 @@ ALLOWED: dict[str, set[str]] = {
     "experiment": {"generate", "extract", "store", "train", "images", "models", "tensorize", "sources"},
     "__init__": set(),
 }
-TORCH_FREE = {"types", "util", "errors", "sources", "render", "generate", "extract", "store", "pretrained"}
+TORCH_FREE = {"types", "util", "errors", "safety", "sources", "render", "generate", "extract", "store", "pretrained"}
 
 
 def _imports(path: Path) -> set[str]:

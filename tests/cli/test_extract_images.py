@@ -10,21 +10,17 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "images"))
-
-from images_synthetic import traffic_frames, write_generated_clip  # noqa: E402
-
-from roadscene2vec.cli.main import app  # noqa: E402
-from roadscene2vec.errors import ConfigError  # noqa: E402
-from roadscene2vec.store import FeatureSpec, SceneGraphStore, StoreWriter  # noqa: E402
-from roadscene2vec.store.manifest import read_manifest, write_manifest  # noqa: E402
+from fixtures.images_synthetic import traffic_frames, write_generated_clip
+from roadscene2vec.cli.main import app
+from roadscene2vec.errors import ConfigError
+from roadscene2vec.store import FeatureSpec, SceneGraphStore, StoreWriter
+from roadscene2vec.store.manifest import read_manifest, write_manifest
 
 runner = CliRunner()
 CLIPS = ((1, 11, 6), (2, 12, 5), (3, 13, 6))  # (clip number, seed, vehicles)

@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "sources" / "original"))
-import original_builders as builders  # noqa: E402
-
-from roadscene2vec.cli.main import app  # noqa: E402
-from roadscene2vec.sources import write_clip  # noqa: E402
-from roadscene2vec.types import Actor, ActorKind, Clip, Frame, Labels  # noqa: E402
+from fixtures import original_builders as builders
+from roadscene2vec.cli.main import app
+from roadscene2vec.sources import write_clip
+from roadscene2vec.types import Actor, ActorKind, Clip, Frame, Labels
 
 runner = CliRunner()
 

@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "train"))
-from train_synthetic import write_store  # noqa: E402
-
-from roadscene2vec.cli.main import app  # noqa: E402
+from fixtures.train_synthetic import write_store
+from roadscene2vec.cli.main import app
 
 runner = CliRunner()
 FAST = ["model.hidden_dims=[16,16]", "model.lstm_input_dim=8", "model.lstm_hidden_dim=8",

@@ -3,17 +3,13 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import cv2
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "images"))
-
-from images_synthetic import traffic_frames, write_generated_clip  # noqa: E402
-
-from roadscene2vec.demo.images import image_fidelity  # noqa: E402
-from roadscene2vec.demo.report import _image_rows  # noqa: E402
+from fixtures.images_synthetic import traffic_frames, write_generated_clip
+from roadscene2vec.demo.images import image_fidelity
+from roadscene2vec.demo.report import _image_rows
 
 
 def test_image_step_measures_the_oracle_path_and_draws_the_chosen_frame(tmp_path):

@@ -3,13 +3,11 @@ test folders share one import namespace)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import yaml
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "train"))
-from train_synthetic import write_store  # noqa: E402
+from fixtures.train_synthetic import write_store
 
 __all__ = ["FAST", "REPO", "TRAIN_RISK", "store_config", "write_store", "write_yaml"]
 

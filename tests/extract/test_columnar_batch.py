@@ -3,20 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
-import sys
-from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "sources" / "original"))
-import original_strategies as strategies  # noqa: E402
-
-from roadscene2vec.errors import SceneGraphError  # noqa: E402
-from roadscene2vec.extract import load_extraction_config  # noqa: E402
-from roadscene2vec.extract.arrays import FrameBatch  # noqa: E402
-from roadscene2vec.extract.columnar import batch_from_columns, select_frames  # noqa: E402
-from roadscene2vec.types.columns import FrameColumns  # noqa: E402
+from fixtures import original_strategies as strategies
+from roadscene2vec.errors import SceneGraphError
+from roadscene2vec.extract import load_extraction_config
+from roadscene2vec.extract.arrays import FrameBatch
+from roadscene2vec.extract.columnar import batch_from_columns, select_frames
+from roadscene2vec.types.columns import FrameColumns
 
 CONFIGS = [load_extraction_config(rules="default"), load_extraction_config(rules="compat")]
 

@@ -12,12 +12,9 @@ from __future__ import annotations
 import json
 import random
 import shutil
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-ORIGINAL_BUILDERS = Path(__file__).resolve().parents[1] / "sources" / "original"
 
 #: JSON texts of hostile values (written verbatim into a file).
 HOSTILE_VALUES: tuple[str, ...] = (
@@ -58,16 +55,9 @@ _TOKEN = "__rs2v_fuzz_token__"
 
 def seed_clips(root: Path) -> list[Path]:
     """Write the good clips that mutants start from; return their folders."""
-    from roadscene2vec.sources.original.writer import write_clip
-    from roadscene2vec.store.synthetic import synthetic_scene_clip
+    from fixtures.seed_clips import seed_clips as write_seeds  # lazy: the lock-holder subprocess lacks it
 
-    if str(ORIGINAL_BUILDERS) not in sys.path:
-        sys.path.insert(0, str(ORIGINAL_BUILDERS))
-    import original_builders as builders
-
-    root.mkdir(parents=True, exist_ok=True)
-    ours = [write_clip(synthetic_scene_clip(n, num_frames=4, num_cars=3), root) for n in (1, 2)]
-    return [*ours, builders.write_newer_clip(root), builders.write_oldest_clip(root), builders.write_intermediate_clip(root)]
+    return write_seeds(root)
 
 
 def _paths(value: Any, prefix: tuple = ()) -> list[tuple]:

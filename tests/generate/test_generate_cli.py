@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from roadscene2vec.cli.main import app
 from roadscene2vec.generate.registry import register_simulator
 
-register_simulator("fake-cli-test", "generate_fakes:FakeSimulator", replace=True)
+register_simulator("fake-cli-test", "fixtures.generate_fakes:FakeSimulator", replace=True)
 
 
 def test_yaml_settings_and_command_line_overrides(tmp_path: Path):

@@ -62,6 +62,6 @@ def test_registry_errors():
 
 
 def test_create_simulator_passes_only_accepted_settings():
-    register_simulator("fake-config-test", "generate_fakes:FakeSimulator", replace=True)
+    register_simulator("fake-config-test", "fixtures.generate_fakes:FakeSimulator", replace=True)
     simulator = create_simulator("fake-config-test", {"cache_dir": "/nowhere", "unused": 1})
     assert simulator.name == "fake"

@@ -13,7 +13,7 @@ from roadscene2vec.generate.registry import register_simulator
 from roadscene2vec.generate.runner import MANIFEST, clip_seed
 from roadscene2vec.sources.dataset import load_dataset
 
-register_simulator("fake-runner-test", "generate_fakes:FakeSimulator", replace=True)
+register_simulator("fake-runner-test", "fixtures.generate_fakes:FakeSimulator", replace=True)
 
 
 def _config(out: Path, **changes) -> GenerateConfig:
@@ -115,12 +115,11 @@ def test_a_clip_that_cannot_be_written_is_reported_failed(tmp_path: Path, monkey
 
 
 def test_an_adapter_safety_record_is_used_not_recomputed(tmp_path: Path, monkeypatch):
-    from generate_fakes import FakeSimulator
-
     import roadscene2vec.generate.produce as produce
+    from fixtures.generate_fakes import FakeSimulator
     from roadscene2vec.generate.produce import ClipProducer
-    from roadscene2vec.generate.protocol import ClipRequest
-    from roadscene2vec.generate.risk import safety_record, score_clip
+    from roadscene2vec.safety.risk import safety_record, score_clip
+    from roadscene2vec.sources.protocol import ClipRequest
 
     class ScoringFake(FakeSimulator):
         def simulate(self, request):
@@ -148,7 +147,7 @@ def test_an_adapter_safety_record_is_used_not_recomputed(tmp_path: Path, monkeyp
 def test_injections_are_checked_before_any_clip_is_made(tmp_path: Path):
     from roadscene2vec.generate.runner import check_run
 
-    register_simulator("fake-injecting-test", "generate_fakes:InjectingFakeSimulator", replace=True)
+    register_simulator("fake-injecting-test", "fixtures.generate_fakes:InjectingFakeSimulator", replace=True)
     with pytest.raises(ConfigError, match=r"injects no unsafe behaviour.*\['cut_in'\]"):
         check_run(_config(tmp_path / "a", injections=("cut_in",)))  # the plain fake has no injections
     mixed = _config(tmp_path / "b", simulator="fake-injecting-test", scenarios=("straight", "crossing"),
@@ -183,7 +182,7 @@ def test_shares_are_validated(tmp_path: Path):
 def test_collision_level_clips_are_retried_until_they_collide(tmp_path: Path):
     """The retry loop re-simulates with derived seeds; the attempts are recorded in scenario.json."""
     from roadscene2vec.generate.produce import ClipProducer, retry_seed
-    from roadscene2vec.generate.protocol import ClipRequest
+    from roadscene2vec.sources.protocol import ClipRequest
 
     calls = []
 
@@ -207,7 +206,7 @@ def test_collision_level_clips_are_retried_until_they_collide(tmp_path: Path):
                                          risk_mean=None)
             return dataclasses.replace(out, clip=dataclasses.replace(out.clip, labels=labels), scenario_record={})
 
-    from generate_fakes import FakeSimulator
+    from fixtures.generate_fakes import FakeSimulator
 
     producer = ClipProducer(_config(tmp_path), Flaky(FakeSimulator()))
     request = ClipRequest(clip_number=0, scenario="straight", seed=11, duration_s=1.0,

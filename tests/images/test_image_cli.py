@@ -7,9 +7,9 @@ import json
 import cv2
 import numpy as np
 import pytest
-from images_synthetic import LANE_M, straight_road, traffic_frames, write_generated_clip
 from typer.testing import CliRunner
 
+from fixtures.images_synthetic import LANE_M, straight_road, traffic_frames, write_generated_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import load_bev

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from images_synthetic import render, traffic_frames, write_generated_clip
 
+from fixtures.images_synthetic import render, traffic_frames, write_generated_clip
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import load_bev

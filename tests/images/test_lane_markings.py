@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from images_synthetic import LANE_M, straight_road
 
+from fixtures.images_synthetic import LANE_M, straight_road
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.lane_markings import LaneLines, assign_from_lines, find_lane_lines
 from roadscene2vec.render import CameraModel, render_camera

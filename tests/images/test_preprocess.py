@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from images_synthetic import traffic_frames, write_generated_clip
 from typer.testing import CliRunner
 
+from fixtures.images_synthetic import traffic_frames, write_generated_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.errors import ConfigError, SourceFormatError
 from roadscene2vec.images.dataset import (

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from images_synthetic import render, traffic_frames
 
+from fixtures.images_synthetic import render, traffic_frames
 from roadscene2vec.errors import ConfigError, SourceFormatError
 from roadscene2vec.images.detections import DETECTION_KINDS, ImageFrame
 from roadscene2vec.images.detector_data import DetectorSample, _sample

@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fuzz"))
-
-import clip_mutations  # noqa: E402
-
-from roadscene2vec.extract import load_extraction_config  # noqa: E402
-from roadscene2vec.sources.original.columnar import read_clip_columns  # noqa: E402
-from roadscene2vec.store.chunks import chunk_positions  # noqa: E402
-from roadscene2vec.store.workers import extract_columnar  # noqa: E402
-from roadscene2vec.types.graph import NODE_COLUMNS  # noqa: E402
+from fixtures.seed_clips import seed_clips
+from roadscene2vec.extract import load_extraction_config
+from roadscene2vec.sources.original.columnar import read_clip_columns
+from roadscene2vec.store.chunks import chunk_positions
+from roadscene2vec.store.workers import extract_columnar
+from roadscene2vec.types.graph import NODE_COLUMNS
 
 
 def test_chunks_respect_the_budget_and_cover_every_frame():
@@ -31,7 +25,7 @@ def test_chunks_respect_the_budget_and_cover_every_frame():
 @pytest.mark.parametrize("rules", ["default", "compat"])
 def test_chunked_extraction_equals_one_pass(tmp_path, rules):
     config = load_extraction_config(None, rules=rules)
-    for folder in clip_mutations.seed_clips(tmp_path):
+    for folder in seed_clips(tmp_path):
         clip = read_clip_columns(folder)
         whole = extract_columnar(clip, config, source_path=str(folder), pair_budget=10**12)
         parts = extract_columnar(clip, config, source_path=str(folder), pair_budget=1)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -10,13 +9,11 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "sources" / "original"))
-import original_builders as builders  # noqa: E402
-
-from roadscene2vec.cli.main import app  # noqa: E402
-from roadscene2vec.sources import write_clip  # noqa: E402
-from roadscene2vec.store import SceneGraphStore  # noqa: E402
-from roadscene2vec.store.synthetic import synthetic_scene_clip  # noqa: E402
+from fixtures import original_builders as builders
+from roadscene2vec.cli.main import app
+from roadscene2vec.sources import write_clip
+from roadscene2vec.store import SceneGraphStore
+from roadscene2vec.store.synthetic import synthetic_scene_clip
 
 runner = CliRunner()
 _SAME = {"clips": ["clip_id", "num_frames", "risk_mean", "risky", "collision", "source_path", "metadata_json"],

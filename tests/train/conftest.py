@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from train_synthetic import write_store
 
+from fixtures.train_synthetic import write_store
 from roadscene2vec.train.config import load_train_config
 from roadscene2vec.train.data import load_clip_data
 

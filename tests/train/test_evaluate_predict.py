@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 import pytest
-from train_synthetic import write_store
 
+from fixtures.train_synthetic import write_store
 from roadscene2vec.store import FeatureSpec
 from roadscene2vec.store.synthetic import NODE_KINDS
 from roadscene2vec.train.checkpoint import FeatureSpecMismatchError

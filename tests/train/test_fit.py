@@ -68,8 +68,7 @@ def test_early_stopping(tmp_path, risk_data):
 
 
 def test_downsampling_and_class_weights(tmp_path):
-    from train_synthetic import write_store
-
+    from fixtures.train_synthetic import write_store
     from roadscene2vec.train.data import load_clip_data
 
     data = load_clip_data(write_store(tmp_path / "store", 60, seed=3, risky_share=0.2), _config())

@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from image_synthetic import preprocess, write_clips
-from train_synthetic import write_store
 from typer.testing import CliRunner
 
+from fixtures.image_synthetic import preprocess, write_clips
+from fixtures.train_synthetic import write_store
 from roadscene2vec.cli.main import app
 
 pytestmark = pytest.mark.torch

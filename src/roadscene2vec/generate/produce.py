@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from roadscene2vec.generate.config import GenerateConfig
-from roadscene2vec.generate.protocol import ClipRequest, ClipSimulator, SimulatedClip
 from roadscene2vec.generate.report import ClipOutcome
-from roadscene2vec.generate.risk import safety_record, score_clip
+from roadscene2vec.safety.risk import safety_record, score_clip
+from roadscene2vec.sources.protocol import ClipRequest, ClipSimulator, SimulatedClip
 
 TOPDOWN_FOLDER = "topdown_images"
 

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from roadscene2vec.errors import ConfigError, MissingExtraError
-from roadscene2vec.generate.protocol import ClipSimulator
+from roadscene2vec.sources.protocol import ClipSimulator
 
 _SIMULATORS: dict[str, str] = {
     "sumo": "roadscene2vec.sources.sumo:SumoSimulator",

@@ -29,9 +29,9 @@ from roadscene2vec import __version__
 from roadscene2vec.errors import ConfigError, RoadScene2VecError, SimulationError
 from roadscene2vec.generate.config import GenerateConfig
 from roadscene2vec.generate.produce import ClipProducer, clip_folder_name, existing_clip
-from roadscene2vec.generate.protocol import ClipRequest
 from roadscene2vec.generate.registry import create_simulator
 from roadscene2vec.generate.report import ClipOutcome, GenerateReport
+from roadscene2vec.sources.protocol import ClipRequest
 from roadscene2vec.util.atomic import remove_stale_temporaries, write_json
 
 MANIFEST = "rs2v-generate.json"

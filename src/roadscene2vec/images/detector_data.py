@@ -129,8 +129,8 @@ def simulated_samples(num_clips: int, *, scenario: str = "highway-lanechange", s
                       kinds: Sequence[str] = DETECTION_KINDS, min_box_px: float = 4.0, max_occlusion: float = 0.5,
                       jpeg_quality: int | None = 90, cache_dir: Path | None = None) -> Iterator[DetectorSample]:
     """Renders of SUMO clips simulated in memory (every ``every``-th frame)."""
-    from roadscene2vec.generate.protocol import ClipRequest
     from roadscene2vec.render import CameraModel
+    from roadscene2vec.sources.protocol import ClipRequest
     from roadscene2vec.sources.sumo import SumoSimulator
 
     camera = camera or CameraModel()

@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "images"))
-from images_synthetic import traffic_frames, write_generated_clip  # noqa: E402
+from fixtures.images_synthetic import traffic_frames, write_generated_clip
 
 pytestmark = [pytest.mark.torch, pytest.mark.slow]
 

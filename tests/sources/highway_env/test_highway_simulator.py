@@ -9,8 +9,8 @@ import pytest
 pytest.importorskip("highway_env")
 
 from roadscene2vec.errors import ConfigError  # noqa: E402
-from roadscene2vec.generate.protocol import ClipRequest, ClipSimulator  # noqa: E402
 from roadscene2vec.sources.highway_env import HighwayEnvSimulator  # noqa: E402
+from roadscene2vec.sources.protocol import ClipRequest, ClipSimulator  # noqa: E402
 from roadscene2vec.types import ActorKind  # noqa: E402
 
 pytestmark = pytest.mark.highway

@@ -5,12 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import original_builders as builders
-import original_strategies as strategies
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fixtures import original_builders as builders
+from fixtures import original_strategies as strategies
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.sources.original import read_clip, write_clip
 from roadscene2vec.sources.original.columnar import _fast, read_clip_columns

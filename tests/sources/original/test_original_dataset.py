@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 
-import original_builders as builders
 import pytest
 
+from fixtures import original_builders as builders
 from roadscene2vec.errors import SourceFormatError, ValidationError
 from roadscene2vec.sources import dataset_summary, iter_clip_folders, load_dataset, write_clip
 from roadscene2vec.sources.original import read_clip

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import msgspec
 import numpy as np
-import original_strategies as strategies
 import pytest
 from hypothesis import HealthCheck, given, settings
 from safetensors.numpy import load, save
 
+from fixtures import original_strategies as strategies
 from roadscene2vec.sources.original import exact_sidecar as sidecar
 from roadscene2vec.sources.original import read_clip, write_clip
 from roadscene2vec.sources.original.columnar import _fast, read_clip_columns

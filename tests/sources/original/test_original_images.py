@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import original_builders as builders
 import pytest
 
+from fixtures import original_builders as builders
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.sources.original.images import check_image_file, decode_image, list_images
 

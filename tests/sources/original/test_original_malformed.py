@@ -6,9 +6,9 @@ import json
 from pathlib import Path
 
 import numpy as np
-import original_builders as builders
 import pytest
 
+from fixtures import original_builders as builders
 from roadscene2vec.errors import SchemaVersionError, SourceFormatError, ValidationError
 from roadscene2vec.sources.original import read_clip, write_clip
 from roadscene2vec.types import Actor, ActorKind, Clip, Frame

@@ -13,11 +13,11 @@ import json
 import math
 from pathlib import Path
 
-import original_strategies as strategies
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fixtures import original_strategies as strategies
 from roadscene2vec.extract.loader import preset_data
 from roadscene2vec.sources.original import read_clip, write_clip
 from roadscene2vec.sources.original._fields import Where

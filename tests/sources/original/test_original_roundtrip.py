@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from original_strategies import clips
 
+from fixtures.original_strategies import clips
 from roadscene2vec.sources.original import read_clip, read_sidecar, write_clip
 from roadscene2vec.sources.original.coords import (
     angular_velocity_to_carla,

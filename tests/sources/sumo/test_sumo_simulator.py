@@ -8,7 +8,7 @@ import statistics
 import pytest
 
 from roadscene2vec.errors import ConfigError
-from roadscene2vec.generate.protocol import ClipRequest, ClipSimulator
+from roadscene2vec.sources.protocol import ClipRequest, ClipSimulator
 
 pytestmark = pytest.mark.sumo
 

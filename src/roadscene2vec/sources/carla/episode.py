@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from roadscene2vec.generate.risk import score_clip
+from roadscene2vec.safety.risk import score_clip
 from roadscene2vec.types import CLIP_ID_PATTERN, Clip, Frame
 
 #: The original's ``metadata.txt`` weather keys (``carla.WeatherParameters`` attributes).
@@ -154,7 +154,7 @@ def assemble_clip(
 ) -> tuple[Clip, dict[str, Any]]:
     """The labelled clip and its ``scenario`` sidecar.
 
-    Labels come from :func:`roadscene2vec.generate.risk.score_clip` (risk 1..5, an ego collision
+    Labels come from :func:`roadscene2vec.safety.risk.score_clip` (risk 1..5, an ego collision
     is 5) with the collision frame from the collision sensor.
     """
     frames = tuple(frames)

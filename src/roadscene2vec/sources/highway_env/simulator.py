@@ -33,10 +33,10 @@ from typing import Any
 import numpy as np
 
 from roadscene2vec.errors import ConfigError, SimulationError, require_module
-from roadscene2vec.generate.protocol import ClipRequest, SimulatedClip
 from roadscene2vec.sources.highway_env.config import HighwayEnvConfig, describe_options, forced_risk
 from roadscene2vec.sources.highway_env.policy import IdmParams
 from roadscene2vec.sources.highway_env.state import frame_from_road, road_lanes, road_map
+from roadscene2vec.sources.protocol import ClipRequest, SimulatedClip
 from roadscene2vec.types import ActorKind, Clip, Frame
 
 SCENARIOS = ("highway-lanechange", "highway-cruise")
@@ -66,7 +66,7 @@ def _make_env(cfg: HighwayEnvConfig, fps_hz: float, duration_s: float) -> Any:
 
 
 class HighwayEnvSimulator:
-    """:class:`~roadscene2vec.generate.protocol.ClipSimulator` backed by highway-env.
+    """:class:`~roadscene2vec.sources.protocol.ClipSimulator` backed by highway-env.
 
     Args:
         config: Adapter defaults; a request's ``options`` override single fields.
@@ -288,7 +288,7 @@ class _Run:
         return self.finish(frames)
 
     def finish(self, frames: list[Frame]) -> SimulatedClip:
-        from roadscene2vec.generate.risk import safety_record, score_clip
+        from roadscene2vec.safety.risk import safety_record, score_clip
 
         ego_hits = [e for e in self.collisions if e["involves_ego"]]
         collision_frame = ego_hits[0]["frame"] if ego_hits else None

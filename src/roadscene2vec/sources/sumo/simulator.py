@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 from roadscene2vec.errors import ConfigError, SimulationError
-from roadscene2vec.generate.protocol import ClipRequest, SimulatedClip
-from roadscene2vec.generate.risk import safety_record, score_clip
+from roadscene2vec.safety.risk import safety_record, score_clip
+from roadscene2vec.sources.protocol import ClipRequest, SimulatedClip
 from roadscene2vec.sources.sumo._api import libsumo, sumo_version
 from roadscene2vec.sources.sumo.injection import LC_MODE_EGO, TRIGGER_WINDOWS, Injection, make_injection
 from roadscene2vec.sources.sumo.network import build_network

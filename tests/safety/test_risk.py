@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 
 import pytest
-from generate_fakes import car, following_frames
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fixtures.generate_fakes import car, following_frames
 from roadscene2vec.errors import ValidationError
-from roadscene2vec.generate.risk import (
+from roadscene2vec.safety.risk import (
     NO_CONFLICT_S,
     RiskThresholds,
     frame_safety,

@@ -3,6 +3,9 @@
 A simulator adapter (SUMO, highway-env, CARLA) turns a :class:`ClipRequest` into a
 :class:`SimulatedClip`; the generator (``roadscene2vec.generate``) schedules requests over
 processes, renders camera images from the simulated state, scores risk and writes clips.
+
+The contract lives in ``sources`` (not in ``generate``) so that the adapters, which sit below the
+generator, never import upwards.
 """
 
 from __future__ import annotations
