@@ -85,6 +85,7 @@ def open_inputs(checkpoint: Any, source: Any, *, clip_ids: Sequence[str] | None 
     """
     from roadscene2vec.store import SceneGraphStore
     from roadscene2vec.tensorize import SceneGraphDataset
+    from roadscene2vec.train.data import frame_transform
     from roadscene2vec.train.predict import prepare_store
 
     model, meta, config = checkpoint if isinstance(checkpoint, tuple) else load_model_checkpoint(checkpoint)
@@ -98,7 +99,7 @@ def open_inputs(checkpoint: Any, source: Any, *, clip_ids: Sequence[str] | None 
             raise ConfigError(f"--clips: {missing[:10]} not in {name}; it has {store.clip_ids[:10]}"
                               f"{' ...' if len(store) > 10 else ''}")
         dataset = SceneGraphDataset(store, store.feature_spec, _task(config), clip_ids=clip_ids, unrated="safe",
-                                    frame_label_mode="clip").preload()
+                                    frame_label_mode="clip", transform=frame_transform(config)).preload()
         yield ModelInputs(model, meta, config, store, dataset, notes)
 
 

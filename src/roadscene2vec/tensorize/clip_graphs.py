@@ -87,6 +87,47 @@ class ClipGraphs:
         """Every frame as a PyG ``Data``, in time order."""
         return [self.frame(t) for t in range(self.num_frames)]
 
+    def take_frames(self, positions: np.ndarray) -> ClipGraphs:
+        """Copy with only the frames at ``positions`` (increasing frame positions ``[T']``).
+
+        Node rows, edges and per-frame values of the kept frames are kept in order; edge rows are
+        renumbered into the new ``x``. Clip-level labels (``y_clip``, ``collision_frame``, ...)
+        are unchanged, and ``frame_index`` keeps the source frame numbers, so lead times and
+        per-frame outputs still refer to the source clip.
+        """
+        positions = np.asarray(positions, dtype=np.int64)
+        t = self.num_frames
+        if positions.ndim != 1 or (positions.size and (positions.min() < 0 or positions.max() >= t)) or (
+            np.diff(positions) <= 0
+        ).any():
+            raise SceneGraphError(f"clip {self.clip_id!r}: frame positions must increase within 0..{t - 1}")
+        node_ptr, edge_ptr = self.node_ptr.numpy(), self.edge_ptr.numpy()
+        node_counts, edge_counts = np.diff(node_ptr)[positions], np.diff(edge_ptr)[positions]
+        nodes = _ranges(node_ptr[positions], node_counts)
+        edges = _ranges(edge_ptr[positions], edge_counts)
+        new_node_ptr = np.zeros(positions.size + 1, dtype=np.int64)
+        np.cumsum(node_counts, out=new_node_ptr[1:])
+        new_edge_ptr = np.zeros(positions.size + 1, dtype=np.int64)
+        np.cumsum(edge_counts, out=new_edge_ptr[1:])
+        # An edge of kept frame j moves by (new start of j) - (old start of j).
+        shift = np.repeat(new_node_ptr[:-1] - node_ptr[positions], edge_counts)
+        edge_index = self.edge_index.numpy()[:, edges] + shift
+        pick_nodes, pick_frames = torch.from_numpy(nodes), torch.from_numpy(positions)
+        return replace(
+            self,
+            x=self.x[pick_nodes], edge_index=torch.from_numpy(edge_index), edge_type=self.edge_type[torch.from_numpy(edges)],
+            pos=self.pos[pick_nodes], pos_mask=self.pos_mask[pick_nodes],
+            node_ptr=torch.from_numpy(new_node_ptr), edge_ptr=torch.from_numpy(new_edge_ptr),
+            frame_index=self.frame_index[pick_frames], timestamp_s=self.timestamp_s[pick_frames],
+            y_frame=self.y_frame[pick_frames],
+        )  # fmt: skip
+
+    def every(self, stride: int) -> ClipGraphs:
+        """Every ``stride``-th frame from the first (``self`` when ``stride`` is 1)."""
+        if stride < 1:
+            raise SceneGraphError(f"clip {self.clip_id!r}: frame stride must be >= 1, found {stride}")
+        return self if stride == 1 else self.take_frames(np.arange(0, self.num_frames, stride))
+
     def with_features(self, x: torch.Tensor) -> ClipGraphs:
         """Copy with other node features (for transforms); ``x`` must have ``N`` rows."""
         if x.shape[0] != self.num_nodes:
@@ -116,3 +157,22 @@ class ClipGraphs:
             lo, hi = self.node_ptr[:-1][frame_of_edge], self.node_ptr[1:][frame_of_edge]
             if bool(((self.edge_index < lo) | (self.edge_index >= hi)).any()):
                 raise SceneGraphError(f"{where}: an edge joins nodes of different frames or leaves its frame")
+
+
+def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The concatenated ranges ``starts[i] : starts[i] + counts[i]``, int64."""
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.repeat(starts - np.concatenate(([0], np.cumsum(counts)[:-1])), counts)
+    return np.arange(total, dtype=np.int64) + offsets
+
+
+@dataclass(frozen=True)
+class FrameStride:
+    """Dataset transform keeping every ``stride``-th frame of each clip (see :meth:`ClipGraphs.every`)."""
+
+    stride: int
+
+    def __call__(self, clip: ClipGraphs) -> ClipGraphs:
+        return clip.every(self.stride)

@@ -98,6 +98,10 @@ class DataSection(_Section):
     # Frames after the collision frame: "drop" (default for collision prediction: predicting a
     # crash that already happened is trivial) or "keep" (default for risk: raters saw the crash).
     after_collision: Literal["keep", "drop"] | None = None
+    # Keep every k-th frame of each clip (from its first), for training and for every later use
+    # of the model (evaluate, predict, explain read it from the checkpoint). Generated clips are
+    # 10 Hz; risk and collision cues change over seconds, so 2.5-5 Hz keeps them at 2-4x less work.
+    frame_stride: PositiveInt = 1
     batch_size: PositiveInt = 32
 
     @model_validator(mode="after")

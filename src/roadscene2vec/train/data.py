@@ -116,8 +116,16 @@ def dataset_task(config: TrainConfig) -> str:
     return "collision" if config.per_frame else "risk"
 
 
+def frame_transform(config: TrainConfig):
+    """The dataset transform ``config`` asks for (``data.frame_stride``), or ``None``."""
+    from roadscene2vec.tensorize import FrameStride
+
+    return FrameStride(config.data.frame_stride) if config.data.frame_stride > 1 else None
+
+
 def open_dataset(store: Any, config: TrainConfig, *, feature_spec: Any = None, unrated: str = "exclude"):
-    """A ``SceneGraphDataset`` labelled for ``config``'s task (frame-label mode and horizon)."""
+    """A ``SceneGraphDataset`` labelled for ``config``'s task (frame-label mode and horizon) and
+    thinned to its ``data.frame_stride``."""
     from roadscene2vec.store import SceneGraphStore
     from roadscene2vec.tensorize import SceneGraphDataset
 
@@ -125,7 +133,7 @@ def open_dataset(store: Any, config: TrainConfig, *, feature_spec: Any = None, u
         store = SceneGraphStore(Path(store))
     return SceneGraphDataset(store, feature_spec, dataset_task(config), unrated=unrated,
                              frame_label_mode=config.data.frame_labels, horizon_s=config.data.horizon_s,
-                             after_collision=config.after_collision)
+                             after_collision=config.after_collision, transform=frame_transform(config))
 
 
 def load_clip_data(store: Any, config: TrainConfig, *, feature_spec: Any = None) -> ClipData:

@@ -258,8 +258,11 @@ def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = N
 def _run(model, store, config, batch_size: int, thr: float) -> list[ClipPrediction]:
     from roadscene2vec.tensorize import SceneGraphDataset, collate_clips
 
+    from roadscene2vec.train.data import frame_transform
+
     task = "collision" if config.per_frame else "risk"
-    dataset = SceneGraphDataset(store, store.feature_spec, task, unrated="safe", frame_label_mode="clip").preload()
+    dataset = SceneGraphDataset(store, store.feature_spec, task, unrated="safe", frame_label_mode="clip",
+                                transform=frame_transform(config)).preload()
     batches = (collate_clips([dataset[i] for i in range(start, min(start + batch_size, len(dataset)))])
                for start in range(0, len(dataset), batch_size))
     return _predict_batches(model, batches, thr)
