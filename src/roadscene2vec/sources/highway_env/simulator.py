@@ -26,13 +26,14 @@ depending on the load), almost all of it in highway-env's own vehicle models; eg
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 from typing import Any
 
 import numpy as np
 
-from roadscene2vec.errors import ConfigError, SimulationError, require_module
+from roadscene2vec.errors import ConfigError, MissingExtraError, SimulationError, require_module
 from roadscene2vec.sources.highway_env.config import HighwayEnvConfig, describe_options, forced_risk
 from roadscene2vec.sources.highway_env.policy import IdmParams
 from roadscene2vec.sources.highway_env.state import frame_from_road, road_lanes, road_map
@@ -65,6 +66,22 @@ def _make_env(cfg: HighwayEnvConfig, fps_hz: float, duration_s: float) -> Any:
     return gym.make("highway-v0", config=env_config, disable_env_checker=True).unwrapped
 
 
+def _check_installed() -> None:
+    """Raise :class:`MissingExtraError` now when highway-env is absent, not at the first clip.
+
+    A run creates its adapter before planning clips (``generate.runner.check_run``); without this
+    check every clip would fail on its own. ``find_spec`` looks without importing (1.8 s).
+    """
+    for module in ("highway_env", "gymnasium"):
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):  # ValueError: a module in sys.modules without a spec
+            found = False
+        if not found:
+            raise MissingExtraError(f"the optional dependency {module!r} is not installed: "
+                                    "install it with `pip install 'roadscene2vec[highway]'`")
+
+
 class HighwayEnvSimulator:
     """:class:`~roadscene2vec.sources.protocol.ClipSimulator` backed by highway-env.
 
@@ -75,6 +92,7 @@ class HighwayEnvSimulator:
     name = "highway-env"
 
     def __init__(self, config: HighwayEnvConfig | None = None) -> None:
+        _check_installed()
         self.config = config or HighwayEnvConfig()
 
     def scenarios(self) -> tuple[str, ...]:
