@@ -13,6 +13,7 @@ from roadscene2vec.models.gnn import (
     GraphReadout,
     RelationalGINConv,
     RelationalSAGPooling,
+    SharedMLPRelationalGINConv,
     VectorizedRGCNConv,
     build_relational_conv,
     filter_edges,
@@ -36,11 +37,12 @@ def _graph(seed=0, num_nodes=12, num_edges=40, num_relations=5, features=7):
 @pytest.mark.parametrize(
     ("num_nodes", "num_edges"), [(12, 40), (1000, GROUPED_MIN_EDGES + 5)], ids=["slots", "grouped"]
 )
-def test_vectorized_rgcn_equals_pyg_rgcn(out_channels, num_bases, num_nodes, num_edges):
+@pytest.mark.parametrize("aggr", ["mean", "add"])
+def test_vectorized_rgcn_equals_pyg_rgcn(out_channels, num_bases, num_nodes, num_edges, aggr):
     torch.manual_seed(0)
     x, edge_index, edge_type = _graph(num_nodes=num_nodes, num_edges=num_edges)
-    ours = VectorizedRGCNConv(7, out_channels, 5, num_bases=num_bases)
-    reference = RGCNConv(7, out_channels, 5, num_bases=num_bases)
+    ours = VectorizedRGCNConv(7, out_channels, 5, num_bases=num_bases, aggr=aggr)
+    reference = RGCNConv(7, out_channels, 5, num_bases=num_bases, aggr=aggr)
     reference.load_state_dict(ours.state_dict())
     xa = x.clone().requires_grad_()
     xb = x.clone().requires_grad_()
@@ -94,6 +96,31 @@ def test_relational_gin_equals_sum_of_pyg_gin_per_relation(train_eps):
         total = total + gin(x, edge_index[:, edge_type == r])
     torch.testing.assert_close(ours(x, edge_index, edge_type), total, atol=1e-5, rtol=1e-5)
     assert ("eps" in dict(ours.named_parameters())) is train_eps
+
+
+def test_shared_mlp_relational_gin_matches_its_formula_by_hand():
+    torch.manual_seed(0)
+    x = torch.randn(3, 4)
+    # node 0 <- node 1 twice by relation 0 (a sum counts both), node 0 <- node 2 by relation 1
+    edge_index = torch.tensor([[1, 1, 2], [0, 0, 0]])
+    edge_type = torch.tensor([0, 0, 1])
+    conv = SharedMLPRelationalGINConv(4, 5, 2)
+    weight, root, bias = conv.relational.weight, conv.relational.root, conv.relational.bias
+    pre = x @ root + bias
+    pre[0] = pre[0] + 2 * x[1] @ weight[0] + x[2] @ weight[1]
+    hidden = torch.relu(torch.nn.functional.layer_norm(pre, (5,), conv.norm.weight, conv.norm.bias))
+    torch.testing.assert_close(conv(x, edge_index, edge_type), hidden @ conv.linear.weight.T + conv.linear.bias)
+
+
+@pytest.mark.parametrize("num_relations", [2, 40])
+def test_shared_mlp_relational_gin_scale_does_not_grow_with_relations(num_relations):
+    # The per-relation form sums R MLP outputs for every node; this one normalises once.
+    torch.manual_seed(0)
+    x, edge_index, edge_type = _graph(num_relations=num_relations, num_nodes=200, num_edges=600)
+    h = x
+    for _ in range(3):
+        h = SharedMLPRelationalGINConv(h.size(1), 32, num_relations)(h, edge_index, edge_type)
+    assert h.abs().mean() < 2.0
 
 
 def test_select_topk_keeps_the_best_ceil_ratio_of_every_graph():

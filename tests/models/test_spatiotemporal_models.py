@@ -125,8 +125,13 @@ def test_state_dict_layout_is_stable(name):
     assert tops == {"frame_proj", "temporal", "classifier", "convs", pooling}
     assert {key for key in model.state_dict() if key.startswith("convs.1.")} >= (
         {"convs.1.weight", "convs.1.root", "convs.1.bias"} if name == "mrgcn"
-        else {"convs.1.weight1", "convs.1.bias1", "convs.1.weight2", "convs.1.bias2", "convs.1.eps"}
+        else {"convs.1.relational.weight", "convs.1.relational.root", "convs.1.norm.weight", "convs.1.linear.weight"}
     )
+    if name == "mrgin":  # the per-relation form of earlier releases keeps its names
+        old = build_model(name, num_node_features=NUM_FEATURES, num_relations=NUM_RELATIONS, hidden_dims=(4, 3),
+                          gin_mlp="per_relation")
+        assert {key for key in old.state_dict() if key.startswith("convs.1.")} >= {
+            "convs.1.weight1", "convs.1.bias1", "convs.1.weight2", "convs.1.bias2", "convs.1.eps"}
 
 
 def _permute_within_frames(batch, generator):
@@ -155,8 +160,10 @@ def _check_permutation_invariance(model, batch, generator):
         a, b = model(*batch.args()), model(*permuted.args())
     torch.testing.assert_close(a.logits, b.logits, atol=1e-5, rtol=1e-4)
     if a.kept_nodes is not None:
-        assert perm[b.kept_nodes].tolist() == a.kept_nodes.tolist()
         torch.testing.assert_close(a.node_scores, b.node_scores, atol=1e-5, rtol=1e-4)
+        # Nodes of exactly equal score (e.g. all-zero features after a ReLU) may swap places.
+        moved = perm[b.kept_nodes] != a.kept_nodes
+        assert torch.equal(a.node_scores[moved], b.node_scores[moved]), "kept nodes differ beyond ties"
 
 
 @pytest.mark.parametrize(

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from roadscene2vec.models._checks import check_choice
 from roadscene2vec.models.gnn.relational_model import RelationalGraphModel
-from roadscene2vec.models.gnn.rgin_conv import RelationalGINConv
+from roadscene2vec.models.gnn.rgin_conv import GIN_MLPS, RelationalGINConv, SharedMLPRelationalGINConv
 from roadscene2vec.models.output import FrameEncoding
 from roadscene2vec.models.registry import register_model
 
@@ -47,6 +50,12 @@ class MRGIN(RelationalGraphModel):
         lstm_input_dim: Width of the per-frame vectors entering the temporal head.
         lstm_hidden_dim: Width of the temporal head's output.
         concat_layers: Concatenate every layer's readout (the original) or read out the last only.
+        gin_mlp: ``"shared"`` (default): relation-specific first layers and one normalised MLP,
+            :class:`~roadscene2vec.models.gnn.rgin_conv.SharedMLPRelationalGINConv`;
+            ``"per_relation"``: one whole MLP per relation, summed,
+            :class:`~roadscene2vec.models.gnn.rgin_conv.RelationalGINConv` (the form of earlier
+            releases, whose checkpoints need it; it diverged on some splits of the ``risk``
+            graphs). Set it in a train config as ``model.options.gin_mlp``.
 
     Shapes:
         See :class:`~roadscene2vec.models.base.SpatioTemporalModel`. ``node_scores`` and
@@ -56,12 +65,46 @@ class MRGIN(RelationalGraphModel):
         ValidationError: Any argument outside what it accepts (the message names it).
     """
 
+    def __init__(
+        self,
+        num_node_features: int,
+        num_relations: int,
+        num_classes: int = 2,
+        hidden_dims: Sequence[int] = (64, 64),
+        conv: str = "rgcn",
+        num_bases: int | None = None,
+        activation: str = "relu",
+        dropout: float = 0.1,
+        pooling: str = "sagpool",
+        pooling_ratio: float = 0.5,
+        readout: str = "add",
+        temporal: str = "lstm_attn",
+        lstm_input_dim: int = 50,
+        lstm_hidden_dim: int = 20,
+        concat_layers: bool = True,
+        gin_mlp: str = "shared",
+    ) -> None:
+        # Set before the base constructor, which calls build_layers(). The other arguments are
+        # spelled out (not **kwargs) so that the trainer can match config fields to them.
+        self.gin_mlp = check_choice("gin_mlp", gin_mlp, GIN_MLPS)
+        super().__init__(
+            num_node_features, num_relations, num_classes, hidden_dims, conv, num_bases, activation, dropout,
+            pooling, pooling_ratio, readout, temporal, lstm_input_dim, lstm_hidden_dim, concat_layers,
+        )
+        self.hparams["gin_mlp"] = self.gin_mlp
+
     def build_layers(self) -> None:
         """Relational GIN layers ``convs`` and one pooling module per read-out layer ``pools``."""
         widths = self.layer_widths()
-        self.convs = nn.ModuleList(
-            RelationalGINConv(widths[i], widths[i + 1], self.num_relations) for i in range(len(self.hidden_dims))
-        )
+        if self.gin_mlp == "shared":
+            self.convs = nn.ModuleList(
+                SharedMLPRelationalGINConv(widths[i], widths[i + 1], self.num_relations, num_bases=self.num_bases)
+                for i in range(len(self.hidden_dims))
+            )
+        else:
+            self.convs = nn.ModuleList(
+                RelationalGINConv(widths[i], widths[i + 1], self.num_relations) for i in range(len(self.hidden_dims))
+            )
         # Only layers whose readout is used get a pooling module, so every parameter is trained.
         read_out = self.hidden_dims if self.concat_layers else self.hidden_dims[-1:]
         self.pools = nn.ModuleList(p for p in map(self.make_pooling, read_out) if p is not None)

@@ -45,6 +45,8 @@ class VectorizedRGCNConv(RGCNConv):
             per relation).
         root_weight: Add the transformed node itself (:math:`\mathbf{\Theta}_{\textrm{root}}`).
         bias: Add a learnable bias.
+        aggr: ``"mean"`` (the formula above, the paper's RGCN) or ``"add"``: the plain sum over each
+            relation's neighbours, which keeps how many there are (what a GIN layer needs).
 
     Shapes:
         - **input:** node features ``[N, F]``, edge indices ``[2, E]``, edge types ``[E]``
@@ -59,13 +61,15 @@ class VectorizedRGCNConv(RGCNConv):
         num_bases: int | None = None,
         root_weight: bool = True,
         bias: bool = True,
+        aggr: str = "mean",
     ) -> None:
+        check_choice("aggr", aggr, ("mean", "add"))
         super().__init__(
             in_channels,
             out_channels,
             num_relations,
             num_bases=num_bases,
-            aggr="mean",
+            aggr=aggr,
             root_weight=root_weight,
             bias=bias,
         )
@@ -94,8 +98,11 @@ class VectorizedRGCNConv(RGCNConv):
         src, dst = edge_index[0], edge_index[1]
         num_edges = src.numel()
         slot = dst * num_rel + edge_type  # one slot per (target node, relation)
-        count = torch.bincount(slot, minlength=num_nodes * num_rel).clamp_(min=1).to(x.dtype)
-        norm = count.reciprocal()[slot].unsqueeze(-1)
+        if self.aggr == "add":
+            norm = x.new_ones(num_edges, 1)
+        else:
+            count = torch.bincount(slot, minlength=num_nodes * num_rel).clamp_(min=1).to(x.dtype)
+            norm = count.reciprocal()[slot].unsqueeze(-1)
         if num_edges >= GROUPED_MIN_EDGES and 2 * num_edges < num_nodes * num_rel:
             # Big sparse batches: group the edges by relation, one [E_r, F] @ [F, H] product each.
             # Work grows with the number of edges, not with nodes x relations.

@@ -1,4 +1,4 @@
-"""Relational GIN convolution: one GIN per relation, summed."""
+"""Relational GIN convolutions: one GIN per relation summed, or relation-specific first layers with a shared MLP."""
 
 from __future__ import annotations
 
@@ -80,3 +80,67 @@ class RelationalGINConv(nn.Module):
             f"{self.__class__.__name__}({self.in_channels}, {self.out_channels}, "
             f"num_relations={self.num_relations})"
         )
+
+
+class SharedMLPRelationalGINConv(nn.Module):
+    r"""A relational GIN layer whose first MLP layer is relation-specific and the rest shared.
+
+    .. math::
+        \mathbf{x}^{\prime}_i = \mathbf{W}_2\,\mathrm{ReLU}\left(\mathrm{LayerNorm}\left(
+        \mathbf{\Theta}_{\textrm{root}}\mathbf{x}_i + \mathbf{b}_1 +
+        \sum_{r \in \mathcal{R}} \sum_{j \in \mathcal{N}_r(i)} \mathbf{\Theta}_r \mathbf{x}_j
+        \right)\right) + \mathbf{b}_2
+
+    GIN's update is :math:`\mathrm{MLP}((1 + \epsilon)\mathbf{x}_i + \sum_j \mathbf{x}_j)`; by
+    linearity its first layer splits into a root term and one term per neighbour, and here each
+    relation gets its own matrix for that term (the root matrix absorbs :math:`1 + \epsilon`).
+    Neighbours are summed, not averaged, so the layer still sees how many there are.
+
+    Why not :class:`RelationalGINConv` (one whole MLP per relation, summed): there every node
+    passes through all ``R`` MLPs even for relations it has no edge of, so activations grow with
+    ``R`` layer after layer; with the ~20 relations of the ``risk`` preset that made MRGIN
+    diverge on some splits. Here the scale is fixed by the normalisation, and the cost is one
+    :class:`~roadscene2vec.models.gnn.rgcn_conv.VectorizedRGCNConv` plus one ``H x H`` product.
+
+    Args:
+        in_channels: Size of each input node vector ``F``.
+        out_channels: Size of each output node vector ``H`` (also the MLP's hidden width).
+        num_relations: Number of relations ``R``; ``edge_type`` must lie in ``0..R-1``.
+        num_bases: Basis decomposition of the relation matrices (``None``: one per relation).
+
+    Shapes:
+        - **input:** node features ``[N, F]``, edge indices ``[2, E]``, edge types ``[E]``
+        - **output:** node features ``[N, H]``
+    """
+
+    def __init__(self, in_channels: int, out_channels: int, num_relations: int, num_bases: int | None = None) -> None:
+        super().__init__()
+        # Imported here: rgcn_conv imports PyG, which this module otherwise does not need.
+        from roadscene2vec.models.gnn.rgcn_conv import VectorizedRGCNConv
+
+        self.in_channels = in_channels
+        self.out_channels = out_channels
+        self.num_relations = num_relations
+        self.relational = VectorizedRGCNConv(in_channels, out_channels, num_relations, num_bases=num_bases, aggr="add")
+        self.norm = nn.LayerNorm(out_channels)
+        self.linear = nn.Linear(out_channels, out_channels)
+
+    def reset_parameters(self) -> None:
+        """Re-initialise the relational layer, the normalisation and the second layer."""
+        self.relational.reset_parameters()
+        self.norm.reset_parameters()
+        self.linear.reset_parameters()
+
+    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:
+        """Convolve (see the class docstring)."""
+        return self.linear(torch.relu(self.norm(self.relational(x, edge_index, edge_type))))
+
+    def __repr__(self) -> str:
+        return (
+            f"{self.__class__.__name__}({self.in_channels}, {self.out_channels}, "
+            f"num_relations={self.num_relations})"
+        )
+
+
+#: Relational GIN layers selectable by ``MRGIN(gin_mlp=...)``.
+GIN_MLPS: tuple[str, ...] = ("shared", "per_relation")
