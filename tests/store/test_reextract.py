@@ -92,7 +92,7 @@ def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_pat
     from roadscene2vec.store import reextract
     from roadscene2vec.store.pipeline import ExtractOptions
     from roadscene2vec.store.records import SkipRecord
-    from roadscene2vec.store.workers import ClipOutcome
+    from roadscene2vec.store.workers import ExtractionOutcome
 
     first, out = tmp_path / "a", tmp_path / "b"
     _extract("--input", dataset, "--output", first, "--chunk-clips", 4)
@@ -100,7 +100,7 @@ def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_pat
     real = reextract._extract
 
     def failing(clip, path, config, options):  # one clip of the first part fails: that part is converted
-        return ClipOutcome(path, skip=SkipRecord(clip.clip_id, path, "x")) if clip.clip_id == dropped else real(
+        return ExtractionOutcome(path, skip=SkipRecord(clip.clip_id, path, "x")) if clip.clip_id == dropped else real(
             clip, path, config, options)
 
     monkeypatch.setattr(reextract, "_extract", failing)

@@ -89,3 +89,27 @@ def test_errors(dataset):
     narrow = dataset[1].with_features(dataset[1].x[:, :3])
     with pytest.raises(ValidationError, match="different feature dimensions"):
         collate_clips([dataset[0], narrow])
+
+
+def test_private_pyg_bookkeeping_matches_from_data_list(dataset):
+    """Pins the PyG internals ``collate_clips`` writes by hand (``_num_graphs``, ``_slice_dict``,
+    ``_inc_dict``; see ``tensorize/collate.py``). ``Batch.from_data_list`` is the public way but
+    8x slower (3 ms vs 26 ms for 32 clips of 20 frames, measured on 2 cores), so the collate
+    mirrors what it sets. If a PyG upgrade renames or extends this bookkeeping, this test fails:
+    update ``collate_clips`` to write what ``from_data_list`` now writes.
+    """
+    items = [dataset[i] for i in (0, 3, 4, 7)]
+    ours = collate_clips(items).graphs
+    ref = Batch.from_data_list([d for item in items for d in item.to_data_list()])
+    private = ("_num_graphs", "_slice_dict", "_inc_dict")
+    missing = [name for name in private if not hasattr(ref, name)]
+    assert not missing, f"PyG's Batch no longer has {missing}: rewrite collate_clips' bookkeeping"
+    assert ours._num_graphs == ref._num_graphs
+    for name in ("_slice_dict", "_inc_dict"):
+        mine, theirs = getattr(ours, name), getattr(ref, name)
+        assert set(mine) == set(theirs), f"{name}: PyG now keeps keys {sorted(theirs)}, collate_clips {sorted(mine)}"
+        for key in theirs:
+            assert torch.equal(torch.as_tensor(mine[key]), torch.as_tensor(theirs[key])), f"{name}[{key!r}] differs"
+    for i in range(ours.num_graphs):
+        a, b = ours.get_example(i), ref.get_example(i)
+        assert torch.equal(a.edge_index, b.edge_index) and torch.equal(a.x, b.x) and torch.equal(a.y, b.y)

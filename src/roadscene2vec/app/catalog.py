@@ -17,7 +17,7 @@ from roadscene2vec.errors import RoadScene2VecError
 from roadscene2vec.sources.original import labels as label_files
 from roadscene2vec.sources.original import list_images
 from roadscene2vec.sources.original.reader import ORIGINAL_FRAME_PERIOD_S, SCENE_RAW
-from roadscene2vec.sources.original.sidecar import read_clip_record
+from roadscene2vec.sources.original.sidecar import read_clip_sidecar
 from roadscene2vec.sources.original.trim import trim_range
 from roadscene2vec.types import DEFAULT_RISKY_THRESHOLD
 
@@ -69,7 +69,7 @@ def _safe(read, default, errors: list[str]):
 def summary(folder: Path, labellers: list[str] | None = None) -> dict[str, Any]:
     """One row of the clips table (JSON-compatible; a broken file is reported in ``errors``)."""
     errors: list[str] = []
-    record = _safe(lambda: read_clip_record(folder), None, errors)
+    record = _safe(lambda: read_clip_sidecar(folder), None, errors)
     labels = _safe(lambda: label_files.read_labels(folder), None, errors)
     metadata = _safe(lambda: label_files.read_metadata(folder), {}, errors)
     trim = _safe(lambda: trim_range(metadata, path=folder / label_files.METADATA_FILE), None, errors)

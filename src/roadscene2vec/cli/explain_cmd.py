@@ -41,18 +41,22 @@ def explain(
     dataset: Annotated[Path | None, typer.Option("--input", "-i", help="Raw dataset or one clip folder (extracted on the fly).")] = None,
     clips: Annotated[str | None, typer.Option("--clips", help="Comma-separated clip ids (default: all).")] = None,
     top_k: Annotated[int, typer.Option("--top-frames", min=1, help="Most attended frames drawn per clip.")] = 3,
+    device: Annotated[str | None, typer.Option("--device", help="Inference device: cpu (default), cuda, cuda:N, mps or auto (a GPU when there is one).")] = None,
 ) -> None:
     """Explain predictions: node scores, temporal attention, scored scene graphs, timelines."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
     from roadscene2vec.explain import explain_all, open_inputs
+    from roadscene2vec.train.devices import resolve_device
     from roadscene2vec.train.runtime import run_settings
 
     source = source_of(store, dataset)
     console = Console(stderr=True)
     try:
+        target = resolve_device(device)
         with open_inputs(checkpoint, source, clip_ids=clip_list(clips)) as inputs, run_settings(inputs.config):
+            inputs.model.to(target)  # loaded on the CPU; batches follow the model (train.step.forward)
             for note in inputs.notes:
                 console.print(f"[yellow]note:[/] {note}")
             if len(inputs.dataset) == 0:

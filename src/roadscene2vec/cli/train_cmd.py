@@ -217,6 +217,7 @@ def predict(
     threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold (default: the training config's).")] = None,
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Clips per forward pass.")] = 32,
     on_error: Annotated[str, typer.Option("--on-error", help="Raw datasets: skip bad clips (listed) or raise.")] = "skip",
+    device: Annotated[str | None, typer.Option("--device", help="Inference device: cpu (default), cuda, cuda:N, mps or auto (a GPU when there is one).")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON lines instead of a table.")] = False,
 ) -> None:
     """Risk per clip, or collision probability per frame, for every clip of a store or dataset."""
@@ -236,10 +237,10 @@ def predict(
 
             data = image_data_for_checkpoint(folder, source, for_prediction=True)
             predictions, notes = predict_clip_data(folder, data, name=str(source), batch_size=batch_size,
-                                                   threshold=threshold)
+                                                   threshold=threshold, device=device)
         else:
             predictions, notes = run_predict(folder, source, batch_size=batch_size, threshold=threshold,
-                                             on_error=on_error)
+                                             on_error=on_error, device=device)
     except (RoadScene2VecError, OSError) as exc:
         raise _fail(exc) from exc
     if not predictions:

@@ -60,10 +60,6 @@ def load_model_checkpoint(checkpoint: str | Path) -> tuple[Any, ckpt.CheckpointM
     return model, meta, validate_config(meta.training, "checkpoint.json: training")
 
 
-def _task(config: TrainConfig) -> str:
-    return "collision" if config.per_frame else "risk"
-
-
 @contextmanager
 def open_inputs(checkpoint: Any, source: Any, *, clip_ids: Sequence[str] | None = None,
                 on_error: str = "skip") -> Iterator[ModelInputs]:
@@ -98,7 +94,7 @@ def open_inputs(checkpoint: Any, source: Any, *, clip_ids: Sequence[str] | None 
         if missing:
             raise ConfigError(f"--clips: {missing[:10]} not in {name}; it has {store.clip_ids[:10]}"
                               f"{' ...' if len(store) > 10 else ''}")
-        dataset = SceneGraphDataset(store, store.feature_spec, _task(config), clip_ids=clip_ids, unrated="safe",
+        dataset = SceneGraphDataset(store, store.feature_spec, config.task, clip_ids=clip_ids, unrated="safe",
                                     frame_label_mode="clip", transform=frame_transform(config)).preload()
         yield ModelInputs(model, meta, config, store, dataset, notes)
 

@@ -27,6 +27,7 @@ from torch.utils.data import Dataset
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.images.preprocess import read_clip_tensors, read_manifest
+from roadscene2vec.types.task import Task
 
 #: ImageNet statistics (RGB order), used for every baseline.
 MEAN_RGB = (0.485, 0.456, 0.406)
@@ -104,14 +105,14 @@ class ImageClipBatch:
         return ImageClipBatch(lengths=self.lengths, clip_ids=self.clip_ids, **move)
 
 
-def _labels(meta: dict, index: np.ndarray, stamps: np.ndarray, task: str, mode: str, horizon_s: float,
+def _labels(meta: dict, index: np.ndarray, stamps: np.ndarray, task: Task, mode: str, horizon_s: float,
             unrated: str) -> tuple[int, np.ndarray] | None:
     risky = meta.get("risky")
     y_clip = int(risky) if risky is not None else {"safe": 0, "risky": 1}.get(unrated, -1)
-    needs_clip = task == "risk" or mode == "clip"
+    needs_clip = not task.per_frame or mode == "clip"
     if needs_clip and y_clip < 0:
         return None
-    if mode == "clip" or task == "risk":
+    if mode == "clip" or not task.per_frame:
         return y_clip, np.full(len(index), max(y_clip, 0), dtype=np.int64)
     collision, frame = meta.get("collision"), meta.get("collision_frame")
     if collision is None or (collision and frame is None):
@@ -129,7 +130,8 @@ class ImageClipDataset(Dataset):
 
     Args:
         root: Dataset folder (``manifest.json``).
-        task: ``"risk"`` (clip labels) or ``"collision"`` (frame labels).
+        task: A :class:`~roadscene2vec.types.task.Task` or its name (short names ``"risk"``:
+            clip labels, ``"collision"``: frame labels, are accepted).
         frame_label_mode: ``"clip"`` or ``"horizon"``.
         horizon_s: Horizon of ``"horizon"`` mode [s].
         unrated: Unrated clips: ``"exclude"``, ``"safe"`` or ``"risky"``.
@@ -144,12 +146,15 @@ class ImageClipDataset(Dataset):
         channels, height_px, width_px: Frame shape; ``color`` its channel order.
     """
 
-    def __init__(self, root: str | Path, *, task: str = "risk", frame_label_mode: str = "clip",
+    def __init__(self, root: str | Path, *, task: Task | str = Task.SEQUENCE_CLASSIFICATION, frame_label_mode: str = "clip",
                  horizon_s: float = 2.0, unrated: str = "exclude", include_ignored: bool = False,
                  after_collision: str = "keep") -> None:
-        if task not in ("risk", "collision") or frame_label_mode not in ("clip", "horizon"):
-            raise ConfigError(f"task/frame_label_mode: expected risk|collision and clip|horizon, found "
-                              f"{task!r}/{frame_label_mode!r}")
+        try:
+            task = Task.parse(task)
+        except ValueError as err:
+            raise ConfigError(str(err)) from None
+        if frame_label_mode not in ("clip", "horizon"):
+            raise ConfigError(f"frame_label_mode: expected clip|horizon, found {frame_label_mode!r}")
         self.root = Path(root)
         manifest = read_manifest(self.root)
         self.channels = int(manifest["channels"])
@@ -267,7 +272,7 @@ def load_image_clip_data(root: str | Path, config):
     """
     from roadscene2vec.train.data import ClipData
 
-    dataset = ImageClipDataset(root, task="collision" if config.per_frame else "risk",
+    dataset = ImageClipDataset(root, task=config.task,
                                frame_label_mode=config.data.frame_labels, horizon_s=config.data.horizon_s,
                                after_collision=config.after_collision)
     data = ClipData.from_items(

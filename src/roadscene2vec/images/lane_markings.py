@@ -163,7 +163,7 @@ def find_lane_lines(image: np.ndarray, bev: CameraBev, boxes_xyxy_px: np.ndarray
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class LaneAssignment:
+class LaneLineAssignment:
     """Lanes of a frame's road users derived from its lane lines.
 
     Attributes:
@@ -183,7 +183,7 @@ class LaneAssignment:
 
 
 def assign_from_lines(lines: LaneLines, actor_xy_m: np.ndarray, *, invading_offset_m: float = 0.25,
-                      previous_offset_m: float | None = None, lookahead_m: float = 50.0) -> LaneAssignment:
+                      previous_offset_m: float | None = None, lookahead_m: float = 50.0) -> LaneLineAssignment:
     """Lane layout and lane indices of a frame's actors from its lane lines (ego frame, ego at 0).
 
     Args:
@@ -221,4 +221,4 @@ def assign_from_lines(lines: LaneLines, actor_xy_m: np.ndarray, *, invading_offs
         side = ego - 1 if offset > 0 else ego + 1
         invading = side if 0 <= side < len(lanes) else None
     actor_lanes = tuple(None if r == -999 else int(r) - lo for r in raw.tolist())
-    return LaneAssignment(LaneLayout(tuple(lanes), ego), actor_lanes, offset, invading)
+    return LaneLineAssignment(LaneLayout(tuple(lanes), ego), actor_lanes, offset, invading)

@@ -103,9 +103,9 @@ def lanes_bev_for(bev, config: ToFramesConfig | None) -> CameraBev | None:
 
 def _timestamps(folder: Path, frames: list[ImageFrame]) -> list[float]:
     from roadscene2vec.sources.original.reader import ORIGINAL_FRAME_PERIOD_S
-    from roadscene2vec.sources.original.sidecar import read_clip_record
+    from roadscene2vec.sources.original.sidecar import read_clip_sidecar
 
-    record = read_clip_record(folder)
+    record = read_clip_sidecar(folder)
     first = frames[0].frame_index if frames else 0
     if record is not None and record.timestamps_s is not None:
         return [record.timestamps_s.get(f.frame_index, 0.0) for f in frames]
@@ -301,14 +301,14 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
 
     from roadscene2vec.images.bev_loader import load_bev
     from roadscene2vec.sources.original import labels as label_files
-    from roadscene2vec.sources.original.sidecar import read_clip_record
+    from roadscene2vec.sources.original.sidecar import read_clip_sidecar
     from roadscene2vec.sources.original.trim import trim_clip
 
     folder = Path(folder)
     bev = load_bev(source.bev if source.bev is not None else folder)
     result = run_image_clip(folder, detector_for(source), bev, None, config=ToFramesConfig(lanes=source.lanes),
                             frames_limit=source.frames_limit)
-    record = read_clip_record(folder)
+    record = read_clip_sidecar(folder)
     labels = label_files.read_labels(folder, **({"risky_threshold": record.risky_threshold} if record else {}))
     if record is not None and record.collision is not None:
         labels = replace(labels, collision=record.collision, collision_frame=record.collision_frame)

@@ -82,9 +82,9 @@ def frame_tensor(image: np.ndarray, config: PreprocessConfig) -> np.ndarray:
 def clip_labels(folder: Path) -> dict[str, Any]:
     """Labels of a clip folder (``label.txt``, ``rs2v/clip.json``), JSON-compatible."""
     from roadscene2vec.sources.original import labels as label_files
-    from roadscene2vec.sources.original.sidecar import read_clip_record
+    from roadscene2vec.sources.original.sidecar import read_clip_sidecar
 
-    record = read_clip_record(folder)
+    record = read_clip_sidecar(folder)
     labels = label_files.read_labels(folder, **({"risky_threshold": record.risky_threshold} if record else {}))
     return {
         "risk_mean": labels.risk_mean, "risk_count": labels.risk_count, "risky_threshold": labels.risky_threshold,

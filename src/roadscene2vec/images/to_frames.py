@@ -40,6 +40,7 @@ from roadscene2vec.errors import ConfigError, ValidationError
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.detections import ACTOR_KINDS, Detections
 from roadscene2vec.types import Actor, ActorKind, Frame, LightState, Sign, SignKind, TrafficLight
+from roadscene2vec.types.actor import EGO_ID
 
 #: Typical ``(length, width, height)`` [m] per kind (the SUMO vehicle types of roadscene2vec).
 TYPICAL_SIZES_M: Mapping[str, tuple[float, float, float]] = {
@@ -52,7 +53,6 @@ TYPICAL_SIZES_M: Mapping[str, tuple[float, float, float]] = {
 }
 #: Physical height [m] of what a light's / sign's box covers (the renderer's housing and plate).
 OBJECT_HEIGHTS_M: Mapping[str, float] = {"traffic_light": 0.9, "sign": 0.8}
-EGO_ID = "ego"
 
 
 @dataclass(frozen=True, slots=True)

@@ -31,7 +31,7 @@ def image_clip_data(root: str | Path, config, *, for_prediction: bool = False):
     root = Path(root).resolve()
     if not for_prediction:
         return load_image_clip_data(root, config)
-    dataset = ImageClipDataset(root, task="collision" if config.per_frame else "risk", unrated="safe",
+    dataset = ImageClipDataset(root, task=config.task, unrated="safe",
                                include_ignored=True)
     return ClipData.from_items(dataset.items, dataset.collate, per_frame=config.per_frame,
                                feature_spec=dataset.feature_spec(), relations=(),

@@ -7,15 +7,15 @@ the classifier, input validation and what the streaming predictor needs.
 
 from __future__ import annotations
 
-from torch import Tensor, nn
+from torch import Tensor
 
-from roadscene2vec.models._checks import ACTIVATIONS, check_choice, check_graph_inputs, check_int
+from roadscene2vec.models._checks import check_graph_inputs, check_int
+from roadscene2vec.models.classifier import TemporalClassifier
 from roadscene2vec.models.output import FrameEncoding, ModelOutput
 from roadscene2vec.models.sequence import ClipLayout
-from roadscene2vec.models.temporal import TEMPORAL_HEADS, build_temporal_head
 
 
-class SpatioTemporalModel(nn.Module):
+class SpatioTemporalModel(TemporalClassifier):
     r"""Frame graphs -> per-frame vectors -> temporal head -> raw class logits.
 
     .. math::
@@ -55,25 +55,7 @@ class SpatioTemporalModel(nn.Module):
         super().__init__()
         self.num_node_features = check_int("num_node_features", num_node_features)
         self.num_relations = check_int("num_relations", num_relations)
-        self.num_classes = check_int("num_classes", num_classes, minimum=2)
-        check_int("frame_dim", frame_dim)
-        check_choice("temporal", temporal, TEMPORAL_HEADS)
-        self.activation = check_choice("activation", activation, tuple(ACTIVATIONS))
-        self.act = ACTIVATIONS[activation]
-        self.frame_proj = nn.Linear(frame_dim, check_int("lstm_input_dim", lstm_input_dim))
-        self.temporal = build_temporal_head(temporal, lstm_input_dim, lstm_hidden_dim, activation)
-        self.classifier = nn.Linear(self.temporal.output_dim, num_classes)
-
-    @property
-    def per_frame(self) -> bool:
-        """True when the logits have one row per frame graph."""
-        return self.temporal.per_frame
-
-    def reset_parameters(self) -> None:
-        """Re-initialise every sub-module that has ``reset_parameters``."""
-        for module in self.modules():
-            if module is not self and hasattr(module, "reset_parameters"):
-                module.reset_parameters()
+        self.build_head(frame_dim, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation)
 
     def embed_frames(
         self, x: Tensor, edge_index: Tensor, edge_type: Tensor, batch: Tensor, num_graphs: int

@@ -24,7 +24,7 @@ from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo
 from roadscene2vec.store.prepared import PreparedClip, describe
 from roadscene2vec.store.records import SkipRecord
-from roadscene2vec.store.workers import ClipOutcome, process_folder
+from roadscene2vec.store.workers import ExtractionOutcome, process_folder
 from roadscene2vec.store.writer import StoreWriter
 
 #: ``progress(done, total, clip_id)`` after each folder (``total`` counts only folders to process).
@@ -205,7 +205,7 @@ def _skip(writer: StoreWriter, report: ExtractReport, skip: SkipRecord) -> None:
     report.skipped.append(skip)
 
 
-def _take(outcome: ClipOutcome, writer: StoreWriter, buffer: list[PreparedClip], report: ExtractReport, *,
+def _take(outcome: ExtractionOutcome, writer: StoreWriter, buffer: list[PreparedClip], report: ExtractReport, *,
           skip_errors: bool = False) -> None:
     """Add a finished clip to ``buffer`` (converting it first if the worker did not) or record its skip."""
     if outcome.skip is not None:
@@ -243,7 +243,7 @@ def _flush(writer: StoreWriter, buffer: list[PreparedClip], report: ExtractRepor
     report.edges += part.num_edges
 
 
-def _ordered(submit, folders: Sequence[Path], config: Any, kwargs: dict[str, Any]) -> Iterator[tuple[Path, ClipOutcome]]:
+def _ordered(submit, folders: Sequence[Path], config: Any, kwargs: dict[str, Any]) -> Iterator[tuple[Path, ExtractionOutcome]]:
     """Results in folder order, with a bounded number of folders in flight."""
     window = submit.window
     pending: deque = deque()
@@ -260,7 +260,7 @@ def _ordered(submit, folders: Sequence[Path], config: Any, kwargs: dict[str, Any
             future.cancel()
 
 
-def _result(folder: Path, future) -> tuple[Path, ClipOutcome]:
+def _result(folder: Path, future) -> tuple[Path, ExtractionOutcome]:
     try:
         return folder, future.result()
     except (KeyboardInterrupt, SystemExit):

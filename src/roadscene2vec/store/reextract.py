@@ -27,7 +27,7 @@ from roadscene2vec.store.prepared import PreparedClip
 from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
 from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
-from roadscene2vec.store.workers import ClipOutcome, extract_columnar
+from roadscene2vec.store.workers import ExtractionOutcome, extract_columnar
 from roadscene2vec.store.writer import StoreWriter
 from roadscene2vec.types.columns import ColumnarClip
 
@@ -143,10 +143,10 @@ def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[Column
     return out
 
 
-def _extract(clip: ColumnarClip, record_path: str, config: Any, options: ExtractOptions) -> ClipOutcome:
+def _extract(clip: ColumnarClip, record_path: str, config: Any, options: ExtractOptions) -> ExtractionOutcome:
     try:
         return extract_columnar(clip, config, source_path=record_path)
     except RoadScene2VecError as exc:
         if options.on_error != "skip":
             raise
-        return ClipOutcome(record_path, skip=SkipRecord(clip.clip_id, record_path, f"{type(exc).__name__}: {exc}"))
+        return ExtractionOutcome(record_path, skip=SkipRecord(clip.clip_id, record_path, f"{type(exc).__name__}: {exc}"))

@@ -2,7 +2,7 @@
 
 Runs in the main process, in worker processes or on Dask workers, so everything here is a
 module-level function of picklable arguments: workers get a folder path (each reads its own
-clip) and return an :class:`ClipOutcome` of numpy arrays (or, with ``prepare=True``, of the
+clip) and return an :class:`ExtractionOutcome` of numpy arrays (or, with ``prepare=True``, of the
 clip's Arrow tables, so a clip that cannot be stored is refused here, alone).
 
 With ``skip_errors`` every exception raised for one clip (reading, extraction, conversion) becomes
@@ -32,7 +32,7 @@ _EXTRACTORS: dict[tuple[Any, str], Any] = {}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class ClipOutcome:
+class ExtractionOutcome:
     """Result of one folder: an extracted clip, its prepared tables, or a skip record (one is set)."""
 
     folder: str
@@ -41,15 +41,15 @@ class ClipOutcome:
     prepared: PreparedClip | None = None
 
 
-def _done(clip: ExtractedClip, config: Any, folder: str, prepare: bool) -> ClipOutcome:
+def _done(clip: ExtractedClip, config: Any, folder: str, prepare: bool) -> ExtractionOutcome:
     if not prepare:
-        return ClipOutcome(folder, clip=clip)
-    return ClipOutcome(folder, prepared=prepare_clip(clip, config.node_kinds, config.relations))
+        return ExtractionOutcome(folder, clip=clip)
+    return ExtractionOutcome(folder, prepared=prepare_clip(clip, config.node_kinds, config.relations))
 
 
-def _failed(path: Path, exc: Exception) -> ClipOutcome:
+def _failed(path: Path, exc: Exception) -> ExtractionOutcome:
     folder = str(path)
-    return ClipOutcome(folder, skip=SkipRecord(path.name, folder, describe(exc)))
+    return ExtractionOutcome(folder, skip=SkipRecord(path.name, folder, describe(exc)))
 
 
 def default_read_clip(folder: Path) -> Any:
@@ -84,7 +84,7 @@ def process_folder(
     extractor_factory: Callable[[Any], Any] | None = None,
     prepare: bool = False,
     limits: ReadLimits = DEFAULT_LIMITS,
-) -> ClipOutcome:
+) -> ExtractionOutcome:
     """Read and extract one clip folder.
 
     Args:
@@ -96,7 +96,7 @@ def process_folder(
             message); otherwise it propagates.
         read_clip: Folder -> ``Clip`` (default: the original-layout reader).
         extractor_factory: Config -> object with ``extract_clip(clip) -> GraphBatch``.
-        prepare: Return the clip converted to its Arrow tables (``ClipOutcome.prepared``)
+        prepare: Return the clip converted to its Arrow tables (``ExtractionOutcome.prepared``)
             instead of its graphs, so conversion failures are this clip's failures.
         limits: Plausibility limits of clips read by the default reader (``sources.limits``).
 
@@ -114,11 +114,11 @@ def process_folder(
 
             check_columns(ColumnarClip.from_clip(clip).columns, path, limits)
         if clip.ignored and not include_ignored:
-            return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
+            return ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
         graphs = _extractor(extractor_factory or default_extractor, config).extract_clip(clip)
         if graphs.num_frames == 0:
             reason = f"no frames: the extractor kept none of the clip's {clip.num_frames} frames"
-            return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, reason))
+            return ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, reason))
         check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
         return _done(ExtractedClip.from_clip(clip, graphs, source_path=folder), config, folder, prepare)
     except Exception as exc:  # any failure on untrusted input is this clip's (module docstring)
@@ -128,7 +128,7 @@ def process_folder(
 
 
 def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool = False,
-                     pair_budget: int = DEFAULT_PAIR_BUDGET) -> ClipOutcome:  # fmt: skip
+                     pair_budget: int = DEFAULT_PAIR_BUDGET) -> ExtractionOutcome:  # fmt: skip
     """Extract a :class:`~roadscene2vec.types.columns.ColumnarClip` (no Frame objects on the way).
 
     Long or crowded clips are extracted in frame chunks of at most ``pair_budget`` padded actor
@@ -148,13 +148,13 @@ def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool 
     graphs = extract_in_chunks(positions, np.diff(columns.actor_ptr), pair_budget, extract)
     if graphs.num_frames == 0:
         reason = f"no frames: the extractor kept none of the clip's {columns.num_frames} frames"
-        return ClipOutcome(source_path, skip=SkipRecord(clip.clip_id, source_path, reason))
+        return ExtractionOutcome(source_path, skip=SkipRecord(clip.clip_id, source_path, reason))
     check_graphs(clip.clip_id, graphs, len(config.node_kinds), len(config.relations))
     return _done(ExtractedClip.from_columns(clip, graphs, source_path=source_path), config, source_path, prepare)
 
 
 def _process_columnar(path: Path, config: Any, *, include_ignored: bool, skip_errors: bool, prepare: bool,
-                      limits: ReadLimits) -> ClipOutcome:  # fmt: skip
+                      limits: ReadLimits) -> ExtractionOutcome:  # fmt: skip
     """Ground-truth scenes: the columnar reader and extractor (the fast path of ``rs2v extract``)."""
     from roadscene2vec.sources.original.columnar import read_clip_columns
 
@@ -163,7 +163,7 @@ def _process_columnar(path: Path, config: Any, *, include_ignored: bool, skip_er
         clip = read_clip_columns(path)
         check_columns(clip.columns, path, limits)
         if clip.ignored and not include_ignored:
-            return ClipOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
+            return ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
         return extract_columnar(clip, config, source_path=folder, prepare=prepare)
     except Exception as exc:  # any failure on untrusted input is this clip's (module docstring)
         if not skip_errors:

@@ -186,6 +186,9 @@ def collate_clips(items: Sequence[ClipGraphs]) -> ClipBatch:
     )
     zeros = torch.zeros(num_graphs, dtype=torch.long)
     # Bookkeeping PyG needs for Batch.to_data_list() / get_example(), as Batch.from_data_list sets it.
+    # These are PyG internals: the public Batch.from_data_list is 8x slower here (26 ms vs 3 ms
+    # for 32 clips of 20 frames), so they are written by hand and pinned by
+    # tests/tensorize/test_collate.py::test_private_pyg_bookkeeping_matches_from_data_list.
     graphs._num_graphs = num_graphs
     graphs._slice_dict = {
         "x": ptr, "edge_index": edge_ptr, "edge_type": edge_ptr, "pos": ptr, "pos_mask": ptr,

@@ -19,7 +19,8 @@ from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.reader import SceneGraphStore
 from roadscene2vec.tensorize.clip_graphs import ClipGraphs
 from roadscene2vec.tensorize.convert import part_to_clip_graphs
-from roadscene2vec.tensorize.labels import FrameLabelMode, LabelPolicy, Task, UnratedPolicy
+from roadscene2vec.tensorize.labels import FrameLabelMode, LabelPolicy, UnratedPolicy
+from roadscene2vec.types.task import Task
 
 
 class SceneGraphDataset(Dataset):
@@ -29,7 +30,8 @@ class SceneGraphDataset(Dataset):
         store: A :class:`SceneGraphStore` or its folder.
         feature_spec: Node features to build; ``None`` = the store's saved spec. Its node kinds
             must be the store's vocabulary.
-        task: ``"risk"`` or ``"collision"`` (see :class:`LabelPolicy`).
+        task: A :class:`~roadscene2vec.types.task.Task` or its name (short names accepted; see
+            :class:`LabelPolicy`).
         clip_ids: Clips to use (e.g. one split), in this order; ``None`` = every clip of the store.
         unrated: Policy for unrated clips (default: excluded, counted in :attr:`excluded`).
         frame_label_mode: ``"clip"`` (original) or ``"horizon"``.
@@ -51,7 +53,7 @@ class SceneGraphDataset(Dataset):
         self,
         store: SceneGraphStore | str | Path,
         feature_spec: FeatureSpec | None = None,
-        task: Task = "risk",
+        task: Task | str = Task.SEQUENCE_CLASSIFICATION,
         *,
         clip_ids: Sequence[str] | None = None,
         unrated: UnratedPolicy = "exclude",

@@ -10,8 +10,8 @@ import numpy as np
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.store.records import ClipRecord
+from roadscene2vec.types.task import Task
 
-Task = Literal["risk", "collision"]
 UnratedPolicy = Literal["exclude", "safe", "risky"]
 FrameLabelMode = Literal["clip", "horizon"]
 AfterCollision = Literal["keep", "drop"]
@@ -22,8 +22,9 @@ class LabelPolicy:
     """How labels are made.
 
     Attributes:
-        task: ``"risk"`` (one label per clip, the original's sequence classification) or
-            ``"collision"`` (per-frame labels, the original's collision prediction).
+        task: :class:`~roadscene2vec.types.task.Task` (its short names ``"risk"`` and
+            ``"collision"`` are accepted too). Sequence classification makes one label per clip;
+            the per-frame tasks (collision prediction, graph classification) per-frame labels.
         unrated: What an unrated clip becomes when the clip label is needed: left out of the
             dataset (``"exclude"``, counted with reason ``"unrated"``), ``"safe"`` or ``"risky"``.
         frame_label_mode: ``"clip"``: ``y_frame`` is the clip's risk label on every frame (the
@@ -37,16 +38,19 @@ class LabelPolicy:
             overlap and "predicting" the collision is trivial); ``"keep"`` keeps every frame.
     """
 
-    task: Task = "risk"
+    task: Task = Task.SEQUENCE_CLASSIFICATION
     unrated: UnratedPolicy = "exclude"
     frame_label_mode: FrameLabelMode = "clip"
     horizon_s: float = 2.0
     after_collision: AfterCollision = "keep"
 
     def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "task", Task.parse(self.task))
+        except ValueError as err:
+            raise ConfigError(f"LabelPolicy.{err}") from None
         for name, allowed in (
             ("after_collision", ("keep", "drop")),
-            ("task", ("risk", "collision")),
             ("unrated", ("exclude", "safe", "risky")),
             ("frame_label_mode", ("clip", "horizon")),
         ):
@@ -58,7 +62,7 @@ class LabelPolicy:
     @property
     def needs_clip_label(self) -> bool:
         """Whether the risk label is used (risk task, or collision task with clip-broadcast labels)."""
-        return self.task == "risk" or self.frame_label_mode == "clip"
+        return not self.task.per_frame or self.frame_label_mode == "clip"
 
     def exclusion_reason(self, record: ClipRecord) -> str | None:
         """Why ``record``'s clip cannot be used, or ``None``."""
@@ -67,7 +71,7 @@ class LabelPolicy:
         labels = record.labels
         if self.needs_clip_label and labels.risky is None and self.unrated == "exclude":
             return "unrated"
-        if self.task == "collision" and self.frame_label_mode == "horizon":
+        if self.task.per_frame and self.frame_label_mode == "horizon":
             if labels.collision is None:
                 return "collision unknown"
             if labels.collision and labels.collision_frame is None:

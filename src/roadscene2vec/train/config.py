@@ -130,6 +130,29 @@ class TrainingSection(_Section):
     lead_time_rule: Literal["sustained", "first"] = "sustained"
     num_threads: PositiveInt = 1  # intra-op threads; more are slower on shared cores (see runtime.py)
     deterministic: bool = True
+    # Where and how it trains (train/devices.py resolves them; the checkpoint never depends on them).
+    accelerator: Literal["auto", "cpu", "gpu", "mps"] = "auto"  # auto: a GPU when there is one, else CPU
+    devices: PositiveInt = 1  # devices per node; more than 1 needs strategy ddp
+    strategy: Literal["auto", "ddp"] = "auto"  # auto: one process; ddp: one process per device
+    num_nodes: PositiveInt = 1  # > 1: multi-node DDP started by torchrun/srun (docs/cluster.md)
+    precision: Literal["32-true", "64-true", "16-mixed", "bf16-mixed", "bf16-true"] = "32-true"
+
+    @model_validator(mode="after")
+    def _placement(self) -> TrainingSection:
+        processes = self.devices * self.num_nodes
+        if self.strategy == "ddp" and processes < 2:
+            raise ValueError(
+                f"strategy 'ddp' needs devices * num_nodes >= 2, found devices={self.devices}, "
+                f"num_nodes={self.num_nodes}; use strategy 'auto' for one process"
+            )
+        if self.strategy != "ddp" and processes > 1:
+            raise ValueError(
+                f"devices={self.devices}, num_nodes={self.num_nodes} need strategy 'ddp' (one process per device), "
+                f"found strategy {self.strategy!r}"
+            )
+        if self.strategy == "ddp" and self.accelerator == "mps":
+            raise ValueError("strategy 'ddp' does not run on accelerator 'mps' (one Apple GPU); use 'cpu' or 'gpu'")
+        return self
 
 
 class WandbSection(_Section):

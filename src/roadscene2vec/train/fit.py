@@ -10,6 +10,11 @@ Output folder of :func:`fit`::
 
 The test split is scored once, at the end, with the best model (the original selected and saved
 the model on the test split).
+
+Placement: ``training.accelerator/devices/precision`` (``train.devices``). With ``training.strategy:
+ddp`` the fit runs in one process per device (``train.distributed``): started here on one machine,
+or already started by ``torchrun``/``srun`` (docs/cluster.md); only rank 0 writes files and
+returns a result, the other ranks return ``None``.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from roadscene2vec.errors import ConfigError
 from roadscene2vec.train import checkpoint as ckpt
 from roadscene2vec.train.config import TrainConfig, config_to_yaml
 from roadscene2vec.train.data import ClipData, load_clip_data
+from roadscene2vec.train.devices import Placement, resolve_placement
 from roadscene2vec.train.logging import build_loggers, finish_loggers
 from roadscene2vec.train.module import ClipTaskModule, SelectionCallback
 from roadscene2vec.train.predictions import Predictions, collect_predictions, score_predictions
@@ -98,14 +104,22 @@ def _resume_state(config: TrainConfig, last: Path, notes: list[str]) -> dict[str
     return state
 
 
-def _trainer(config: TrainConfig, loggers: list, callback: SelectionCallback, max_epochs: int, out: Path):
+def _trainer(config: TrainConfig, placement: Placement, loggers: list, callback: SelectionCallback,
+             max_epochs: int, out: Path):
     import lightning as L
 
     from roadscene2vec.train.progress import progress_callbacks
 
+    strategy: Any = "auto"
+    if placement.ddp:
+        from lightning.pytorch.strategies import DDPStrategy
+
+        # find_unused_parameters: some heads leave parameters without gradient (e.g. pooling scores).
+        strategy = DDPStrategy(process_group_backend=placement.process_group_backend, find_unused_parameters=True)
     return L.Trainer(
-        accelerator="cpu", devices=1, max_epochs=max_epochs, logger=loggers or False,
-        callbacks=[callback, *progress_callbacks()],
+        accelerator=placement.accelerator, devices=placement.devices, num_nodes=placement.num_nodes,
+        strategy=strategy, precision=placement.precision, use_distributed_sampler=False,
+        max_epochs=max_epochs, logger=loggers or False, callbacks=[callback, *progress_callbacks()],
         enable_checkpointing=False, enable_progress_bar=config.logging.progress_bar, enable_model_summary=False,
         num_sanity_val_steps=0, check_val_every_n_epoch=config.training.eval_every, log_every_n_steps=1,
         gradient_clip_val=config.training.grad_clip_norm, default_root_dir=str(out),
@@ -136,7 +150,7 @@ def _fit_interruptible(trainer, module, train_loader, val_loader) -> None:
 
 def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data: ClipData | None = None,
         split: Split | None = None, resume: bool = False, run_name: str = "train",
-        write_report_files: bool = True) -> FitResult:
+        write_report_files: bool = True) -> FitResult | None:
     """Train, select on validation, test the best model once, write checkpoints and a report.
 
     Args:
@@ -150,12 +164,22 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
         write_report_files: Write ``report/``.
 
     Returns:
-        A :class:`FitResult`.
+        A :class:`FitResult`; ``None`` on DDP ranks other than 0.
 
     Raises:
-        ConfigError: Bad config, unusable data, or a resume with another config.
+        ConfigError: Bad config, unusable data, a device this machine lacks, or a resume with
+            another config.
+        TrainingProcessError: A DDP worker process failed.
     """
+    from roadscene2vec.train import distributed as dist
+
     out = Path(output_dir)
+    placement = resolve_placement(config.training)
+    if placement.ddp and not dist.launched_externally():
+        return dist.launch_fit(config, store, placement, output_dir=out, data=data, split=split, resume=resume,
+                               run_name=run_name, write_report_files=write_report_files)
+    rank, world = dist.env_rank_and_world() if placement.ddp else (0, 1)
+    lead = rank == 0  # the one process that writes files
     notes: list[str] = []
     with run_settings(config):
         data = data if data is not None else load_clip_data(store, config)
@@ -169,10 +193,13 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
         if monitor == "val_auc" and len(np.unique(data.labels_for_weights(split.val, config.per_frame))) < 2:
             monitor = "val_loss"
             notes.append("validation split has one class: AUC undefined, selecting on val_loss")
+        if placement.ddp:
+            dist.check_split(split, world)
         config_yaml = config_to_yaml(config)
         out.mkdir(parents=True, exist_ok=True)
-        write_text(out / "config.yaml", config_yaml)
-        write_json(out / "split.json", split.to_json(data.clip_ids))
+        if lead:
+            write_text(out / "config.yaml", config_yaml)
+            write_json(out / "split.json", split.to_json(data.clip_ids))
         base_meta = ckpt.CheckpointMeta(
             model_name=config.model.name, model_kwargs=kwargs, task=config.task,
             feature_spec=data.feature_spec.to_json(), relations=list(data.relations),
@@ -184,18 +211,24 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
         state = _resume_state(config, out / "last", notes) if resume else {}
         if state:
             ckpt.load_weights_into(model, out / "last")
-        module = ClipTaskModule(
-            model, task=config.task, learning_rate=config.training.learning_rate,
+        module_kwargs = dict(
+            task=config.task, learning_rate=config.training.learning_rate,
             weight_decay=config.training.weight_decay, class_weights=weights, threshold=config.training.threshold,
             frame_period_s=data.frame_period_s, lead_time_rule=config.training.lead_time_rule,
             resume_from=out / "last" if state else None,
         )
+        module = (dist.DistributedClipTaskModule(model, clip_ids=data.clip_ids, **module_kwargs) if placement.ddp
+                  else ClipTaskModule(model, **module_kwargs))
 
         def save_best(epoch: int, metrics: dict) -> None:
+            if not lead:
+                return
             meta = replace(base_meta, epoch=epoch, metrics={"validation": metrics})
             ckpt.save_checkpoint(out / "best", model, meta, config_yaml=config_yaml)
 
         def save_last(epoch: int, metrics: dict, loop: dict) -> None:
+            if not lead:
+                return
             meta = replace(base_meta, epoch=epoch, metrics={"validation": metrics})
             optimizer = trainer.optimizers[0] if trainer.optimizers else None
             ckpt.save_checkpoint(out / "last", model, meta, optimizer=optimizer, state=loop, config_yaml=config_yaml)
@@ -205,23 +238,39 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
                                      save_last=save_last, state=state)
         start = int(state.get("epoch", 0))
         remaining = 0 if state.get("stopped_early") else config.training.epochs - start
-        loggers, log_notes = build_loggers(config.logging, out / "logs", run_name=run_name,
-                                          version=f"resume-{start}" if start else "", hyperparams=config.to_dict())
+        loggers, log_notes = (build_loggers(config.logging, out / "logs", run_name=run_name,
+                                            version=f"resume-{start}" if start else "", hyperparams=config.to_dict())
+                              if lead else ([], []))
         notes += log_notes
-        trainer = _trainer(config, loggers, callback, remaining, out)
+        trainer = _trainer(config, placement, loggers, callback, remaining, out)
         if remaining > 0:
             import lightning as L
 
             L.seed_everything(config.seed + start, workers=True, verbose=False)
-            train_loader = data.loader(train_idx, batch_size=config.data.batch_size, shuffle=True, seed=config.seed + start)
-            val_loader = data.loader(split.val, batch_size=config.data.batch_size, shuffle=False)
+            train_loader, val_loader = _loaders(config, data, train_idx, split.val, start, rank, world, placement)
             _fit_interruptible(trainer, module, train_loader, val_loader)
         finish_loggers(loggers)
+        if not lead:
+            return None
+        model.cpu()  # scoring and saving below run on the CPU whatever trained (Lightning may leave it on the GPU)
         if not (out / "best" / ckpt.META_FILE).is_file():
             notes.append("the monitored metric was never defined: the last model is kept as best")
             save_best(start + trainer.current_epoch, module.last_val_metrics or {})
         return _finish(config, data, split, model, weights, out, callback, base_meta, config_yaml,
                        notes, write_report_files)
+
+
+def _loaders(config: TrainConfig, data: ClipData, train_idx: np.ndarray, val_idx: np.ndarray, start: int,
+             rank: int, world: int, placement: Placement):
+    """Training and validation loaders: the whole batches, or this rank's part of them (DDP)."""
+    from roadscene2vec.train import distributed as dist
+
+    batch_size, seed = config.data.batch_size, config.seed + start
+    if placement.ddp:
+        return (dist.train_loader(data, train_idx, batch_size=batch_size, seed=seed, rank=rank, world=world),
+                dist.val_loader(data, val_idx, batch_size=batch_size, rank=rank, world=world))
+    return (data.loader(train_idx, batch_size=batch_size, shuffle=True, seed=seed),
+            data.loader(val_idx, batch_size=batch_size, shuffle=False))
 
 
 def _score(config: TrainConfig, data: ClipData, model, idx: np.ndarray, weights) -> tuple[dict, Predictions]:
@@ -287,7 +336,7 @@ def pool_predictions(parts: list[Predictions]) -> Predictions:
 
 
 def cross_validate(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data: ClipData | None = None,
-                   write_report_files: bool = True) -> CVResult:
+                   write_report_files: bool = True) -> CVResult | None:
     """Stratified k-fold (``training.n_folds``): per fold, train/validate on the rest, test on the fold.
 
     Writes ``fold-<k>/`` run folders and a pooled ``report/``. Every fold recomputes its class
@@ -302,6 +351,8 @@ def cross_validate(config: TrainConfig, store: Any = None, *, output_dir: str | 
         raise ConfigError(f"training.n_folds: {exc}") from None
     folds = [fit(config, output_dir=out / f"fold-{k + 1}", data=data, split=s, run_name=f"fold-{k + 1}",
                  write_report_files=write_report_files) for k, s in enumerate(splits)]
+    if any(f is None for f in folds):  # a DDP rank other than 0 (under torchrun/srun): rank 0 reports
+        return None
     pooled_pred = pool_predictions([f.test_predictions for f in folds])
     pooled = score_predictions(pooled_pred, threshold=config.training.threshold, frame_period_s=data.frame_period_s,
                                lead_time_rule=config.training.lead_time_rule)

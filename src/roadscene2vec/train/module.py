@@ -92,12 +92,7 @@ class ClipTaskModule(L.LightningModule):
                                     lead_time_rule=self.lead_time_rule)
         self._outputs = []
         self.last_val_metrics, self.last_val_predictions = metrics, pred
-        logged = {f"val_{'auc' if k == 'roc_auc' else k}": _num(metrics.get(k)) for k in _LOGGED}
-        lead = metrics.get("lead_time")
-        if lead is not None:
-            logged["val_mean_lead_time_s"] = _num(lead["mean_lead_time_s"])
-            logged["val_alarm_rate"] = _num(lead["alarm_rate"])
-        self.log_dict(logged, on_step=False, on_epoch=True, batch_size=pred.target.shape[0])
+        self.log_dict(logged_metrics(metrics), on_step=False, on_epoch=True, batch_size=pred.target.shape[0])
 
     def configure_optimizers(self) -> torch.optim.Optimizer:
         from roadscene2vec.train.checkpoint import load_training_state
@@ -106,6 +101,16 @@ class ClipTaskModule(L.LightningModule):
         if self.resume_from is not None:
             load_training_state(self.resume_from, optimizer)
         return optimizer
+
+
+def logged_metrics(metrics: dict[str, Any]) -> dict[str, float]:
+    """The validation metrics sent to the loggers (``val_loss``, ``val_auc``, ...; NaN when undefined)."""
+    logged = {f"val_{'auc' if k == 'roc_auc' else k}": _num(metrics.get(k)) for k in _LOGGED}
+    lead = metrics.get("lead_time")
+    if lead is not None:
+        logged["val_mean_lead_time_s"] = _num(lead["mean_lead_time_s"])
+        logged["val_alarm_rate"] = _num(lead["alarm_rate"])
+    return logged
 
 
 def _num(value: Any) -> float:

@@ -21,6 +21,7 @@ import torch
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train import checkpoint as ckpt
 from roadscene2vec.train.config import validate_config
+from roadscene2vec.train.devices import resolve_device
 from roadscene2vec.train.runtime import run_settings
 from roadscene2vec.train.step import forward
 
@@ -137,7 +138,7 @@ def clips_to_store(clips: Sequence[Any], meta: ckpt.CheckpointMeta, out: str | P
         ``(store folder, notes)``; clips whose extraction keeps no frame are skipped with a note.
     """
     from roadscene2vec.store.records import ExtractedClip, SkipRecord
-    from roadscene2vec.store.workers import ClipOutcome, default_extractor
+    from roadscene2vec.store.workers import ExtractionOutcome as ClipOutcome, default_extractor
 
     config, notes = _checkpoint_extraction(meta)
     extractor = default_extractor(config)
@@ -183,7 +184,7 @@ def prepare_store(source: Any, meta: ckpt.CheckpointMeta, tmp: str | Path, *,
 
 
 def predict(checkpoint: str | Path, source: Any, *, batch_size: int = 32, threshold: float | None = None,
-            on_error: str = "skip") -> tuple[list[ClipPrediction], list[str]]:
+            on_error: str = "skip", device: str | None = None) -> tuple[list[ClipPrediction], list[str]]:
     """Predict every clip of a store, a raw dataset, one clip folder or in-memory clips.
 
     Args:
@@ -193,15 +194,18 @@ def predict(checkpoint: str | Path, source: Any, *, batch_size: int = 32, thresh
         batch_size: Clips per forward pass.
         threshold: Alarm / risky threshold (default: the training config's).
         on_error: Raw datasets: ``"skip"`` bad clips (listed in the notes) or ``"raise"``.
+        device: ``cpu`` (default), ``cuda``, ``cuda:N``, ``mps`` or ``auto`` (``train.devices``).
 
     Returns:
         ``(predictions in clip order, notes)``.
 
     Raises:
         FeatureSpecMismatchError: A store with other features or relations than the checkpoint's.
+        ConfigError: A device this machine does not have.
     """
     from roadscene2vec.store import SceneGraphStore
 
+    target = resolve_device(device)
     meta = ckpt.read_meta(checkpoint)
     kind = ckpt.data_kind(meta.feature_spec)
     if kind != ckpt.GRAPH_KIND:
@@ -217,9 +221,9 @@ def predict(checkpoint: str | Path, source: Any, *, batch_size: int = 32, thresh
         if len(store) == 0:
             return [], notes + [f"{_name(source)}: no clips to predict"]
         ckpt.check_compatible(meta, store.feature_spec, store.relations, store=_name(source))
-        model, _ = ckpt.load_checkpoint(checkpoint)
+        model, _ = ckpt.load_checkpoint(checkpoint)  # on the CPU; then moved
         with run_settings(config):
-            return _run(model, store, config, batch_size, thr), notes
+            return _run(model.to(target), store, config, batch_size, thr), notes
 
 
 def _name(source: Any) -> str:
@@ -227,7 +231,7 @@ def _name(source: Any) -> str:
 
 
 def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = None, batch_size: int = 32,
-                      threshold: float | None = None) -> tuple[list[ClipPrediction], list[str]]:
+                      threshold: float | None = None, device: str | None = None) -> tuple[list[ClipPrediction], list[str]]:
     """Predict every clip of pre-loaded data (e.g. a preprocessed image dataset for the CNN baselines).
 
     Args:
@@ -236,6 +240,7 @@ def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = N
         name: Name of the data in messages (default: its recorded root).
         batch_size: Clips per forward pass.
         threshold: Alarm / risky threshold (default: the training config's).
+        device: As :func:`predict`.
 
     Returns:
         ``(predictions in clip order, notes)``.
@@ -243,6 +248,7 @@ def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = N
     Raises:
         FeatureSpecMismatchError: Data of another kind or format than the checkpoint's.
     """
+    target = resolve_device(device)
     meta = ckpt.read_meta(checkpoint)
     config = validate_config(meta.training, "checkpoint.json: training")
     thr = config.training.threshold if threshold is None else threshold
@@ -250,6 +256,7 @@ def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = N
     if len(data) == 0:
         return [], list(data.notes) + ["no clips to predict"]
     model, _ = ckpt.load_checkpoint(checkpoint)
+    model = model.to(target)
     with run_settings(config):
         batches = (data.collate(data.items[s:s + batch_size]) for s in range(0, len(data), batch_size))
         return _predict_batches(model, batches, thr), list(data.notes)
@@ -257,7 +264,6 @@ def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = N
 
 def _run(model, store, config, batch_size: int, thr: float) -> list[ClipPrediction]:
     from roadscene2vec.tensorize import SceneGraphDataset, collate_clips
-
     from roadscene2vec.train.data import frame_transform
 
     task = "collision" if config.per_frame else "risk"
@@ -274,13 +280,13 @@ def _predict_batches(model, batches, thr: float) -> list[ClipPrediction]:
     model.eval()
     for batch in batches:
         output = forward(model, batch)
-        prob = output.logits.softmax(dim=-1)[:, 1].numpy().astype(np.float64)
+        prob = output.logits.softmax(dim=-1)[:, 1].cpu().numpy().astype(np.float64)
         for c, clip_id in enumerate(batch.clip_ids):
             if not output.per_frame:
                 out.append(ClipPrediction(clip_id, float(prob[c]), None, None, None, int(prob[c] >= thr)))
                 continue
-            mask = (batch.frame_clip == c).numpy()
-            frames, p = batch.frame_index.numpy()[mask], prob[mask]
+            mask = (batch.frame_clip == c).cpu().numpy()
+            frames, p = batch.frame_index.cpu().numpy()[mask], prob[mask]
             alarms = np.flatnonzero(p >= thr)
             out.append(ClipPrediction(clip_id, float(p.max()), frames.tolist(), [round(float(v), 6) for v in p],
                                       int(frames[alarms[0]]) if alarms.size else None, int(alarms.size > 0)))

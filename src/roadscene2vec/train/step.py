@@ -63,8 +63,17 @@ class EvalOutput:
     temporal_weights: Tensor | None = None
 
 
+def model_device(model: nn.Module) -> torch.device:
+    """The device of ``model``'s first parameter (CPU for a model without parameters)."""
+    param = next(model.parameters(), None)
+    return torch.device("cpu") if param is None else param.device
+
+
 def forward(model: nn.Module, batch):
-    """Run ``model`` on a ``ClipBatch``; returns its ``ModelOutput``."""
+    """Run ``model`` on a ``ClipBatch`` (moved to the model's device first); returns its ``ModelOutput``."""
+    device = model_device(model)
+    if batch.x.device != device:  # Lightning has moved training batches already; inference has not
+        batch = batch.to(device)
     return model(batch.x, batch.edge_index, batch.edge_type, batch.batch, batch.frame_clip, batch.num_clips)
 
 
@@ -85,14 +94,15 @@ def logits_and_targets(output, batch, task: str) -> tuple[Tensor, Tensor]:
             f"returned {kind} logits {list(output.logits.shape)}; choose a matching model.temporal"
         )
     target = batch.y_frame if per_frame else batch.y_clip
-    return output.logits, target.long()
+    return output.logits, target.long().to(output.logits.device)
 
 
 def batch_loss(model: nn.Module, batch, task: str, class_weights: Tensor | None = None) -> tuple[Tensor, object]:
     """Forward pass plus weighted cross-entropy (mean); returns ``(loss, model output)``."""
     output = forward(model, batch)
     logits, target = logits_and_targets(output, batch, task)
-    return F.cross_entropy(logits, target, weight=class_weights), output
+    weight = None if class_weights is None else class_weights.to(logits.device)
+    return F.cross_entropy(logits, target, weight=weight), output
 
 
 def train_step(model: nn.Module, batch, optimizer: torch.optim.Optimizer, *, task: str,
@@ -114,11 +124,11 @@ def eval_step(model: nn.Module, batch, *, task: str, class_weights: Tensor | Non
     output = forward(model, batch)
     logits, target = logits_and_targets(output, batch, task)
     nll = F.cross_entropy(logits, target, reduction="none")
-    weight = class_weights[target] if class_weights is not None else torch.ones_like(nll)
+    weight = class_weights.to(nll.device)[target] if class_weights is not None else torch.ones_like(nll)
     weights = output.temporal_weights
     return EvalOutput(
-        loss_sum=float((nll * weight).sum()),
-        weight_sum=float(weight.sum()),
+        loss_sum=float((nll * weight).sum().cpu()),
+        weight_sum=float(weight.sum().cpu()),
         prob=logits.softmax(dim=-1)[:, 1].detach().cpu(),
         target=target.detach().cpu(),
         per_frame=bool(output.per_frame),

@@ -12,11 +12,13 @@ from roadscene2vec.types.clip import (
 from roadscene2vec.types.frame import Frame
 from roadscene2vec.types.kinds import ActorKind, LaneMarking, LightState, SignKind
 from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Waypoint
+from roadscene2vec.types.task import TASK_ALIASES, Task
 
 __all__ = [
     "CLIP_ID_PATTERN",
     "DEFAULT_RISKY_THRESHOLD",
     "OUTCOMES",
+    "TASK_ALIASES",
     "Actor",
     "ActorKind",
     "Clip",
@@ -29,6 +31,7 @@ __all__ = [
     "Sign",
     "SignKind",
     "Signals",
+    "Task",
     "TrafficLight",
     "Waypoint",
     "outcome_class",

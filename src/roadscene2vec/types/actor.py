@@ -15,6 +15,8 @@ from roadscene2vec.types import _checks
 from roadscene2vec.types.kinds import ActorKind
 
 Vec3 = tuple[float, float, float]
+#: Actor id (and scene-graph node id) of the ego vehicle, in every source and graph.
+EGO_ID = "ego"
 
 
 @dataclass(frozen=True, slots=True)

@@ -9,6 +9,10 @@ from roadscene2vec.types import _checks
 from roadscene2vec.types.actor import Vec3
 from roadscene2vec.types.kinds import LaneMarking, LightState, SignKind
 
+#: How far ahead of and behind the ego the waypoints of a lane layout are taken [m] (the original
+#: recorders' distance; every simulator adapter uses it).
+LOOKAHEAD_M = 100.0
+
 
 @dataclass(frozen=True, slots=True)
 class Waypoint:

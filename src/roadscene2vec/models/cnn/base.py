@@ -18,10 +18,10 @@ import torch
 from torch import Tensor, nn
 
 from roadscene2vec.errors import ValidationError
-from roadscene2vec.models._checks import ACTIVATIONS, check_choice, check_int
+from roadscene2vec.models._checks import check_int
+from roadscene2vec.models.classifier import TemporalClassifier
 from roadscene2vec.models.output import ModelOutput
 from roadscene2vec.models.sequence import ClipLayout
-from roadscene2vec.models.temporal import TEMPORAL_HEADS, build_temporal_head
 
 
 def resolve_channels(in_channels: int | None, num_node_features: int | None) -> int:
@@ -35,7 +35,7 @@ def resolve_channels(in_channels: int | None, num_node_features: int | None) -> 
     return check_int("in_channels", channels)
 
 
-class ImageSequenceModel(nn.Module):
+class ImageSequenceModel(TemporalClassifier):
     """Frames -> CNN vector per frame -> temporal head -> raw class logits.
 
     Args:
@@ -61,26 +61,9 @@ class ImageSequenceModel(nn.Module):
     def __init__(self, frame_dim: int, num_classes: int = 2, temporal: str = "lstm_last", lstm_input_dim: int = 50,
                  lstm_hidden_dim: int = 20, activation: str = "relu", dropout: float = 0.1) -> None:
         super().__init__()
-        check_int("frame_dim", frame_dim)
-        self.num_classes = check_int("num_classes", num_classes, minimum=2)
-        check_choice("temporal", temporal, TEMPORAL_HEADS)
-        self.act = ACTIVATIONS[check_choice("activation", activation, tuple(ACTIVATIONS))]
-        check_int("lstm_input_dim", lstm_input_dim)
-        self.frame_proj = nn.Identity() if lstm_input_dim == frame_dim else nn.Linear(frame_dim, lstm_input_dim)
-        self.temporal = build_temporal_head(temporal, lstm_input_dim, lstm_hidden_dim, activation)
+        self.build_head(frame_dim, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation,
+                        identity_projection=True)
         self.dropout = nn.Dropout(float(dropout))
-        self.classifier = nn.Linear(self.temporal.output_dim, num_classes)
-
-    @property
-    def per_frame(self) -> bool:
-        """True when the logits have one row per frame."""
-        return self.temporal.per_frame
-
-    def reset_parameters(self) -> None:
-        """Re-initialise every sub-module that has ``reset_parameters``."""
-        for module in self.modules():
-            if module is not self and hasattr(module, "reset_parameters"):
-                module.reset_parameters()
 
     def embed_images(self, images: Tensor) -> Tensor:  # pragma: no cover - abstract
         """``[G, ch, H, W]`` -> ``[G, frame_dim]`` (subclasses implement this)."""

@@ -23,9 +23,8 @@ from typing import Any
 
 from roadscene2vec.sources.original.coords import carla_to_world
 from roadscene2vec.types import Lane, LaneLayout, LaneMarking, Waypoint
+from roadscene2vec.types.scene import LOOKAHEAD_M
 
-#: Distance of the stored waypoints ahead/behind [m] (original recorder).
-LOOKAHEAD_M = 100.0
 #: Spacing of the extra samples used to match actors to lanes [m].
 MATCH_STEP_M = 10.0
 

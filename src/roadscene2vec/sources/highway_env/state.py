@@ -26,6 +26,7 @@ import numpy as np
 
 from roadscene2vec.types import Actor, ActorKind, Frame, Lane, LaneLayout, LaneMarking, Signals, Waypoint
 from roadscene2vec.types.road import LaneShape, RoadMap
+from roadscene2vec.types.scene import LOOKAHEAD_M
 
 #: highway-env's ``LineType`` values (``highway_env.road.lane.LineType``).
 LINE_NONE, LINE_STRIPED, LINE_CONTINUOUS, LINE_CONTINUOUS_LINE = 0, 1, 2, 3
@@ -33,8 +34,6 @@ LINE_NONE, LINE_STRIPED, LINE_CONTINUOUS, LINE_CONTINUOUS_LINE = 0, 1, 2, 3
 #: Box heights [m] by kind (highway-env is 2-D and has none).
 HEIGHT_M = {ActorKind.CAR: 1.5, ActorKind.TRUCK: 3.5}
 
-#: Waypoints of a lane layout are taken this far ahead of and behind the ego (as the original).
-LOOKAHEAD_M = 100.0
 
 #: After crossing into a new lane the ego is still "invading" it until its centre is this close
 #: to the lane's centre line [m].

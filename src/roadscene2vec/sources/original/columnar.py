@@ -53,7 +53,7 @@ from roadscene2vec.sources.original.lanes import (
 )
 from roadscene2vec.sources.original.names import DEFAULT_SIZE_M, actor_kind_from_name, sign_kind_from_name
 from roadscene2vec.sources.original.reader import SCENE_RAW, _frame_files, _labels, read_clip
-from roadscene2vec.sources.original.sidecar import ClipRecord, read_clip_record
+from roadscene2vec.sources.original.sidecar import ClipSidecar, read_clip_sidecar
 from roadscene2vec.sources.original.trim import is_trimmed
 from roadscene2vec.types import (
     CLIP_ID_PATTERN,
@@ -105,7 +105,7 @@ def read_clip_columns(folder: Path, *, risky_threshold: float | None = None) -> 
 def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
     if not folder.is_dir() or CLIP_ID_PATTERN.match(folder.name) is None or is_trimmed(folder):
         raise _Refused  # a trimmed clip goes to the object reader, which applies the trim
-    record = read_clip_record(folder)
+    record = read_clip_sidecar(folder)
     scene = folder / SCENE_RAW
     json_files, txt_files = _frame_files(scene, ".json"), _frame_files(scene, ".txt")
     if (json_files and txt_files) or len(json_files) > 1 or not (json_files or txt_files):
@@ -128,14 +128,14 @@ def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
                         label_files.read_ignore(folder))  # fmt: skip
 
 
-def _stamps(numbers: list[int], record: ClipRecord | None, period: float) -> list[float]:
+def _stamps(numbers: list[int], record: ClipSidecar | None, period: float) -> list[float]:
     """Timestamps [s] of the frames ``numbers``: ``clip.json``'s, else from the frame period."""
     if record is not None and record.timestamps_s is not None:
         return [record.timestamps_s[n] for n in numbers]
     return [(n - numbers[0]) * period for n in numbers]
 
 
-def _from_sidecar(folder: Path, json_files: list[Path], record: ClipRecord | None,
+def _from_sidecar(folder: Path, json_files: list[Path], record: ClipSidecar | None,
                   period: float) -> tuple[FrameColumns | None, bytes | None]:  # fmt: skip
     """The columns of ``rs2v/frames.safetensors`` when it matches the one scene JSON (and its bytes)."""
     if len(json_files) != 1:

@@ -38,9 +38,9 @@ from roadscene2vec.sources.original.coords import (
 from roadscene2vec.sources.original.lanes import decode_lanes
 from roadscene2vec.sources.original.names import DEFAULT_SIZE_M, actor_kind_from_name, sign_kind_from_name
 from roadscene2vec.types import Actor, Frame, Sign, Signals, TrafficLight
+from roadscene2vec.types.actor import EGO_ID
 
 FRAME_KEYS = ("ego", "actors", "pedestrians", "trafficlights", "signs", "lane")
-EGO_ID = "ego"
 _SIGNALS = ("left_blinker", "right_blinker", "brake")
 
 

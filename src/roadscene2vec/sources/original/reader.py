@@ -31,7 +31,7 @@ from roadscene2vec.sources.original._fields import Where
 from roadscene2vec.sources.original.frame_json import decode_frame
 from roadscene2vec.sources.original.images import RAW_IMAGES, list_images
 from roadscene2vec.sources.original.legacy import RawFrames, frames_of_file, merge_frame_files
-from roadscene2vec.sources.original.sidecar import ClipRecord, read_clip_record
+from roadscene2vec.sources.original.sidecar import ClipSidecar, read_clip_sidecar
 from roadscene2vec.sources.original.trim import trim_clip
 from roadscene2vec.types import CLIP_ID_PATTERN, DEFAULT_RISKY_THRESHOLD, Clip, Labels
 from roadscene2vec.util.atomic import is_temporary
@@ -95,7 +95,7 @@ def load_raw_frames(folder: Path) -> tuple[RawFrames, str]:
     return frames, layout
 
 
-def _labels(folder: Path, record: ClipRecord | None, threshold: float, notes: list[str]) -> Labels:
+def _labels(folder: Path, record: ClipSidecar | None, threshold: float, notes: list[str]) -> Labels:
     path = folder / label_files.LABEL_FILE
     text = label_files.parse_label_text(_json.read_text(path), path) if path.is_file() else None
     mean, count = text if text is not None else (None, 0)
@@ -131,7 +131,7 @@ def read_clip_with_info(folder: Path, *, risky_threshold: float | None = None) -
             f"expected a clip folder named '<integer>' or '<integer>_<suffix>', found {folder.name!r}",
             path=folder,
         )
-    record = read_clip_record(folder)
+    record = read_clip_sidecar(folder)
     raw, layout = load_raw_frames(folder)
     period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
     first = min(raw)

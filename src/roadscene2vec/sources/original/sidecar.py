@@ -65,7 +65,7 @@ def read_sidecar(clip_folder: Path, name: str) -> Any | None:
 
 
 @dataclass(frozen=True, slots=True)
-class ClipRecord:
+class ClipSidecar:
     """The decoded ``rs2v/clip.json``."""
 
     frame_period_s: float
@@ -77,7 +77,7 @@ class ClipRecord:
     collision_frame: int | None
 
 
-def read_clip_record(clip_folder: Path) -> ClipRecord | None:
+def read_clip_sidecar(clip_folder: Path) -> ClipSidecar | None:
     """Decode ``rs2v/clip.json`` (``None`` when absent, i.e. original data).
 
     Raises:
@@ -106,7 +106,7 @@ def read_clip_record(clip_folder: Path) -> ClipRecord | None:
     timestamps = None if stamps is None else _timestamps(stamps_where, stamps)
     lw, labels = f.field(where, record, "labels")
     labels = f.obj(lw, labels)
-    result = ClipRecord(
+    result = ClipSidecar(
         frame_period_s=period,
         timestamps_s=timestamps,
         risk_mean=f.optional_number(*f.field(lw, labels, "risk_mean")),

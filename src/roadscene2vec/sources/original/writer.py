@@ -48,7 +48,7 @@ from roadscene2vec.util.atomic import atomic_dir
 _FORMATS = {"jpg": "jpg", "jpeg": "jpg", "png": "png"}
 _RESERVED = {SCENE_RAW, RAW_IMAGES, SIDECAR_DIR, "ss_images", "gt_data"}
 
-ImageSource = np.ndarray | Path | str
+ImageData = np.ndarray | Path | str
 
 
 def _dumps(value: Any, what: str) -> str:
@@ -69,7 +69,7 @@ def _check_array(image: np.ndarray, what: str) -> np.ndarray:
 
 
 def _write_images(
-    folder: Path, images: Mapping[int, ImageSource], frames: set[int], fmt: str, quality: int, what: str
+    folder: Path, images: Mapping[int, ImageData], frames: set[int], fmt: str, quality: int, what: str
 ) -> None:
     folder.mkdir()
     for frame, source in sorted(images.items()):

@@ -36,7 +36,8 @@ from typing import Any
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.sources.sumo.roadmap import NetInfo
-from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, EgoState
+from roadscene2vec.sources.sumo.scenarios.base import EgoState
+from roadscene2vec.types.actor import EGO_ID
 
 KINDS: tuple[str, ...] = ("hard_brake", "cut_in", "unsafe_lane_change", "speeding", "red_light")
 #: When the unsafe act happens, as fractions of the clip duration (drawn uniformly).

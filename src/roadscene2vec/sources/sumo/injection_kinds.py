@@ -17,7 +17,8 @@ from roadscene2vec.sources.sumo.injection import (
     x_offset_m,
 )
 from roadscene2vec.sources.sumo.roadmap import NetInfo
-from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, EgoState
+from roadscene2vec.sources.sumo.scenarios.base import EgoState
+from roadscene2vec.types.actor import EGO_ID
 
 
 def _leader(api, distance_m: float = 150.0) -> tuple[str, float] | None:

@@ -18,7 +18,8 @@ from roadscene2vec.sources.sumo.injection import (
     release,
 )
 from roadscene2vec.sources.sumo.roadmap import NetInfo
-from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, EgoState
+from roadscene2vec.sources.sumo.scenarios.base import EgoState
+from roadscene2vec.types.actor import EGO_ID
 
 
 def _hold(api, vehicle_id: str, speed_mps: float, mode: int) -> None:

@@ -28,9 +28,10 @@ from roadscene2vec.sources.sumo.injection import LC_MODE_EGO, TRIGGER_WINDOWS, I
 from roadscene2vec.sources.sumo.network import build_network
 from roadscene2vec.sources.sumo.roadmap import NetInfo, load_net_info
 from roadscene2vec.sources.sumo.scenarios import SCENARIOS
-from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, Scenario, ScenarioRun, choose
+from roadscene2vec.sources.sumo.scenarios.base import Scenario, ScenarioRun, choose
 from roadscene2vec.sources.sumo.state import StateReader
 from roadscene2vec.types import Clip
+from roadscene2vec.types.actor import EGO_ID
 
 MAX_ATTEMPTS = 3
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from roadscene2vec.sources.sumo.roadmap import EdgeInfo, NetInfo, point_along
-from roadscene2vec.sources.sumo.scenarios.base import EGO_ID, EgoState
+from roadscene2vec.sources.sumo.scenarios.base import EgoState
 from roadscene2vec.types import (
     Actor,
     ActorKind,
@@ -25,6 +25,8 @@ from roadscene2vec.types import (
     TrafficLight,
     Waypoint,
 )
+from roadscene2vec.types.actor import EGO_ID
+from roadscene2vec.types.scene import LOOKAHEAD_M
 
 #: SUMO vehicle classes -> actor kinds (classes not listed are cars).
 VCLASS_KINDS: dict[str, ActorKind] = {
@@ -52,7 +54,6 @@ _SIGNAL_RIGHT, _SIGNAL_LEFT, _SIGNAL_EMERGENCY, _SIGNAL_BRAKE = 1, 2, 4, 8
 _LIGHT_CHARS = {"G": LightState.GREEN, "g": LightState.GREEN, "s": LightState.GREEN, "y": LightState.YELLOW,
                 "Y": LightState.YELLOW, "r": LightState.RED, "R": LightState.RED, "u": LightState.RED,
                 "o": LightState.OFF, "O": LightState.OFF}
-LOOKAHEAD_M = 100.0
 
 
 def heading_from_compass(angle_deg: float) -> float:

@@ -2,7 +2,7 @@
 
 A scenario draws all its random choices up front from the clip's random generator (so a clip is
 a pure function of its seed) into a JSON-compatible plan, then builds its traffic through libsumo
-at time 0. The ego is always the SUMO vehicle :data:`EGO_ID`.
+at time 0. The ego is always the SUMO vehicle :data:`~roadscene2vec.types.actor.EGO_ID`.
 """
 
 from __future__ import annotations
@@ -17,8 +17,6 @@ import numpy as np
 
 from roadscene2vec.sources.sumo.network import NetworkSpec
 from roadscene2vec.sources.sumo.roadmap import NetInfo
-
-EGO_ID = "ego"
 
 
 @dataclass(slots=True)
@@ -67,7 +65,7 @@ class Scenario(ABC):
 
     @abstractmethod
     def populate(self, api, net: NetInfo, run: ScenarioRun, rng: np.random.Generator) -> None:
-        """Add the ego (:data:`EGO_ID`) and the traffic at time 0."""
+        """Add the ego (:data:`~roadscene2vec.types.actor.EGO_ID`) and the traffic at time 0."""
 
     def start(self, api, net: NetInfo, run: ScenarioRun) -> None:  # noqa: B027 (optional hook)
         """Called after the first simulation step (the traffic added at time 0 is on the road)."""

@@ -19,7 +19,6 @@ import numpy as np
 from roadscene2vec.sources.sumo.network import NetworkSpec
 from roadscene2vec.sources.sumo.roadmap import NetInfo
 from roadscene2vec.sources.sumo.scenarios.base import (
-    EGO_ID,
     EgoState,
     Scenario,
     ScenarioRun,
@@ -28,6 +27,7 @@ from roadscene2vec.sources.sumo.scenarios.base import (
     shape_attr,
     xml_element,
 )
+from roadscene2vec.types.actor import EGO_ID
 
 ROAD_LENGTH_M = 3000.0
 EGO_START_M = 800.0

@@ -21,13 +21,13 @@ import numpy as np
 from roadscene2vec.sources.sumo.network import NetworkSpec
 from roadscene2vec.sources.sumo.roadmap import NetInfo
 from roadscene2vec.sources.sumo.scenarios.base import (
-    EGO_ID,
     Scenario,
     ScenarioRun,
     choose,
     plain_file,
     xml_element,
 )
+from roadscene2vec.types.actor import EGO_ID
 
 COLUMNS_X_M = (0.0, 160.0, 320.0)
 ROWS_Y_M = (0.0, 140.0, 280.0)
