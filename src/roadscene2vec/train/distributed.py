@@ -109,7 +109,8 @@ class GlobalBatchSampler(Sampler[list[int]]):
 
     def _merge_short_tail(self, batches: list[list[int]]) -> list[list[int]]:
         if len(batches) > 1 and len(batches[-1]) < self.world:
-            batches[-2] = batches[-2] + batches.pop()
+            tail = batches.pop()  # popped first: ``batches[-2] = batches[-2] + batches.pop()`` hits the wrong batch
+            batches[-1] = batches[-1] + tail
         return batches
 
     def __iter__(self) -> Iterator[list[int]]:
