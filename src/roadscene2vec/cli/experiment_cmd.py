@@ -54,7 +54,7 @@ def experiment(
 ) -> None:
     """Run an experiment grid (datasets x extraction variants x models x tasks x splits) with the paper's protocol or k-fold.
 
-    The parallelism is across runs, never inside one: each run (one cell on one split) trains in one process. Every finished run writes its result.json last and atomically; rerunning the same command, even after a kill, skips the finished runs. Writes results.csv, summary.md (mean ± std tables in the paper's layout), summary.json and plots/ after every run.
+    The parallelism is across runs, never inside one: each run (one cell on one split) trains in one process; a grid asking for training.strategy: ddp fails with a ConfigError in the worker pools (--workers N, --scheduler), so train such a run alone with rs2v train (docs/cluster.md). Every finished run writes its result.json last and atomically; rerunning the same command, even after a kill, skips the finished runs. Writes results.csv, summary.md (mean ± std tables in the paper's layout), summary.json and plots/ after every run.
     """  # noqa: E501 (one line: Typer keeps docstring line breaks)
     from rich.console import Console
 

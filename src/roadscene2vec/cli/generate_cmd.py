@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.util.dask_client import SCHEDULER_HELP
+
 
 def register(app: typer.Typer) -> None:
     """Add the ``generate`` command to ``app``."""
@@ -25,6 +27,7 @@ def generate(
     clips: Annotated[int | None, typer.Option("--clips", min=0, help="Number of clips (default 10).")] = None,
     seed: Annotated[int | None, typer.Option("--seed", min=0, help="Run seed; same seed, same dataset (default 0).")] = None,
     workers: Annotated[int | None, typer.Option("--workers", min=1, help="Worker processes (default 1).")] = None,
+    scheduler: Annotated[str | None, typer.Option("--scheduler", help=SCHEDULER_HELP + " SUMO: workers with --nthreads 1.")] = None,
     fps: Annotated[float | None, typer.Option("--fps", help="Frames per second (default 10).")] = None,
     seconds: Annotated[float | None, typer.Option("--seconds", help="Clip length in seconds (default 10).")] = None,
     image_size: Annotated[str | None, typer.Option("--image-size", help="Camera image WIDTHxHEIGHT (default 640x360).")] = None,
@@ -57,7 +60,7 @@ def generate(
     from rich.console import Console
     from rich.markup import escape
 
-    from roadscene2vec.errors import RoadScene2VecError
+    from roadscene2vec.errors import ConfigError, RoadScene2VecError
     from roadscene2vec.generate import GenerateConfig, generate_dataset
     from roadscene2vec.generate.config import parse_image_size
     from roadscene2vec.generate.runner import check_run
@@ -81,7 +84,10 @@ def generate(
             settings["topdown"] = False
         config = GenerateConfig.from_mapping(settings)
         check_run(config)  # bad settings fail before the progress bar appears
-        report = _run(config, console, generate_dataset)
+        if scheduler and workers not in (None, 1):
+            raise ConfigError("--workers: the cluster decides with --scheduler, found --workers "
+                              f"{workers}; drop one of them")
+        report = _run(config, console, generate_dataset, scheduler)
     except RoadScene2VecError as exc:
         console.print(f"[red]error:[/red] {escape(str(exc))}")
         raise typer.Exit(code=2) from exc
@@ -109,7 +115,7 @@ def _file_settings(path: Path) -> dict:
     return dict(data.get("generate", data))
 
 
-def _run(config, console, generate_dataset):
+def _run(config, console, generate_dataset, scheduler: str | None = None):
     from rich.markup import escape
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -127,7 +133,7 @@ def _run(config, console, generate_dataset):
             if outcome.status == "failed":
                 console.print(f"[red]clip {outcome.clip_id} failed[/red]: {escape(outcome.error)}")
 
-        return generate_dataset(config, progress=on_clip)
+        return generate_dataset(config, progress=on_clip, scheduler=scheduler)
 
 
 def _print_summary(console, report) -> None:

@@ -10,18 +10,23 @@ generates the rest. The run's settings are saved as ``<out>/rs2v-generate.json``
 settings that would change the data is refused.
 
 Workers are separate processes (``spawn`` start method: libsumo runs one simulation per
-process); only small requests and outcomes cross process boundaries.
+process); only small requests and outcomes cross process boundaries. With a Dask scheduler
+(``scheduler=`` / ``rs2v generate --scheduler``) the clips run on the cluster's workers instead,
+which must see ``out_dir`` at the same path (a shared file system) and, for SUMO, run one thread
+each (``dask worker ADDR --nthreads 1``); the clips are the same bytes (one request, one clip).
 """
 
 from __future__ import annotations
 
 import math
 import multiprocessing
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -215,20 +220,25 @@ def _prepare_out_dir(out_dir: Path) -> None:
         raise ConfigError(f"out_dir: cannot create or clean the folder {out_dir} ({exc.strerror or exc})") from exc
 
 
-def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | None = None) -> GenerateReport:
+def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | None = None,
+                     scheduler: str | None = None, client: Any = None) -> GenerateReport:
     """Generate (or finish generating) the dataset described by ``config``.
 
     Args:
         config: Run settings.
         progress: Called once per clip as it completes (also for clips already on disk).
+        scheduler: Dask scheduler address (``tcp://host:port``): the clips run on its workers
+            (``config.workers`` is then ignored). ``out_dir`` must be the same path there.
+        client: A ``dask.distributed.Client`` to run on instead of ``scheduler``.
 
     Returns:
         The run report (outcomes in clip-number order, label balance, timing).
 
     Raises:
         ConfigError: Invalid settings, a scenario the simulator lacks, ``out_dir`` is a file or
-            cannot be created, or it holds a run with other settings.
-        MissingExtraError: The simulator's adapter cannot be imported.
+            cannot be created, it holds a run with other settings, or the scheduler is unreachable.
+        MissingExtraError: The simulator's adapter cannot be imported, or ``scheduler`` without
+            the ``dask`` extra.
     """
     started = time.perf_counter()
     simulator = check_run(config)
@@ -246,7 +256,9 @@ def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | Non
                 progress(outcome)
         else:
             pending.append(request)
-    if pending and config.workers == 1:
+    if pending and (scheduler or client is not None):
+        _run_dask(config, pending, outcomes, progress, scheduler, client)
+    elif pending and config.workers == 1:
         producer = ClipProducer(config, simulator)
         for request in pending:
             outcome = _safe_produce(producer, request)
@@ -287,6 +299,58 @@ def _run_pool(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict
         executor.shutdown(wait=False, cancel_futures=True)
         raise
     executor.shutdown(wait=True)
+
+
+_DASK_LOCAL = threading.local()  # per Dask worker thread: {config JSON text: ClipProducer}
+
+
+def _dask_produce(config_json: dict, request: ClipRequest) -> ClipOutcome:
+    """One clip on a Dask worker (the producer is built once per worker thread and config)."""
+    import json
+
+    key = json.dumps(config_json, sort_keys=True, default=str)
+    producers = getattr(_DASK_LOCAL, "producers", None)
+    if producers is None:
+        producers = _DASK_LOCAL.producers = {}
+    if key not in producers:
+        config = GenerateConfig(**config_json)
+        producers[key] = ClipProducer(config, create_simulator(config.simulator, _simulator_settings(config)))
+    return _safe_produce(producers[key], request)
+
+
+def _run_dask(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict[int, ClipOutcome],
+              progress: ProgressCallback | None, scheduler: str | None, client: Any) -> None:
+    from roadscene2vec.errors import require_module
+    from roadscene2vec.util.dask_client import connect_scheduler
+
+    distributed = require_module("dask.distributed", "dask")
+    own = client is None
+    if own:
+        client = connect_scheduler(scheduler)
+    config_json = config.to_json()
+    running: list = []
+    try:
+        window = 2 * max(1, sum(client.nthreads().values()))  # few in flight: an interruption wastes little
+        queue = list(reversed(pending))
+        while queue or running:
+            while queue and len(running) < window:
+                request = queue.pop()
+                running.append(client.submit(_dask_produce, config_json, request, pure=False,
+                                             key=f"rs2v-generate-{request.clip_number}-{time.monotonic_ns()}"))
+            done, rest = distributed.wait(running, return_when="FIRST_COMPLETED")
+            running = list(rest)
+            for future in done:
+                outcome = future.result()
+                outcomes[outcome.number] = outcome
+                if progress is not None:
+                    progress(outcome)
+    except BaseException:
+        for future in running:
+            future.cancel()
+        raise
+    finally:
+        if own:
+            client.close()
 
 
 def demo_config(out_dir: str | Path, *, clips: int = 24, seed: int = 0, workers: int = 2,

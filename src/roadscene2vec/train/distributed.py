@@ -294,7 +294,9 @@ def _check_can_launch(placement) -> None:
     if placement.num_nodes > 1:
         raise ConfigError(f"training.num_nodes: {placement.num_nodes} nodes need a launcher that starts one process "
                           "per device on every node (torchrun or srun, docs/cluster.md), found a plain call")
-    in_pool = multiprocessing.current_process().daemon or threading.current_thread() is not threading.main_thread()
+    # A multiprocessing child (ProcessPoolExecutor workers are not daemons since Python 3.9) or a
+    # worker thread (Dask). Our own ranks are started with subprocess, so they have no parent here.
+    in_pool = multiprocessing.parent_process() is not None or threading.current_thread() is not threading.main_thread()
     if in_pool:
         raise ConfigError("training.strategy: expected 'auto' inside a worker of a pool (rs2v experiment --workers, "
                           "Dask), found 'ddp'; experiments parallelise across runs, one process per run: drop "
