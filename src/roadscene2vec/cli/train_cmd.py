@@ -131,6 +131,8 @@ def train(
         console.print(f"interrupted: the last finished epoch is saved in {run / 'last'}; "
                       "rerun the same command with --resume to continue")
         raise typer.Exit(130) from exc
+    if summary is None:  # a DDP rank other than 0 (torchrun/srun): rank 0 reports
+        return
     if as_json:
         from roadscene2vec.train.report import json_safe
 
@@ -140,9 +142,11 @@ def train(
         console.print(f"report: {summary['report']}")
 
 
-def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]:
+def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any] | None:
+    """Train (or cross-validate); ``None`` on a DDP rank other than 0, which writes and reports nothing."""
     import shutil
 
+    from roadscene2vec.train.distributed import env_rank_and_world
     from roadscene2vec.train.fit import cross_validate, fit
     from roadscene2vec.train.progress import epoch_progress
 
@@ -154,18 +158,23 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
             from roadscene2vec.images.training import image_clip_data
 
             data = image_clip_data(store, cfg)
-    if not resume and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
+    rank, _ = env_rank_and_world()  # under torchrun/srun every rank runs this command
+    if not resume and rank == 0 and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
         shutil.rmtree(run)
     if cfg.training.n_folds > 1:
         console.print(f"{cfg.training.n_folds}-fold cross-validation")
         with epoch_progress(console):
             cv = cross_validate(cfg, store, output_dir=run, data=data)
+        if cv is None:
+            return None
         return {"output_dir": str(run), "report": str(run / "report" / "report.md"),
                 "metrics": {"fold mean": cv.mean, "pooled": cv.pooled},
                 "best_epochs": [f.best_epoch for f in cv.folds]}
     console.print(f"training {cfg.model.name} for up to {cfg.training.epochs} epochs")
     with epoch_progress(console):
         result = fit(cfg, store, output_dir=run, resume=resume, data=data)
+    if result is None:
+        return None
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")
     metrics = {"validation": result.val_metrics}
