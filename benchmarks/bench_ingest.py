@@ -30,8 +30,8 @@ OURS = """
 import json, sys, time
 from pathlib import Path
 from roadscene2vec.extract import load_extraction_config
-from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset
-from roadscene2vec.store.reextract import reextract_store
+from roadscene2vec.ingest import ExtractOptions, extract_dataset
+from roadscene2vec.ingest.reextract import reextract_store
 data, store, again, other = map(Path, sys.argv[1:5])
 t = time.perf_counter()
 report = extract_dataset(data, store, load_extraction_config(), ExtractOptions(overwrite=True))

@@ -1,6 +1,6 @@
 """Store size per 1,000 frames, and write/read throughput against JSON-lines of the same graphs.
 
-Both formats hold the same synthetic clips (``store.synthetic``: ~15 nodes, ~37 edges per
+Both formats hold the same synthetic clips (``fixtures.store_synthetic``: ~15 nodes, ~37 edges per
 frame, six float kinematic columns per node). The baseline writes one JSON object per frame;
 reading it back builds the same GraphBatch per clip that the store reader returns. Also
 measured: store -> tensors (SceneGraphDataset) and collate vs PyG's Batch.from_data_list.
@@ -15,6 +15,7 @@ import argparse
 import json
 import math
 import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -22,8 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from roadscene2vec.store import ExtractionInfo, FeatureSpec, SceneGraphStore, StoreWriter
-from roadscene2vec.store.synthetic import NODE_KINDS, RELATION_COLORS, RELATIONS, synthetic_clips
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
+
+# The synthetic clips are the test kit's (tests/fixtures), not part of the package.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from fixtures.store_synthetic import NODE_KINDS, RELATION_COLORS, RELATIONS, synthetic_clips  # noqa: E402
 
 
 def _folder_bytes(path: Path) -> int:

@@ -20,6 +20,7 @@ import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "fuzz"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the test kit (fixtures)
 
 import file_mutations  # noqa: E402
 import harness  # noqa: E402
@@ -27,10 +28,11 @@ import harness  # noqa: E402
 
 def _mixed_folder(work: Path, mutants: list[Path], good: int, seed: int) -> tuple[int, int]:
     """Good clips interleaved with the mutants; extract with on_error=skip; (good stored, good)."""
+    from fixtures.store_synthetic import synthetic_scene_clip
     from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
     from roadscene2vec.sources.original.writer import write_clip
-    from roadscene2vec.store import ExtractOptions, SceneGraphStore, extract_dataset
-    from roadscene2vec.store.synthetic import synthetic_scene_clip
+    from roadscene2vec.store import SceneGraphStore
 
     data = work / "mixed"
     names = []

@@ -38,7 +38,7 @@ def write_crowded_clip(root: Path, actors: int, frames: int) -> Path:
 
 def _child(folder: str, pair_budget: int) -> None:
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store.workers import process_folder
+    from roadscene2vec.ingest.work import process_folder
 
     started = time.perf_counter()
     outcome = process_folder(folder, load_extraction_config(None), prepare=True)

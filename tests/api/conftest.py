@@ -24,7 +24,7 @@ def tiny_dataset(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def tiny_store(tiny_dataset) -> Path:
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store import ExtractOptions, extract_dataset
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
 
     out = tiny_dataset.parent / "store"
     extract_dataset(tiny_dataset, out, load_extraction_config(), ExtractOptions(include_ignored=True))

@@ -37,7 +37,7 @@ def app_source(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def app_store(app_source) -> Path:
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store import ExtractOptions, extract_dataset
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
 
     out = app_source.parent / "store"
     extract_dataset(app_source, out, load_extraction_config(), ExtractOptions(include_ignored=True))

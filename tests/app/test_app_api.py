@@ -74,7 +74,8 @@ def test_votes_average_with_the_earlier_label_and_replace_a_labellers_own(client
 
 def test_ignore_and_trim_write_the_files_and_extraction_honours_them(client, dataset, tmp_path):
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store import ExtractOptions, SceneGraphStore, extract_dataset
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
+    from roadscene2vec.store import SceneGraphStore
 
     urban = "1_urban"
     assert client.post(f"/api/clips/{urban}/ignore", json={"labeller": "ann", "ignored": True}).status_code == 200

@@ -9,11 +9,11 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-import roadscene2vec.store.pipeline as pipeline
+import roadscene2vec.ingest.pipeline as pipeline
+from fixtures.store_synthetic import synthetic_scene_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.sources import write_clip
 from roadscene2vec.store import SceneGraphStore
-from roadscene2vec.store.synthetic import synthetic_scene_clip
 
 runner = CliRunner()
 

@@ -10,10 +10,10 @@ import networkx as nx
 import pytest
 from typer.testing import CliRunner
 
+from fixtures.store_synthetic import synthetic_scene_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.sources import write_clip
 from roadscene2vec.store import SceneGraphStore
-from roadscene2vec.store.synthetic import synthetic_scene_clip
 
 runner = CliRunner()
 

@@ -80,8 +80,8 @@ def test_evaluate_transfer_side_by_side(run, stores, tmp_path):
 
 
 def test_evaluate_refuses_other_features(run, tmp_path):
+    from fixtures.store_synthetic import NODE_KINDS
     from roadscene2vec.store import FeatureSpec
-    from roadscene2vec.store.synthetic import NODE_KINDS
 
     store = write_store(tmp_path / "kin", 10, spec=FeatureSpec.with_kinematics(NODE_KINDS))
     result = runner.invoke(app, ["evaluate", "--checkpoint", str(run[0]), "--store", str(store)])

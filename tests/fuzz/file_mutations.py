@@ -68,9 +68,9 @@ def tiny_checkpoint(root: Path) -> Path:
     """A small MRGCN checkpoint with optimizer state (for resuming)."""
     import torch
 
+    from fixtures.store_synthetic import NODE_KINDS, RELATIONS
     from roadscene2vec.models import build_model
     from roadscene2vec.store import FeatureSpec
-    from roadscene2vec.store.synthetic import NODE_KINDS, RELATIONS
     from roadscene2vec.train.checkpoint import CheckpointMeta, save_checkpoint
 
     spec = FeatureSpec.one_hot(NODE_KINDS)
@@ -124,8 +124,8 @@ def fuzz_checkpoints(work: Path, count: int, seed: int = 0) -> Tally:
 
 def store_info():
     """Extraction info of the synthetic vocabulary (as the store tests use)."""
+    from fixtures.store_synthetic import NODE_KINDS, RELATION_COLORS, RELATIONS
     from roadscene2vec.store import ExtractionInfo
-    from roadscene2vec.store.synthetic import NODE_KINDS, RELATION_COLORS, RELATIONS
 
     return ExtractionInfo(config={"rules": "default", "ego_kind": "ego"}, sha256="a" * 64, rules="default",
                           node_kinds=NODE_KINDS, relations=RELATIONS, relation_colors=RELATION_COLORS)  # fmt: skip
@@ -133,8 +133,8 @@ def store_info():
 
 def tiny_store(root: Path) -> Path:
     """A store of 6 synthetic clips in 3 parts."""
+    from fixtures.store_synthetic import NODE_KINDS, synthetic_clips
     from roadscene2vec.store import FeatureSpec, StoreWriter
-    from roadscene2vec.store.synthetic import NODE_KINDS, synthetic_clips
 
     with StoreWriter.open(root, extraction=store_info(), feature_spec=FeatureSpec.one_hot(NODE_KINDS)) as writer:
         clips = synthetic_clips(6, num_frames=3, num_cars=2)

@@ -74,7 +74,7 @@ def fuzz_clips(work: Path, count: int, seed: int = 0) -> tuple[Tally, list[Path]
     import clip_mutations
 
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store.workers import process_folder
+    from roadscene2vec.ingest.work import process_folder
 
     config = load_extraction_config(None)
     seeds = clip_mutations.seed_clips(work / "seeds")

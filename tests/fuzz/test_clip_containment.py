@@ -11,14 +11,14 @@ import harness
 import pytest
 from issue_cases import ISSUE_CASES
 
+from fixtures.store_synthetic import synthetic_scene_clip
 from roadscene2vec.errors import RoadScene2VecError, SourceFormatError
 from roadscene2vec.extract import load_extraction_config
+from roadscene2vec.ingest import ExtractionFailedError, ExtractOptions, extract_dataset
+from roadscene2vec.ingest.work import process_folder
 from roadscene2vec.sources.limits import ReadLimits
 from roadscene2vec.sources.original.writer import write_clip
-from roadscene2vec.store import ExtractOptions, SceneGraphStore, extract_dataset, read_manifest
-from roadscene2vec.store.pipeline import ExtractionFailedError
-from roadscene2vec.store.synthetic import synthetic_scene_clip
-from roadscene2vec.store.workers import process_folder
+from roadscene2vec.store import SceneGraphStore, read_manifest
 
 
 @pytest.fixture(scope="module")

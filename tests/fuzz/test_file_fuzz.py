@@ -128,15 +128,16 @@ def test_lock_is_exclusive_and_released_by_a_dead_holder(tmp_path):
     import subprocess
     import sys
 
+    from fixtures.store_synthetic import NODE_KINDS
     from roadscene2vec.store import FeatureSpec
-    from roadscene2vec.store.synthetic import NODE_KINDS
 
     root = file_mutations.tiny_store(tmp_path / "s")
-    code = ("import sys, time; sys.path.insert(0, sys.argv[2]); import file_mutations as fm; "
-            "from roadscene2vec.store import StoreWriter, FeatureSpec; from roadscene2vec.store.synthetic import NODE_KINDS; "
+    code = ("import sys, time; sys.path[:0] = sys.argv[2:4]; import file_mutations as fm; "
+            "from roadscene2vec.store import StoreWriter, FeatureSpec; from fixtures.store_synthetic import NODE_KINDS; "
             "w = StoreWriter.open(sys.argv[1], extraction=fm.store_info(), feature_spec=FeatureSpec.one_hot(NODE_KINDS)); "
             "print('held', flush=True); time.sleep(60)")  # fmt: skip
-    holder = subprocess.Popen([sys.executable, "-c", code, str(root), str(file_mutations.REPO / "tests" / "fuzz")],
+    holder = subprocess.Popen([sys.executable, "-c", code, str(root), str(file_mutations.REPO / "tests" / "fuzz"),
+                               str(file_mutations.REPO / "tests")],
                               stdout=subprocess.PIPE, text=True)  # fmt: skip
     spec = FeatureSpec.one_hot(NODE_KINDS)
     try:

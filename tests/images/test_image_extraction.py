@@ -84,8 +84,8 @@ def test_store_pipeline_extracts_image_clips(tmp_path):
     """What ``rs2v extract --source images`` runs: the store pipeline with the image reader."""
     from functools import partial
 
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
     from roadscene2vec.store import SceneGraphStore
-    from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset
 
     root = tmp_path / "data"
     write_generated_clip(root, 1, traffic_frames(num_frames=2, seed=7, num_vehicles=3))

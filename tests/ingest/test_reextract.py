@@ -10,10 +10,10 @@ import yaml
 from typer.testing import CliRunner
 
 from fixtures import original_builders as builders
+from fixtures.store_synthetic import synthetic_scene_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.sources import write_clip
 from roadscene2vec.store import SceneGraphStore
-from roadscene2vec.store.synthetic import synthetic_scene_clip
 
 runner = CliRunner()
 _SAME = {"clips": ["clip_id", "num_frames", "risk_mean", "risky", "collision", "source_path", "metadata_json"],
@@ -89,10 +89,9 @@ def _raw_rows(store: Path) -> dict[str, list[dict]]:
 
 def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_path, dataset, monkeypatch):
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store import reextract
-    from roadscene2vec.store.pipeline import ExtractOptions
+    from roadscene2vec.ingest import ExtractionOutcome, ExtractOptions
+    from roadscene2vec.ingest import reextract
     from roadscene2vec.store.records import SkipRecord
-    from roadscene2vec.store.workers import ExtractionOutcome
 
     first, out = tmp_path / "a", tmp_path / "b"
     _extract("--input", dataset, "--output", first, "--chunk-clips", 4)

@@ -7,9 +7,9 @@ import pytest
 
 from fixtures.seed_clips import seed_clips
 from roadscene2vec.extract import load_extraction_config
+from roadscene2vec.ingest.work import extract_columnar
 from roadscene2vec.sources.original.columnar import read_clip_columns
 from roadscene2vec.store.chunks import chunk_positions
-from roadscene2vec.store.workers import extract_columnar
 from roadscene2vec.types.graph import NODE_COLUMNS
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from fixtures.store_synthetic import synthetic_clips
 from roadscene2vec.store import SceneGraphStore
-from roadscene2vec.store.synthetic import synthetic_clips
 
 duckdb = pytest.importorskip("duckdb")
 

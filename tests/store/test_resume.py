@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 
 import roadscene2vec.store.writer as writer_module
+from fixtures.store_synthetic import NODE_KINDS, synthetic_clips
 from roadscene2vec.errors import ConfigError, ValidationError
 from roadscene2vec.store import FeatureSpec, SceneGraphStore, SkipRecord, StoreLockedError
-from roadscene2vec.store.synthetic import NODE_KINDS, synthetic_clips
 
 
 def _ids(clips):

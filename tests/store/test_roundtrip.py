@@ -7,8 +7,8 @@ import pyarrow.parquet as pq
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fixtures.store_synthetic import NODE_KINDS, RELATIONS, synthetic_clips
 from roadscene2vec.store import ClipRecord, ExtractedClip, SceneGraphStore
-from roadscene2vec.store.synthetic import NODE_KINDS, RELATIONS, synthetic_clips
 from roadscene2vec.types import Labels
 from roadscene2vec.types.graph import NODE_COLUMNS, FrameGraph, GraphBatch
 
@@ -164,8 +164,8 @@ def test_random_round_trip(tmp_path_factory, open_writer, data):
 
 
 def test_extracted_clip_checks():
+    from fixtures.store_synthetic import synthetic_scene_clip
     from roadscene2vec.errors import ValidationError
-    from roadscene2vec.store.synthetic import synthetic_scene_clip
 
     clip = synthetic_scene_clip(1, num_frames=3)
     graphs = GraphBatch.from_frame_graphs([FrameGraph(7, ("ego",), [0])])

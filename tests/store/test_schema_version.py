@@ -7,9 +7,9 @@ import json
 import pyarrow.parquet as pq
 import pytest
 
+from fixtures.store_synthetic import synthetic_clips
 from roadscene2vec.errors import SchemaVersionError, SourceFormatError
 from roadscene2vec.store import SCHEMA_VERSION, SceneGraphStore
-from roadscene2vec.store.synthetic import synthetic_clips
 
 
 @pytest.fixture

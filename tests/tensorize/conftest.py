@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from fixtures.store_synthetic import NODE_KINDS, RELATION_COLORS, RELATIONS
 from roadscene2vec.store import ExtractionInfo, FeatureSpec, StoreWriter
-from roadscene2vec.store.synthetic import NODE_KINDS, RELATION_COLORS, RELATIONS
 
 
 @pytest.fixture

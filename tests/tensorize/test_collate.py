@@ -9,15 +9,15 @@ from hypothesis import strategies as st
 from torch.utils.data import DataLoader
 from torch_geometric.data import Batch
 
+from fixtures.store_synthetic import synthetic_clip
 from roadscene2vec.errors import ValidationError
-from roadscene2vec.store.synthetic import synthetic_clip
 from roadscene2vec.tensorize import SceneGraphDataset, collate_clips
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
+    from fixtures.store_synthetic import NODE_KINDS, RELATIONS
     from roadscene2vec.store import ExtractionInfo, FeatureSpec, StoreWriter
-    from roadscene2vec.store.synthetic import NODE_KINDS, RELATIONS
 
     root = tmp_path_factory.mktemp("c") / "s"
     clips = [synthetic_clip(i, num_frames=1 + i % 5, num_cars=i % 4) for i in range(12)]

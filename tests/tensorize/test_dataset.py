@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch
 
+from fixtures.store_synthetic import NODE_KINDS, RELATIONS, synthetic_clips
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.store import ClipRecord, ExtractedClip, FeatureSpec, SceneGraphStore
-from roadscene2vec.store.synthetic import NODE_KINDS, RELATIONS, synthetic_clips
 from roadscene2vec.tensorize import SceneGraphDataset
 from roadscene2vec.types import Labels
 from roadscene2vec.types.graph import FrameGraph, GraphBatch

@@ -8,16 +8,16 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fixtures.store_synthetic import NODE_KINDS, synthetic_clips
 from roadscene2vec.errors import SceneGraphError
 from roadscene2vec.store import FeatureSpec
-from roadscene2vec.store.synthetic import NODE_KINDS, synthetic_clips
 from roadscene2vec.tensorize import FrameStride, SceneGraphDataset
 
 
 @pytest.fixture(scope="module")
 def clips_root(tmp_path_factory):
+    from fixtures.store_synthetic import RELATION_COLORS, RELATIONS
     from roadscene2vec.store import ExtractionInfo, StoreWriter
-    from roadscene2vec.store.synthetic import RELATION_COLORS, RELATIONS
 
     root = tmp_path_factory.mktemp("stride") / "store"
     info = ExtractionInfo(config={"ego_kind": "ego"}, sha256="c" * 64, rules="default", node_kinds=NODE_KINDS,

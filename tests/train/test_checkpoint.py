@@ -7,10 +7,10 @@ import json
 import pytest
 import torch
 
+from fixtures.store_synthetic import NODE_KINDS, RELATIONS
 from roadscene2vec.errors import SchemaVersionError
 from roadscene2vec.models import build_model
 from roadscene2vec.store import FeatureSpec
-from roadscene2vec.store.synthetic import NODE_KINDS, RELATIONS
 from roadscene2vec.train import checkpoint as ckpt
 from roadscene2vec.train.config import load_train_config
 

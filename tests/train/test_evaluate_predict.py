@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from fixtures.store_synthetic import NODE_KINDS
 from fixtures.train_synthetic import write_store
 from roadscene2vec.store import FeatureSpec
-from roadscene2vec.store.synthetic import NODE_KINDS
 from roadscene2vec.train.checkpoint import FeatureSpecMismatchError
 from roadscene2vec.train.config import load_train_config
 from roadscene2vec.train.evaluate import evaluate_checkpoint, transfer_table

@@ -194,9 +194,9 @@ def test_mismatched_data_is_refused(cnn_lstm_run, datasets, tmp_path):
 
 
 def test_graph_checkpoint_refuses_image_data(datasets):
+    from fixtures.store_synthetic import NODE_KINDS, RELATIONS
     from roadscene2vec.images.dataset import ImageClipDataset
     from roadscene2vec.store import FeatureSpec
-    from roadscene2vec.store.synthetic import NODE_KINDS, RELATIONS
     from roadscene2vec.train.checkpoint import CheckpointMeta, FeatureSpecMismatchError, check_compatible
 
     graph_meta = CheckpointMeta(model_name="mrgcn", model_kwargs={}, task="sequence_classification",

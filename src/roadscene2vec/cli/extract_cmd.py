@@ -63,13 +63,13 @@ def extract(
 
     from roadscene2vec.errors import RoadScene2VecError
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.sources.limits import ReadLimits
-    from roadscene2vec.store.pipeline import (
+    from roadscene2vec.ingest import (
         ExtractionFailedError,
         ExtractOptions,
         extract_dataset,
         list_clip_folders,
     )
+    from roadscene2vec.sources.limits import ReadLimits
 
     err = Console(stderr=True, soft_wrap=True)
     if (input_root is None) == (from_store is None):
@@ -101,7 +101,7 @@ def extract(
 
         try:
             if from_store is not None:
-                from roadscene2vec.store.reextract import reextract_store
+                from roadscene2vec.ingest.reextract import reextract_store
 
                 report = reextract_store(from_store, output, cfg, options, progress=advance)
             else:

@@ -26,7 +26,7 @@ def apply_extraction_checks(load: DatasetLoad, config: Any | None = None) -> Dat
         ``"extraction: "``).
     """
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store.workers import process_folder
+    from roadscene2vec.ingest.work import process_folder
 
     config = config or load_extraction_config(None)
     kept, refused = [], []

@@ -75,7 +75,7 @@ def _generate(settings: DemoSettings, data_dir: Path, log: Log, progress) -> dic
 
 def _extract(settings: DemoSettings, data_dir: Path, store_dir: Path, progress) -> dict[str, Any]:
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
 
     # Preset "risk": the default rules in metres plus time-to-collision and headway relations, the
     # graphs the README's ablation found to carry the risk (one-hot node kinds, as the shipped

@@ -116,8 +116,8 @@ def prepare_store(file: ExperimentFile, dataset: DatasetData, variant: str, out:
 
     With ``scheduler``, the clip folders must be readable at the same path on the Dask workers.
     """
+    from roadscene2vec.ingest.pipeline import ExtractOptions, extract_dataset, list_clip_folders
     from roadscene2vec.store import read_manifest
-    from roadscene2vec.store.pipeline import ExtractOptions, extract_dataset, list_clip_folders
 
     if dataset.store is not None:
         sha = read_manifest(dataset.store).extraction.sha256
@@ -160,7 +160,7 @@ def prepare_frames(dataset: DatasetData, frames: FramesSpec, out: Path, *, model
         ConfigError: The dataset has no camera images (the message names the model that needs them).
     """
     from roadscene2vec.images.preprocess import PreprocessConfig, preprocess_dataset
-    from roadscene2vec.store.pipeline import list_clip_folders
+    from roadscene2vec.ingest.pipeline import list_clip_folders
 
     if dataset.folder is None:
         raise ConfigError(f"dataset {dataset.name!r} is a store; model {model!r} needs its camera images")

@@ -64,7 +64,7 @@ def dataset_labels(folder: Path, kind: str) -> dict[str, int]:
         kind: ``"risky"`` (risk label) or ``"collision"`` (the clip collides).
     """
     from roadscene2vec.images.preprocess import clip_labels
-    from roadscene2vec.store.pipeline import list_clip_folders
+    from roadscene2vec.ingest.pipeline import list_clip_folders
 
     out = {}
     for clip in list_clip_folders(folder):

@@ -15,19 +15,19 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import pyarrow.parquet as pq
 
 from roadscene2vec.errors import ConfigError, RoadScene2VecError
+from roadscene2vec.extract import ExtractionConfig
+from roadscene2vec.ingest.buffer import ClipBuffer
+from roadscene2vec.ingest.options import ExtractOptions, ExtractReport, ProgressFn
+from roadscene2vec.ingest.work import ExtractionOutcome, extract_columnar
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
-from roadscene2vec.store.pipeline import ExtractOptions, ExtractReport, ProgressFn, _flush, _take
-from roadscene2vec.store.prepared import PreparedClip
 from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
 from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
-from roadscene2vec.store.workers import ExtractionOutcome, extract_columnar
 from roadscene2vec.store.writer import StoreWriter
 from roadscene2vec.types.columns import ColumnarClip
 
@@ -35,7 +35,7 @@ from roadscene2vec.types.columns import ColumnarClip
 def reextract_store(
     source: str | Path,
     output: str | Path,
-    config: Any,
+    config: ExtractionConfig,
     options: ExtractOptions | None = None,
     *,
     progress: ProgressFn | None = None,
@@ -73,14 +73,14 @@ def reextract_store(
     writer = StoreWriter.open(output, extraction=info, feature_spec=spec, source=origin, overwrite=options.overwrite)
     total = sum(len(p.clip_ids) for p in manifest.parts)
     report = ExtractReport(store=output, folders=total, recovered=list(writer.recovered))
-    buffer: list[PreparedClip] = []
+    buffer = ClipBuffer(writer, report, chunk_clips=options.chunk_clips, skip_errors=options.on_error == "skip")
     done = 0
     try:
         for part in manifest.parts:
-            done = _reextract_part(source, part, writer, buffer, report, config, options, progress, done, total)
+            done = _reextract_part(source, part, buffer, config, options, progress, done, total)
     finally:
         try:
-            _flush(writer, buffer, report)
+            buffer.flush()
         finally:
             writer.close()
             report.store_counts = writer.manifest.counts()
@@ -88,17 +88,17 @@ def reextract_store(
     return report
 
 
-def _reextract_part(source: Path, part: PartRecord, writer: StoreWriter, buffer: list[PreparedClip],
-                    report: ExtractReport, config: Any, options: ExtractOptions, progress: ProgressFn | None,
-                    done: int, total: int) -> int:  # fmt: skip
+def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: ExtractionConfig,
+                    options: ExtractOptions, progress: ProgressFn | None, done: int, total: int) -> int:
     """Extract the clips of one source part; returns the number of clips done so far.
 
     When every clip of the part is extracted again and none is skipped, they become one output
     part whose raw-frames tables are copies of the source part's (same clips, same order: nothing
     to convert). Otherwise the clips join the write buffer with their raw frames, as at first ingest.
     """
+    writer = buffer.writer
     clip_ids = [cid for cid in part.clip_ids if not writer.has_clip(cid)]
-    report.already_stored += len(part.clip_ids) - len(clip_ids)
+    buffer.report.already_stored += len(part.clip_ids) - len(clip_ids)
     if not clip_ids:
         return done
     outcomes = []
@@ -113,19 +113,14 @@ def _reextract_part(source: Path, part: PartRecord, writer: StoreWriter, buffer:
         except Exception:  # a clip that cannot be converted: the general path below reports it
             graphs_only = None
         if graphs_only is not None:
-            _flush(writer, buffer, report)  # keep clip order
+            buffer.flush()  # keep clip order
             name = part_file_name(part.part)
             record = writer.write(graphs_only, raw_files={t: source / t / name for t in RAW_TABLES})
-            assert record is not None
-            report.written += len(record.clip_ids)
-            report.frames += record.num_frames
-            report.nodes += record.num_nodes
-            report.edges += record.num_edges
+            assert record is not None  # graphs_only is not empty
+            buffer.count(record)
             return done
     for outcome in outcomes:
-        _take(outcome, writer, buffer, report, skip_errors=options.on_error == "skip")
-        if len(buffer) >= options.chunk_clips:
-            _flush(writer, buffer, report)
+        buffer.take(outcome)
     return done
 
 
@@ -143,7 +138,7 @@ def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[Column
     return out
 
 
-def _extract(clip: ColumnarClip, record_path: str, config: Any, options: ExtractOptions) -> ExtractionOutcome:
+def _extract(clip: ColumnarClip, record_path: str, config: ExtractionConfig, options: ExtractOptions) -> ExtractionOutcome:
     try:
         return extract_columnar(clip, config, source_path=record_path)
     except RoadScene2VecError as exc:

@@ -12,23 +12,36 @@ failure on it, typed or not, is that clip's failure and must not stop the others
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
+from roadscene2vec.extract import ExtractionConfig
+from roadscene2vec.extract.columnar import batch_from_columns, select_frames
+from roadscene2vec.extract.subsample import subsample
+from roadscene2vec.ingest.reader import (
+    ClipExtractor,
+    ClipReader,
+    ExtractorFactory,
+    default_extractor,
+    default_read_clip,
+)
 from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, check_columns
+from roadscene2vec.sources.original.columnar import read_clip_columns
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
 from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.tables import check_graphs
+from roadscene2vec.types.columns import ColumnarClip
+
+__all__ = ["IGNORED_REASON", "ExtractionOutcome", "default_extractor", "default_read_clip", "extract_columnar",
+           "process_folder"]
 
 #: Reason of clips left out because their ``ignore.txt`` is non-zero (the reason's kind is "ignored").
 IGNORED_REASON = "ignored: ignore.txt is non-zero; pass --include-ignored to keep it"
 
-_EXTRACTORS: dict[tuple[Any, str], Any] = {}
+_EXTRACTORS: dict[tuple[ExtractorFactory, str], ClipExtractor] = {}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -41,7 +54,7 @@ class ExtractionOutcome:
     prepared: PreparedClip | None = None
 
 
-def _done(clip: ExtractedClip, config: Any, folder: str, prepare: bool) -> ExtractionOutcome:
+def _done(clip: ExtractedClip, config: ExtractionConfig, folder: str, prepare: bool) -> ExtractionOutcome:
     if not prepare:
         return ExtractionOutcome(folder, clip=clip)
     return ExtractionOutcome(folder, prepared=prepare_clip(clip, config.node_kinds, config.relations))
@@ -52,21 +65,7 @@ def _failed(path: Path, exc: Exception) -> ExtractionOutcome:
     return ExtractionOutcome(folder, skip=SkipRecord(path.name, folder, describe(exc)))
 
 
-def default_read_clip(folder: Path) -> Any:
-    """``roadscene2vec.sources.read_clip`` (imported on first use)."""
-    from roadscene2vec.sources import read_clip
-
-    return read_clip(folder)
-
-
-def default_extractor(config: Any) -> Any:
-    """``roadscene2vec.extract.GraphExtractor(config)`` (imported on first use)."""
-    from roadscene2vec.extract import GraphExtractor
-
-    return GraphExtractor(config)
-
-
-def _extractor(factory: Callable[[Any], Any], config: Any) -> Any:
+def _extractor(factory: ExtractorFactory, config: ExtractionConfig) -> ClipExtractor:
     key = (factory, str(config.sha256))
     extractor = _EXTRACTORS.get(key)
     if extractor is None:
@@ -76,12 +75,12 @@ def _extractor(factory: Callable[[Any], Any], config: Any) -> Any:
 
 def process_folder(
     folder: str,
-    config: Any,
+    config: ExtractionConfig,
     *,
     include_ignored: bool = False,
     skip_errors: bool = False,
-    read_clip: Callable[[Path], Any] | None = None,
-    extractor_factory: Callable[[Any], Any] | None = None,
+    read_clip: ClipReader | None = None,
+    extractor_factory: ExtractorFactory | None = None,
     prepare: bool = False,
     limits: ReadLimits = DEFAULT_LIMITS,
 ) -> ExtractionOutcome:
@@ -110,8 +109,6 @@ def process_folder(
     try:
         clip = (read_clip or default_read_clip)(path)
         if read_clip is None:
-            from roadscene2vec.types.columns import ColumnarClip
-
             check_columns(ColumnarClip.from_clip(clip).columns, path, limits)
         if clip.ignored and not include_ignored:
             return ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
@@ -127,7 +124,7 @@ def process_folder(
         return _failed(path, exc)
 
 
-def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool = False,
+def extract_columnar(clip: ColumnarClip, config: ExtractionConfig, *, source_path: str, prepare: bool = False,
                      pair_budget: int = DEFAULT_PAIR_BUDGET) -> ExtractionOutcome:  # fmt: skip
     """Extract a :class:`~roadscene2vec.types.columns.ColumnarClip` (no Frame objects on the way).
 
@@ -135,9 +132,6 @@ def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool 
     pairs (:mod:`.chunks`), so peak memory does not grow with the clip. With ``prepare`` the
     outcome holds the clip's Arrow tables (see :func:`process_folder`).
     """
-    from roadscene2vec.extract.columnar import batch_from_columns, select_frames
-    from roadscene2vec.extract.subsample import subsample
-
     columns = clip.columns
     positions = subsample(range(columns.num_frames), config.frames_limit)
     extractor = _extractor(default_extractor, config)
@@ -153,11 +147,9 @@ def extract_columnar(clip: Any, config: Any, *, source_path: str, prepare: bool 
     return _done(ExtractedClip.from_columns(clip, graphs, source_path=source_path), config, source_path, prepare)
 
 
-def _process_columnar(path: Path, config: Any, *, include_ignored: bool, skip_errors: bool, prepare: bool,
+def _process_columnar(path: Path, config: ExtractionConfig, *, include_ignored: bool, skip_errors: bool, prepare: bool,
                       limits: ReadLimits) -> ExtractionOutcome:  # fmt: skip
     """Ground-truth scenes: the columnar reader and extractor (the fast path of ``rs2v extract``)."""
-    from roadscene2vec.sources.original.columnar import read_clip_columns
-
     folder = str(path)
     try:
         clip = read_clip_columns(path)

@@ -116,8 +116,8 @@ def extract_to_store(dataset_root: str | Path, meta: ckpt.CheckpointMeta, out: s
     Raises:
         ConfigError: The checkpoint records no extraction config.
     """
-    from roadscene2vec.store.pipeline import list_clip_folders
-    from roadscene2vec.store.workers import process_folder
+    from roadscene2vec.ingest.pipeline import list_clip_folders
+    from roadscene2vec.ingest.work import process_folder
 
     config, notes = _checkpoint_extraction(meta)
     root = Path(dataset_root)
@@ -137,8 +137,9 @@ def clips_to_store(clips: Sequence[Any], meta: ckpt.CheckpointMeta, out: str | P
     Returns:
         ``(store folder, notes)``; clips whose extraction keeps no frame are skipped with a note.
     """
+    from roadscene2vec.ingest.work import ExtractionOutcome as ClipOutcome
+    from roadscene2vec.ingest.work import default_extractor
     from roadscene2vec.store.records import ExtractedClip, SkipRecord
-    from roadscene2vec.store.workers import ExtractionOutcome as ClipOutcome, default_extractor
 
     config, notes = _checkpoint_extraction(meta)
     extractor = default_extractor(config)

@@ -1,6 +1,6 @@
 """Connecting to a Dask scheduler (``--scheduler ADDR`` of ``rs2v generate``).
 
-``rs2v extract`` (``store.pipeline``) and ``rs2v experiment`` (``experiment.backends``) open
+``rs2v extract`` (``ingest.pipeline``) and ``rs2v experiment`` (``experiment.backends``) open
 their clients the same way, with the same timeout and message.
 """
 

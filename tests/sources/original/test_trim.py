@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from fixtures.store_synthetic import synthetic_scene_clip
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.sources.original import read_clip, write_clip
 from roadscene2vec.sources.original.columnar import read_clip_columns
 from roadscene2vec.sources.original.trim import TRIM_KEY, keep_frames, trim_range, with_trim
-from roadscene2vec.store.synthetic import synthetic_scene_clip
 from roadscene2vec.types import Labels
 
 
@@ -80,7 +80,8 @@ def test_helpers():
 def test_extraction_and_preprocessing_honour_the_trim(tmp_path):
     from roadscene2vec.extract import load_extraction_config
     from roadscene2vec.images.preprocess import PreprocessConfig, preprocess_clip
-    from roadscene2vec.store import ExtractOptions, SceneGraphStore, extract_dataset
+    from roadscene2vec.ingest import ExtractOptions, extract_dataset
+    from roadscene2vec.store import SceneGraphStore
 
     folder = _write(tmp_path, (3, 7), images=True)
     extract_dataset(folder.parent, tmp_path / "store", load_extraction_config(), ExtractOptions())
