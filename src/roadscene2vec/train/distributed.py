@@ -366,6 +366,7 @@ def launch_fit(config, store: Any, placement, *, output_dir: Path, data, split, 
         test_predictions=predictions_from_json(tree["test_predictions"]), split=split,
         class_weights=tree["class_weights"], notes=[*tree["notes"], f"trained by {placement.world_size} DDP processes "
                                                     f"({placement.accelerator}, {placement.process_group_backend})"],
+        round_seconds=tree.get("round_seconds", []),
     )
 
 
@@ -420,7 +421,7 @@ def result_to_json(result) -> dict[str, Any]:
         "val_predictions": predictions_to_json(result.val_predictions),
         "test_predictions": predictions_to_json(result.test_predictions),
         "split": {k: [int(i) for i in getattr(result.split, k)] for k in ("train", "val", "test")},
-        "class_weights": result.class_weights, "notes": result.notes,
+        "class_weights": result.class_weights, "notes": result.notes, "round_seconds": result.round_seconds,
     })
 
 

@@ -68,6 +68,7 @@ class FitResult:
     split: Split
     class_weights: list[float]
     notes: list[str] = field(default_factory=list)
+    round_seconds: list[float] = field(default_factory=list)  # wall time per validation round (rank 0)
 
 
 def make_split(config: TrainConfig, data: ClipData) -> Split:
@@ -304,6 +305,7 @@ def _finish(config, data, split, model, weights, out, callback, base_meta, confi
         epochs_run=len(callback.history) and callback.history[-1]["epoch"], stopped_early=callback.stopped_early,
         history=callback.history, val_metrics=val_metrics, test_metrics=test_metrics, val_predictions=val_pred,
         test_predictions=test_pred, split=split, class_weights=[] if weights is None else weights.tolist(), notes=notes,
+        round_seconds=list(callback.round_seconds),
     )
 
 

@@ -10,6 +10,7 @@ loss or AUC, writes ``best/`` and ``last/`` checkpoints (safetensors, never Ligh
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -142,6 +143,13 @@ class SelectionCallback(L.Callback):
         self.epoch_offset: int = state.get("epoch", 0)
         self.history: list[dict[str, Any]] = list(state.get("history", []))
         self.stopped_early = False
+        #: Wall seconds from the start of training to each validation round, then between rounds
+        #: (this process only; not in ``history``, which is the same on every rerun).
+        self.round_seconds: list[float] = []
+        self._round_start: float | None = None
+
+    def on_train_start(self, trainer: L.Trainer, pl_module: ClipTaskModule) -> None:
+        self._round_start = time.perf_counter()
 
     def score(self, metrics: dict[str, Any]) -> float:
         """The monitored value of a metrics dict (NaN when undefined)."""
@@ -168,6 +176,10 @@ class SelectionCallback(L.Callback):
         if trainer.sanity_checking or metrics is None:
             return
         epoch = self.epoch_offset + trainer.current_epoch + 1
+        now = time.perf_counter()
+        if self._round_start is not None:
+            self.round_seconds.append(now - self._round_start)
+        self._round_start = now
         score = self.score(metrics)
         train_loss = pl_module.epoch_train_loss
         row = {"epoch": epoch, "val_score": None if math.isnan(score) else score,
