@@ -43,6 +43,7 @@ def test_defaults_are_auto_one_process():
     (["training.strategy=ddp", "training.devices=2", "training.accelerator=mps"], "'mps'"),
     (["training.accelerator=tpu"], "training.accelerator"),
     (["training.precision=8-true"], "training.precision"),
+    (["training.precision=64-true"], "training.precision"),
 ])
 def test_inconsistent_placement_is_a_config_error(overrides, needle):
     with pytest.raises(ConfigError, match="training") as info:
@@ -90,12 +91,25 @@ def test_trainer_takes_the_resolved_placement(tmp_path):
     from roadscene2vec.train.fit import _trainer
     from roadscene2vec.train.module import SelectionCallback
 
-    config = load_train_config(None, [*FAST, "training.accelerator=cpu", "training.precision=64-true"]).config
+    config = load_train_config(None, [*FAST, "training.accelerator=cpu", "training.precision=bf16-mixed"]).config
     callback = SelectionCallback(monitor="val_loss", patience=None, min_delta=0.0,
                                  save_best=lambda *a: None, save_last=lambda *a: None)
     trainer = _trainer(config, resolve_placement(config.training), [], callback, 1, tmp_path)
     assert type(trainer.accelerator).__name__ == "CPUAccelerator"
-    assert trainer.num_devices == 1 and trainer.precision == "64-true"
+    assert trainer.num_devices == 1 and trainer.precision == "bf16-mixed"
+
+
+def test_bf16_mixed_trains_on_the_cpu(tmp_path, risk_data):
+    """Autocast outputs (bfloat16) reach numpy as float32; the checkpoint keeps float32 weights."""
+    from roadscene2vec.train.checkpoint import load_checkpoint
+    from roadscene2vec.train.fit import fit
+
+    config = load_train_config(None, [*FAST, "training.epochs=1", "training.accelerator=cpu",
+                                      "training.precision=bf16-mixed"]).config
+    result = fit(config, output_dir=tmp_path / "run", data=risk_data, write_report_files=False)
+    assert np.isfinite(result.val_metrics["loss"]) and result.val_predictions.prob.dtype == np.float64
+    model, _ = load_checkpoint(result.best_checkpoint)
+    assert {p.dtype for p in model.parameters()} == {torch.float32}
 
 
 def test_checkpoint_tensors_are_cpu_and_load_on_cpu(tmp_path, risk_data):

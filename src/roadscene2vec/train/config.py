@@ -135,7 +135,9 @@ class TrainingSection(_Section):
     devices: PositiveInt = 1  # devices per node; more than 1 needs strategy ddp
     strategy: Literal["auto", "ddp"] = "auto"  # auto: one process; ddp: one process per device
     num_nodes: PositiveInt = 1  # > 1: multi-node DDP started by torchrun/srun (docs/cluster.md)
-    precision: Literal["32-true", "64-true", "16-mixed", "bf16-mixed", "bf16-true"] = "32-true"
+    # Mixed precision only: the "-true" kinds (64-true, bf16-true) make Lightning convert every
+    # batch field by field, which the frozen ClipBatch refuses. 16-mixed needs a CUDA GPU.
+    precision: Literal["32-true", "16-mixed", "bf16-mixed"] = "32-true"
 
     @model_validator(mode="after")
     def _placement(self) -> TrainingSection:

@@ -281,7 +281,7 @@ def _predict_batches(model, batches, thr: float) -> list[ClipPrediction]:
     model.eval()
     for batch in batches:
         output = forward(model, batch)
-        prob = output.logits.softmax(dim=-1)[:, 1].cpu().numpy().astype(np.float64)
+        prob = output.logits.float().softmax(dim=-1)[:, 1].cpu().numpy().astype(np.float64)
         for c, clip_id in enumerate(batch.clip_ids):
             if not output.per_frame:
                 out.append(ClipPrediction(clip_id, float(prob[c]), None, None, None, int(prob[c] >= thr)))

@@ -129,12 +129,12 @@ def eval_step(model: nn.Module, batch, *, task: str, class_weights: Tensor | Non
     return EvalOutput(
         loss_sum=float((nll * weight).sum().cpu()),
         weight_sum=float(weight.sum().cpu()),
-        prob=logits.softmax(dim=-1)[:, 1].detach().cpu(),
+        prob=logits.float().softmax(dim=-1)[:, 1].detach().cpu(),  # float: numpy has no bfloat16 (bf16-mixed)
         target=target.detach().cpu(),
         per_frame=bool(output.per_frame),
         clip_ids=list(batch.clip_ids),
         frame_clip=batch.frame_clip.detach().cpu(),
         frame_index=batch.frame_index.detach().cpu(),
         collision_frame=batch.collision_frame.detach().cpu(),
-        temporal_weights=None if weights is None else weights.detach().cpu(),
+        temporal_weights=None if weights is None else weights.detach().float().cpu(),
     )
