@@ -66,3 +66,46 @@ def test_killed_experiment_resumes_without_repeating_finished_runs(tmp_path):
     assert "| AUC | highway |" in summary and "| AUC | urban |" in summary
     assert (out / "plots" / "bars-risk.png").is_file() and len(list((out / "plots" / "roc").glob("*.png"))) == 4
     assert len(list((out / "datasets" / "highway").glob("*_highway-lanechange"))) == 20
+
+
+def _group_members(pgid: int) -> list[int]:
+    """Live processes of process group ``pgid`` (from /proc; zombies do not count)."""
+    members = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            fields = open(f"/proc/{entry}/stat", encoding="ascii").read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            members.append(int(entry))
+    return members
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_sigterm_stops_the_experiment_and_its_worker_processes(tmp_path):
+    out = tmp_path / "out"
+    with open(tmp_path / "log", "w") as log:
+        code = "from roadscene2vec.cli.main import main; main()"
+        process = subprocess.Popen([sys.executable, "-c", code, "experiment", str(TINY), "--out", str(out),
+                                    "--workers", "2"], stdout=log, stderr=subprocess.STDOUT,
+                                   env={**os.environ, "OMP_NUM_THREADS": "1"}, start_new_session=True)
+        try:
+            deadline = time.monotonic() + 300
+            while not _results(out) and process.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.1)
+            assert process.poll() is None and len(_group_members(process.pid)) >= 3, "no workers to stop"
+            process.send_signal(signal.SIGTERM)  # the experiment process only, as `kill PID` does
+            assert process.wait(timeout=60) == 130
+            deadline = time.monotonic() + 20
+            while _group_members(process.pid) and time.monotonic() < deadline:
+                time.sleep(0.2)
+            assert _group_members(process.pid) == [], "worker processes outlived the experiment"
+        finally:
+            try:
+                os.killpg(process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            process.wait()
+    assert "interrupted" in (tmp_path / "log").read_text(errors="replace")

@@ -75,7 +75,22 @@ def open_backend(workers: int = 1, scheduler: str | None = None) -> Backend:
                                initializer=init_worker, initargs=(threads,))
     return Backend(lambda spec: pool.submit(execute, spec), _wait_local, window=workers, threads=threads,
                    description=f"{workers} local worker processes, {threads} torch thread(s) each",
-                   close=lambda failed: pool.shutdown(wait=not failed, cancel_futures=True))
+                   close=lambda failed: _close_pool(pool, failed))
+
+
+def _close_pool(pool: ProcessPoolExecutor, failed: bool) -> None:
+    """Shut the pool down; after a failure or an interrupt, end the runs in progress too.
+
+    ``shutdown(cancel_futures=True)`` drops only the runs not started yet, and the interpreter's
+    exit would then wait for the running ones (minutes of training each). Their partial output
+    is never used: a run's result is written last and atomically, so a rerun repeats it.
+    """
+    if failed:
+        # ProcessPoolExecutor has no public way to stop running workers before Python 3.14.
+        for process in list(getattr(pool, "_processes", {}).values()):
+            if process.is_alive():
+                process.terminate()
+    pool.shutdown(wait=not failed, cancel_futures=True)
 
 
 def _dask(scheduler: str) -> Backend:

@@ -37,10 +37,26 @@ _CACHE: dict[tuple, Any] = {}
 
 
 def init_worker(threads: int) -> None:
-    """Initializer of local worker processes: their share of the cores as torch threads."""
+    """Initializer of local worker processes: their share of the cores as torch threads.
+
+    A worker also exits by itself when the experiment process that started it is gone (killed
+    with SIGKILL, say): otherwise it would finish its training run as an orphan, holding cores.
+    """
     import torch
 
     torch.set_num_threads(max(1, int(threads)))
+    _watch_parent(os.getppid())
+
+
+def _watch_parent(parent_pid: int, period_s: float = 1.0) -> None:
+    """Start a daemon thread that ends this process once its parent ``parent_pid`` has exited."""
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:  # an orphan is re-parented, so its ppid changes
+            time.sleep(period_s)
+        os._exit(1)  # no cleanup to run: finished runs are already saved atomically
+
+    threading.Thread(target=watch, name="rs2v-parent-watch", daemon=True).start()
 
 
 def clear_cache() -> None:
@@ -52,11 +68,13 @@ def _load(source: dict[str, Any], config) -> Any:
     """The run's data (``ClipData``), cached per process for consecutive runs on the same data."""
     path = Path(source["path"])
     stamp = (path / "manifest.json").stat().st_mtime_ns
-    key = (source["kind"], str(path), stamp, config.task, config.data.frame_labels, config.data.horizon_s)
+    # Everything the loaders read from the config: runs that differ in any of it need other data.
+    key = (source["kind"], str(path), stamp, config.task, config.data.frame_labels, config.data.horizon_s,
+           config.data.frame_stride, config.after_collision)
     if key not in _CACHE:
         _CACHE.clear()  # one data set in memory at a time
         if source["kind"] == "images":
-            from roadscene2vec.images.training import image_clip_data
+            from roadscene2vec.train.image_data import image_clip_data
 
             _CACHE[key] = image_clip_data(path, config)
         else:
@@ -132,7 +150,7 @@ def run_transfer(spec: dict[str, Any]) -> dict[str, Any]:
     config = validate_config(meta.training, f"{best / ckpt.META_FILE}: training")
     target = spec["target"]
     if target["kind"] == "images":
-        from roadscene2vec.images.training import image_data_for_checkpoint
+        from roadscene2vec.train.image_data import image_data_for_checkpoint
 
         data = image_data_for_checkpoint(best, target["path"])
     else:

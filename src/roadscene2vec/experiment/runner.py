@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import dataclasses
 import fnmatch
+import signal
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -217,6 +219,23 @@ def _schedule(specs: list[dict[str, Any]], done_ids: set[str], backend, outputs:
                 on_run(result, finished, report.total)
 
 
+def _interrupt_on_sigterm() -> Callable[[], None]:
+    """Treat SIGTERM (``kill``, a batch system's time limit) as Ctrl-C while the grid runs.
+
+    Python's default SIGTERM ends the process at once, without ``finally`` blocks, so the local
+    worker processes were left training as orphans. Returns the function that puts the previous
+    handler back. Only the main thread may set handlers; elsewhere this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def interrupt(signum, frame) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    return lambda: signal.signal(signal.SIGTERM, previous)
+
+
 def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int = 1, scheduler: str | None = None,
                    bar: prepare.BarFactory | None = None, on_start: Callable[[int, int], None] | None = None,
                    on_run: RunCallback | None = None, cells: Sequence[str] | None = None,
@@ -248,6 +267,7 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
     write_text(out / "experiment.yaml", file.path.read_text(encoding="utf-8"))
     backend = open_backend(workers, scheduler)  # first: an unreachable scheduler stops the run before any work
     failed = True
+    restore = _interrupt_on_sigterm()
     try:
         prepared, notes = prepare_data(file, grid, out, workers=workers, scheduler=scheduler, bar=bar)
         notes = [*grid.notes, *notes]
@@ -274,5 +294,6 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
     finally:
         backend.close(failed)
         clear_cache()
+        restore()
     report.seconds = time.perf_counter() - started
     return report
