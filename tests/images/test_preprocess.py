@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from fixtures.images_synthetic import traffic_frames, write_generated_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.errors import ConfigError, SourceFormatError
-from roadscene2vec.images.dataset import (
+from roadscene2vec.train.image_dataset import (
     ImageClipDataset,
     collate_image_clips,
     is_image_dataset,

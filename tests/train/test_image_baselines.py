@@ -70,7 +70,7 @@ def cnn_lstm_run(datasets, tmp_path_factory):
 
 
 def test_collate_normalises_with_imagenet_statistics(datasets):
-    from roadscene2vec.images.dataset import ImageClipDataset
+    from roadscene2vec.train.image_dataset import ImageClipDataset
 
     dataset = ImageClipDataset(datasets["train"])
     batch = dataset.collate(dataset.items[:2])
@@ -118,7 +118,7 @@ def test_resnet50_risk_trains_and_evaluates(datasets, tmp_path):
 
 @pytest.mark.slow
 def test_cnn_lstm_collision_is_per_frame_and_causal(datasets, tmp_path):
-    from roadscene2vec.images.dataset import ImageClipDataset
+    from roadscene2vec.train.image_dataset import ImageClipDataset
     from roadscene2vec.train.checkpoint import load_checkpoint
 
     out = tmp_path / "collision"
@@ -195,7 +195,7 @@ def test_mismatched_data_is_refused(cnn_lstm_run, datasets, tmp_path):
 
 def test_graph_checkpoint_refuses_image_data(datasets):
     from fixtures.store_synthetic import NODE_KINDS, RELATIONS
-    from roadscene2vec.images.dataset import ImageClipDataset
+    from roadscene2vec.train.image_dataset import ImageClipDataset
     from roadscene2vec.store import FeatureSpec
     from roadscene2vec.train.checkpoint import CheckpointMeta, FeatureSpecMismatchError, check_compatible
 

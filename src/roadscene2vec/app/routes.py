@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from roadscene2vec.app import catalog
 from roadscene2vec.app.config import AppConfig
+from roadscene2vec.app.files import file_response
 from roadscene2vec.app.paths import DATA_SUFFIXES, clip_folder, list_clip_ids, resolve_file
 from roadscene2vec.app.votes import VoteStore
 
@@ -199,8 +200,6 @@ def api_router(state: AppState) -> APIRouter:
 
 def files_router(state: AppState) -> APIRouter:
     """``/files/dataset/<path>`` and ``/files/store/<path>``: images and sidecars, nothing outside."""
-    from roadscene2vec.app.server import file_response
-
     router = APIRouter(prefix="/files")
 
     @router.get("/dataset/{path:path}")

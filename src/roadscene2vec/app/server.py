@@ -17,13 +17,11 @@ import logging
 from pathlib import Path
 
 from roadscene2vec.app.config import AppConfig, is_loopback
+from roadscene2vec.app.files import file_response
 from roadscene2vec.app.paths import ASSET_SUFFIXES, PathRefused, resolve_file
 from roadscene2vec.errors import RoadScene2VecError, require_module
 
 STATIC_DIR = Path(__file__).parent / "static"
-_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
-          ".css": "text/css; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png", ".jpg": "image/jpeg",
-          ".jpeg": "image/jpeg", ".json": "application/json", ".txt": "text/plain; charset=utf-8"}
 _LOOPBACK_NAMES = {"127.0.0.1", "localhost", "[::1]", "::1"}
 log = logging.getLogger("roadscene2vec.app")
 
@@ -42,14 +40,6 @@ def _validation_message(exc) -> str:
         shown = "" if isinstance(found, dict | list) else f", found {found!r}"[:80]
         parts.append(f"{where}: {err.get('msg', 'invalid')}{shown}")
     return "; ".join(parts) or "invalid request"
-
-
-def file_response(path: Path):
-    """A file with its content type (``nosniff``)."""
-    from fastapi.responses import FileResponse
-
-    return FileResponse(path, media_type=_TYPES.get(path.suffix.lower(), "application/octet-stream"),
-                        headers={"X-Content-Type-Options": "nosniff"})
 
 
 def _hostname(header: str) -> str:

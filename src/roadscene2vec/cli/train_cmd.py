@@ -6,7 +6,7 @@
 
 ``--store`` may also be a preprocessed image dataset (``rs2v preprocess``) for the image
 baselines (``model.name: resnet50 | cnn_lstm``): the clips are loaded with
-``images.dataset.load_image_clip_data`` and go through the same trainer, checkpoints and reports.
+``train.image_dataset.load_image_clip_data`` and go through the same trainer, checkpoints and reports.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def _table(title: str, columns: dict[str, dict[str, Any]]):
 
 
 def _is_image_dataset(path: Path) -> bool:
-    from roadscene2vec.images.dataset import is_image_dataset
+    from roadscene2vec.train.image_dataset import is_image_dataset
 
     return is_image_dataset(path)
 
@@ -83,7 +83,7 @@ def _evaluate_any(checkpoint: Path, store: Path, **kwargs):
     from roadscene2vec.train.evaluate import evaluate_checkpoint
 
     if _is_image_dataset(store):
-        from roadscene2vec.images.training import image_data_for_checkpoint
+        from roadscene2vec.train.image_data import image_data_for_checkpoint
 
         data = image_data_for_checkpoint(checkpoint, store)
         return evaluate_checkpoint(checkpoint, data=data, data_name=str(store), **kwargs)
@@ -155,7 +155,7 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
     data = None
     if image:
         with console.status(f"loading image clips from {store}"):
-            from roadscene2vec.images.training import image_clip_data
+            from roadscene2vec.train.image_data import image_clip_data
 
             data = image_clip_data(store, cfg)
     rank, _ = env_rank_and_world()  # under torchrun/srun every rank runs this command
@@ -241,7 +241,7 @@ def predict(
     try:
         folder = _checkpoint_dir(checkpoint)
         if _is_image_dataset(source):
-            from roadscene2vec.images.training import image_data_for_checkpoint
+            from roadscene2vec.train.image_data import image_data_for_checkpoint
             from roadscene2vec.train.predict import predict_clip_data
 
             data = image_data_for_checkpoint(folder, source, for_prediction=True)

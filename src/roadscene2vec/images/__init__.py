@@ -1,6 +1,6 @@
 """Image pipeline: detectors, bird's-eye-view projection, calibration, image extraction, fidelity,
-pictures and the CNN baselines' preprocessing. Torch loads only when a learned detector or the
-image dataset (:mod:`roadscene2vec.images.dataset`) is used."""
+pictures and the CNN baselines' preprocessing (their torch dataset is
+:mod:`roadscene2vec.train.image_dataset`). Torch loads only when a learned detector is used."""
 
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import GroundProjection, load_bev

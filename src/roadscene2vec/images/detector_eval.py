@@ -7,13 +7,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from roadscene2vec.images.box_matching import iou_matrix
 from roadscene2vec.images.detections import Detections
 from roadscene2vec.images.detector_data import DetectorSample
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    from roadscene2vec.images.fidelity import iou_matrix
-
     return iou_matrix(a, b)
 
 

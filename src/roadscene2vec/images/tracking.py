@@ -15,13 +15,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from roadscene2vec.images.box_matching import iou_matrix
 from roadscene2vec.images.detections import Detections
 
 
 def track_detections(detections: Sequence[Detections], min_iou: float = 0.3) -> list[np.ndarray]:
     """Track id of every detection of every frame (int64 ``[D_f]`` per frame)."""
-    from roadscene2vec.images.fidelity import iou_matrix
-
     out: list[np.ndarray] = []
     previous: Detections | None = None
     previous_ids = np.zeros(0, dtype=np.int64)

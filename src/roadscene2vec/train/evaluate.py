@@ -113,7 +113,7 @@ def evaluate_checkpoint(checkpoint: str | Path, store: Any = None, *, data: Clip
         checkpoint: Checkpoint folder (``best/`` of a run).
         store: ``SceneGraphStore`` or its folder (ignored when ``data`` is given).
         data: Pre-loaded clips, labelled for the checkpoint's task (e.g. a preprocessed image
-            dataset's ``images.dataset.load_image_clip_data(root, config)`` with the checkpoint's
+            dataset's ``train.image_dataset.load_image_clip_data(root, config)`` with the checkpoint's
             config); their ``feature_spec`` must match the checkpoint's.
         data_name: Name of ``data`` in messages and reports (default: its recorded root).
         part: ``"auto"`` (test clips of the training data, else all), or an explicit part of the

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from roadscene2vec.images.dataset import ImageClipDataset, ImageFeatureSpec, load_image_clip_data
+from roadscene2vec.train.image_dataset import ImageClipDataset, ImageFeatureSpec, load_image_clip_data
 from roadscene2vec.images.preprocess import read_manifest
 
 

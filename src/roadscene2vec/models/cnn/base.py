@@ -7,7 +7,7 @@ and runs the same temporal heads as the scene-graph models (``mean``, ``lstm_las
 ``lstm_seq`` ...), so the trainer, metrics and checkpoints treat both alike. Per-frame heads
 (``lstm_seq``, ``none``) give collision-prediction logits; ``lstm_seq`` keeps the temporal
 context the original's collision mode lost (it fed each frame as its own length-1 sequence).
-Inputs are expected normalised (:func:`roadscene2vec.images.dataset.collate_image_clips`).
+Inputs are expected normalised (:func:`roadscene2vec.train.image_dataset.collate_image_clips`).
 """
 
 from __future__ import annotations

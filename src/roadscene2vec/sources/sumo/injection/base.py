@@ -1,40 +1,14 @@
-"""Unsafe behaviour injected through libsumo, at graded severity.
+"""What every injection shares: the SUMO mode bits, steering helpers and the :class:`Injection` base.
 
-SUMO's drivers never crash on their own, so risk is injected by switching off safety checks
-(``setSpeedMode``/``setLaneChangeMode``) and commanding speeds and lane changes. The scenario
-places key vehicles around the ego in every clip (a leader, a neighbour, a follower in the lane
-the ego may change into); an injection *stages* its key vehicle from the start of the warm-up
-(steers it, by speed commands with safety checks still on, to a severity-dependent position
-relative to the ego), then *triggers* the unsafe act at a random time in the clip (waiting up
-to 3 s longer if the key vehicle is not in place yet):
-
-==================  ==================================  ==================================  ======================================
-kind                severity 1 (mild)                   severity 2 (near miss)              severity 3 (collision level)
-==================  ==================================  ==================================  ======================================
-hard_brake          leader 1.5 s ahead brakes 4.5 m/s²  leader 1.6 s ahead brakes 7 m/s²    leader brakes 8 m/s² to a stop, the
-                    to 45% of its speed                 to 20%, the ego reacts 1.2 s late   ego does not react
-cut_in              neighbour cuts in 0.9 s ahead,      cuts in 0.45 s ahead, 5 m/s slower, neighbour alongside swerves into the
-                    2 m/s slower                        then brakes 4 m/s² to 60%           ego, neither driver looks
-unsafe_lane_change  ego changes 0.9 s ahead of a        ego changes 0.35 s ahead of a       ego changes into the vehicle alongside
-                    follower 2 m/s faster               follower 6 m/s faster
-speeding            ego 25% over the limit              ego 40% over, tailgating (tau 0.4)  ego 60% over, blind, onto a leader
-                                                                                            slowed to 60%
-red_light           ego runs a red light; cross         a cross vehicle is timed to pass    a cross vehicle that ignores its light
-                    traffic behaves normally            right behind the ego (it may brake) is timed to meet the ego
-==================  ==================================  ==================================  ======================================
-
-Severity 0 injects nothing. Whether a collision really happened is never assumed: labels come
-from SUMO's collision reports only; the injection's record says what was attempted and on whom.
+The kinds live one per module next to this one; the table is in the package docstring.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from roadscene2vec.errors import ConfigError
 from roadscene2vec.sources.sumo.roadmap import NetInfo
 from roadscene2vec.sources.sumo.scenarios.base import EgoState
 from roadscene2vec.types.actor import EGO_ID
@@ -190,26 +164,29 @@ class Injection:
         }
 
 
-def make_injection(kind: str, severity: int, trigger_s: float, options: Mapping[str, Any] | None = None) -> Injection:
-    """Build an injection by kind name.
+def leader_of_ego(api, distance_m: float = 150.0) -> tuple[str, float] | None:
+    """Ego's leader and the bumper gap to it [m] (SUMO reports the gap minus the ego's minGap)."""
+    found = api.vehicle.getLeader(EGO_ID, distance_m)
+    if not found or not found[0]:
+        return None
+    return found[0], found[1] + api.vehicle.getMinGap(EGO_ID)
 
-    Raises:
-        ConfigError: Unknown kind or severity outside 1..3.
-    """
-    from roadscene2vec.sources.sumo import injection_kinds as impl
-    from roadscene2vec.sources.sumo.red_light import RedLight
 
-    classes = {
-        "hard_brake": impl.HardBrake,
-        "cut_in": impl.CutIn,
-        "unsafe_lane_change": impl.UnsafeLaneChange,
-        "speeding": impl.Speeding,
-        "red_light": RedLight,
-    }
-    if kind not in classes:
-        raise ConfigError(f"injection: expected one of {', '.join(KINDS)}, found {kind!r}")
-    if isinstance(severity, bool) or not isinstance(severity, int) or not 1 <= severity <= 3:
-        raise ConfigError(f"severity: expected an integer 1..3 for an injection, found {severity!r}")
-    injection = classes[kind](severity=severity, trigger_s=float(trigger_s))
-    injection.configure(dict(options or {}))
-    return injection
+def stage_leader(api, leader: str, ego: EgoState, headway_s: float) -> None:
+    """Keep the leader in its lane, 2 s ahead until the ego is behind it, then ``headway_s``."""
+    api.vehicle.setLaneChangeMode(leader, LC_MODE_EGO)
+    behind = api.vehicle.getRoadID(leader) == ego.edge_id and api.vehicle.getLaneIndex(leader) == ego.lane_index
+    headway = headway_s if behind else 2.0
+    target = ego.speed_mps * headway + api.vehicle.getLength(leader)
+    steer(api, leader, ego.speed_mps, x_offset_m(api, leader), target)
+
+
+def in_ego_lane(api, ego: EgoState, vehicle_id: str) -> bool:
+    """True when ``vehicle_id`` drives in the ego's lane (same edge and lane index)."""
+    return api.vehicle.getRoadID(vehicle_id) == ego.edge_id and api.vehicle.getLaneIndex(vehicle_id) == ego.lane_index
+
+
+def hold(api, vehicle_id: str, speed_mps: float, mode: int) -> None:
+    """Set ``vehicle_id``'s speed mode and hold it at ``speed_mps`` [m/s] (negative -> 0)."""
+    api.vehicle.setSpeedMode(vehicle_id, mode)
+    api.vehicle.setSpeed(vehicle_id, max(speed_mps, 0.0))

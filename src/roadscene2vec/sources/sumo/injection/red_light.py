@@ -8,23 +8,19 @@ from typing import Any
 
 import numpy as np
 
-from roadscene2vec.sources.sumo.injection import (
+from roadscene2vec.sources.sumo.injection.base import (
     LC_MODE_BLIND,
     LC_MODE_EGO,
     SPEED_MODE_DEFAULT,
     SPEED_MODE_INATTENTIVE,
     SPEED_MODE_RUN_RED,
     Injection,
+    hold,
     release,
 )
 from roadscene2vec.sources.sumo.roadmap import NetInfo
 from roadscene2vec.sources.sumo.scenarios.base import EgoState
 from roadscene2vec.types.actor import EGO_ID
-
-
-def _hold(api, vehicle_id: str, speed_mps: float, mode: int) -> None:
-    api.vehicle.setSpeedMode(vehicle_id, mode)
-    api.vehicle.setSpeed(vehicle_id, max(speed_mps, 0.0))
 
 
 @dataclass(slots=True)
@@ -71,7 +67,7 @@ class RedLight(Injection):
                 self.finished = True
                 return
             speed = max(ego.speed_mps, 8.0)
-            _hold(api, EGO_ID, speed, SPEED_MODE_RUN_RED)
+            hold(api, EGO_ID, speed, SPEED_MODE_RUN_RED)
             self.applied = True
             self.log(t_s, "trigger", tls=tls_id, distance_m=round(dist, 2), ego_speed_mps=round(speed, 2))
             if self.severity >= 2 and self._foe_alive(api):
