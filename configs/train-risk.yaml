@@ -24,6 +24,7 @@ data:
   downsample: false     # majority class, without replacement, training part only
   class_weights: balanced   # balanced | none | [w_safe, w_risky]
   batch_size: 32        # clips per optimizer step
+  frame_stride: 2       # every 2nd frame (5 Hz from 10 Hz): half the compute; 4 is faster still but lost ~0.01 AUC (README)
 training:
   epochs: 40
   learning_rate: 0.001
