@@ -9,7 +9,7 @@ SYSSTAMP := $(VENV)/.rs2v-system
 PYTEST_ARGS ?= -n 2
 DEMO_DIR ?= demo-output
 
-.PHONY: setup demo test lint bench fidelity pretrained lock clean
+.PHONY: setup demo test lint typecheck bench fidelity pretrained lock clean
 
 setup: $(STAMP) $(SYSSTAMP)
 
@@ -36,6 +36,10 @@ test: setup
 
 lint: setup
 	$(VENV)/bin/ruff check src tests benchmarks
+
+# Files and settings: [tool.mypy] in pyproject.toml.
+typecheck: setup
+	$(VENV)/bin/mypy
 
 bench: setup
 	@for script in benchmarks/*.py; do echo "== $$script"; $(PY) $$script || exit 1; done

@@ -10,13 +10,13 @@ from typer.testing import CliRunner
 from fixtures.images_synthetic import traffic_frames, write_generated_clip
 from roadscene2vec.cli.main import app
 from roadscene2vec.errors import ConfigError, SourceFormatError
+from roadscene2vec.images.preprocess import PreprocessConfig, frame_tensor, read_clip_tensors, read_manifest
 from roadscene2vec.train.image_dataset import (
     ImageClipDataset,
     collate_image_clips,
     is_image_dataset,
     normalisation,
 )
-from roadscene2vec.images.preprocess import PreprocessConfig, frame_tensor, read_clip_tensors, read_manifest
 
 pytestmark = pytest.mark.torch
 

@@ -89,8 +89,7 @@ def _raw_rows(store: Path) -> dict[str, list[dict]]:
 
 def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_path, dataset, monkeypatch):
     from roadscene2vec.extract import load_extraction_config
-    from roadscene2vec.ingest import ExtractionOutcome, ExtractOptions
-    from roadscene2vec.ingest import reextract
+    from roadscene2vec.ingest import ExtractionOutcome, ExtractOptions, reextract
     from roadscene2vec.store.records import SkipRecord
 
     first, out = tmp_path / "a", tmp_path / "b"

@@ -118,8 +118,8 @@ def test_resnet50_risk_trains_and_evaluates(datasets, tmp_path):
 
 @pytest.mark.slow
 def test_cnn_lstm_collision_is_per_frame_and_causal(datasets, tmp_path):
-    from roadscene2vec.train.image_dataset import ImageClipDataset
     from roadscene2vec.train.checkpoint import load_checkpoint
+    from roadscene2vec.train.image_dataset import ImageClipDataset
 
     out = tmp_path / "collision"
     summary = _train(datasets["train"], "train-collision-cnn-lstm.yaml", out, "training.epochs=1",
@@ -195,9 +195,9 @@ def test_mismatched_data_is_refused(cnn_lstm_run, datasets, tmp_path):
 
 def test_graph_checkpoint_refuses_image_data(datasets):
     from fixtures.store_synthetic import NODE_KINDS, RELATIONS
-    from roadscene2vec.train.image_dataset import ImageClipDataset
     from roadscene2vec.store import FeatureSpec
     from roadscene2vec.train.checkpoint import CheckpointMeta, FeatureSpecMismatchError, check_compatible
+    from roadscene2vec.train.image_dataset import ImageClipDataset
 
     graph_meta = CheckpointMeta(model_name="mrgcn", model_kwargs={}, task="sequence_classification",
                                 feature_spec=FeatureSpec.one_hot(NODE_KINDS).to_json(), relations=list(RELATIONS))

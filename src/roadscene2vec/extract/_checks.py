@@ -167,7 +167,8 @@ def _check_pairs(cfg: ExtractionConfig) -> None:
         for ka in cfg.expand_kinds(a):
             for kb in cfg.expand_kinds(b):
                 for family in families:
-                    key = (*sorted((ka, kb)), family)
+                    first, second = sorted((ka, kb))
+                    key = (first, second, family)
                     _require(seen.get(key, f"pairs[{i}]") == f"pairs[{i}]", f"pairs[{i}]",
                              f"{family} for ({ka}, {kb}) is already given by {seen.get(key)}; list each pair once")
                     seen[key] = f"pairs[{i}]"

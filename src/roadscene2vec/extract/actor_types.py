@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from typing import Any
 
 from roadscene2vec.errors import SceneGraphError
 from roadscene2vec.extract.config import ExtractionConfig
@@ -25,7 +26,7 @@ class ActorTyper:
     """
 
     #: Marks a cache miss (``None`` is a valid result: "not a node").
-    MISSING = object()
+    MISSING: Any = object()  # a sentinel: cache.get(key, MISSING) stays typed int | None
 
     def __init__(self, config: ExtractionConfig) -> None:
         self.config = config

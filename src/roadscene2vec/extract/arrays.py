@@ -150,10 +150,10 @@ class FrameBatch:
                     numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
                 n += len(frame.lights)
             if sign is not None:
-                for item in frame.signs:
-                    ids.append(f"{names[sign]}_{item.sign_id}")
+                for sign_item in frame.signs:
+                    ids.append(f"{names[sign]}_{sign_item.sign_id}")
                     kinds.append(sign)
-                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
+                    numbers += (*sign_item.position_m, sign_item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
                 n += len(frame.signs)
             counts.append(n)
             lanes_per_frame.append(frame.lanes.lanes if frame.lanes is not None else ())
@@ -196,7 +196,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     num = np.asarray(numbers, dtype=np.float64).reshape(-1, 9).T
 
     def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
-        out = np.full((F, M), fill, dtype=dtype)
+        out: np.ndarray = np.full((F, M), fill, dtype=dtype)
         out[frame_of, slot_of] = values
         return out
 

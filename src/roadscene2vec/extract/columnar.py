@@ -8,12 +8,14 @@ once per distinct ``(kind, display name)`` pair.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from roadscene2vec.extract.actor_types import ActorTyper
 from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
-from roadscene2vec.types import Actor
+from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import INT_NULL, FrameColumns
 
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
@@ -75,9 +77,11 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))
     table = np.full(len(uniques) + 1, -1, dtype=np.int64)
     for code, row in sorted(first.items(), key=lambda item: item[1]):  # in file order: the first failure raises
-        actor = Actor(str(columns.actor_id[row]), str(columns.kind[row]), (0.0, 0.0, 0.0), 0.0, name=str(columns.name[row]))
-        kind = typer(actor, where=f"{prefix}frame {int(columns.frame_index[frame_of[row]])}: ")
-        table[code] = -1 if kind is None else kind
+        # Actor converts the kind's value string (and refuses a bad one) in __post_init__.
+        actor = Actor(str(columns.actor_id[row]), cast(ActorKind, str(columns.kind[row])), (0.0, 0.0, 0.0), 0.0,
+                      name=str(columns.name[row]))
+        kind_index = typer(actor, where=f"{prefix}frame {int(columns.frame_index[frame_of[row]])}: ")
+        table[code] = -1 if kind_index is None else kind_index
     out = table[codes]
     out[is_ego] = -2
     return out
@@ -122,9 +126,9 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     frame = frame[order]
     counts = np.bincount(frame, minlength=F).astype(np.int64)
     ids = np.concatenate([p[4] for p in parts])[order]
-    kind = np.concatenate([p[3] for p in parts])[order]
+    kinds = np.concatenate([p[3] for p in parts])[order]
     num = np.concatenate([p[5] for p in parts])[order].T
-    return _assemble_columns(columns, config, ids, kind, num, counts, clip_id)
+    return _assemble_columns(columns, config, ids, kinds, num, counts, clip_id)
 
 
 def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.ndarray, kinds: np.ndarray,
@@ -135,7 +139,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
     slot_of = np.arange(ids.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
 
     def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
-        out = np.full((F, M), fill, dtype=dtype)
+        out: np.ndarray = np.full((F, M), fill, dtype=dtype)
         out[frame_of, slot_of] = values
         return out
 

@@ -106,8 +106,8 @@ class CompatRules:
                 emit(directed & (angle >= lo) & (angle <= hi), rel, subject, ref, first + r)
             side = lateral_relation(lane[f, ref], lane[f, subject], directed, self.tables)
             emit(side >= 0, side, subject, ref, first + R)
-        fe, s, t, r, seq = (np.concatenate(parts) for parts in zip(*out, strict=True))
-        return Edges(fe, s, t, r), seq
+        fe, s, t, relation, seq = (np.concatenate(parts) for parts in zip(*out, strict=True))
+        return Edges(fe, s, t, relation), seq
 
     def _raise_same_position(self, batch: FrameBatch, f: int, i: int, j: int) -> None:
         clip = f"clip {batch.clip_id!r}, " if batch.clip_id else ""

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 from functools import cached_property
 from typing import Any, Literal
 
@@ -125,9 +126,9 @@ class TimingConfig(_Frozen):
 
     ttc: tuple[TimingBin, ...] = ()
     headway: tuple[TimingBin, ...] = ()
-    min_follow_speed_mps: float = Field(5.0, ge=0)
-    max_opening_speed_mps: float = Field(1.0, ge=0)
-    max_heading_diff_deg: float = Field(45.0, gt=0, le=180)
+    min_follow_speed_mps: float = Field(default=5.0, ge=0)
+    max_opening_speed_mps: float = Field(default=1.0, ge=0)
+    max_heading_diff_deg: float = Field(default=45.0, gt=0, le=180)
 
 
 class PairRule(_Frozen):
@@ -239,7 +240,7 @@ class ExtractionConfig(_Frozen):
         text = json.dumps(self.to_json(), sort_keys=True, separators=(",", ":"), ensure_ascii=True)
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
-    def model_copy(self, *, update: dict[str, Any] | None = None, deep: bool = False) -> ExtractionConfig:
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> ExtractionConfig:
         """As ``BaseModel.model_copy``; a copy with changed fields does not keep the cached :attr:`sha256`."""
         copy = super().model_copy(update=update, deep=deep)
         if update:

@@ -28,16 +28,16 @@ def chunk_positions(positions: Sequence[int], actors_per_frame: np.ndarray, pair
         actors_per_frame: Actors (ego included) of every frame of the clip, indexed by position.
         pair_budget: Padded pairs allowed per chunk (a single frame above it is its own chunk).
     """
-    positions = np.asarray(positions, dtype=np.int64)
+    kept = np.asarray(positions, dtype=np.int64)
     start, widest = 0, 0
-    for i, position in enumerate(positions):
+    for i, position in enumerate(kept):
         wide = max(widest, int(actors_per_frame[position]) + 1)  # + 1: lanes/road nodes pad too
         if i > start and (i - start + 1) * wide * wide > pair_budget:
-            yield positions[start:i]
+            yield kept[start:i]
             start, wide = i, int(actors_per_frame[position]) + 1
         widest = wide
-    if start < positions.shape[0]:
-        yield positions[start:]
+    if start < kept.shape[0]:
+        yield kept[start:]
 
 
 def concat_graphs(batches: Sequence[GraphBatch]) -> GraphBatch:

@@ -19,7 +19,7 @@ from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.reader import SceneGraphStore
 from roadscene2vec.tensorize.clip_graphs import ClipGraphs
 from roadscene2vec.tensorize.convert import part_to_clip_graphs
-from roadscene2vec.tensorize.labels import FrameLabelMode, LabelPolicy, UnratedPolicy
+from roadscene2vec.tensorize.labels import AfterCollision, FrameLabelMode, LabelPolicy, UnratedPolicy
 from roadscene2vec.types.task import Task
 
 
@@ -59,7 +59,7 @@ class SceneGraphDataset(Dataset):
         unrated: UnratedPolicy = "exclude",
         frame_label_mode: FrameLabelMode = "clip",
         horizon_s: float = 2.0,
-        after_collision: str = "keep",
+        after_collision: AfterCollision = "keep",
         transform: Callable[[ClipGraphs], ClipGraphs] | None = None,
     ) -> None:
         self.store = store if isinstance(store, SceneGraphStore) else SceneGraphStore(store)
@@ -69,6 +69,10 @@ class SceneGraphDataset(Dataset):
                 f"{self.store.root}: feature spec node kinds {list(self.feature_spec.node_kinds)} differ from "
                 f"the store's vocabulary {list(self.store.node_kinds)}; build the spec from store.node_kinds"
             )
+        try:
+            task = Task.parse(task)
+        except ValueError as err:
+            raise ConfigError(f"SceneGraphDataset.{err}") from None
         self.policy = LabelPolicy(task=task, unrated=unrated, frame_label_mode=frame_label_mode, horizon_s=horizon_s,
                                   after_collision=after_collision)
         self.transform = transform

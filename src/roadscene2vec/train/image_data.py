@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from roadscene2vec.train.image_dataset import ImageClipDataset, ImageFeatureSpec, load_image_clip_data
 from roadscene2vec.images.preprocess import read_manifest
+from roadscene2vec.train.image_dataset import ImageClipDataset, ImageFeatureSpec, load_image_clip_data
 
 
 def image_clip_data(root: str | Path, config, *, for_prediction: bool = False):

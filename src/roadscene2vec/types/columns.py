@@ -16,14 +16,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from enum import Enum
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
 from roadscene2vec.errors import ValidationError
 from roadscene2vec.types.actor import Actor, Signals
 from roadscene2vec.types.frame import Frame
+from roadscene2vec.types.kinds import ActorKind, LaneMarking, LightState, SignKind
 from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Waypoint
+
+_E = TypeVar("_E", bound=Enum)
 
 #: Code of a missing integer.
 INT_NULL = int(np.iinfo(np.int64).min)
@@ -130,12 +134,12 @@ class FrameColumns:
         """
         actors = [_actor(self, row) for row in range(self.actor_id.shape[0])]
         lights = [
-            TrafficLight(str(self.light_id[t]), _vec(self.light_position_m[t]), str(self.light_state[t]),
+            TrafficLight(str(self.light_id[t]), _vec(self.light_position_m[t]), _coerced(LightState, self.light_state[t]),
                          float(self.light_heading_rad[t]), str(self.light_name[t]))
             for t in range(self.light_id.shape[0])
         ]  # fmt: skip
         signs = [
-            Sign(str(self.sign_id[s]), _vec(self.sign_position_m[s]), str(self.sign_kind[s]),
+            Sign(str(self.sign_id[s]), _vec(self.sign_position_m[s]), _coerced(SignKind, self.sign_kind[s]),
                  _opt_float(self.sign_value[s]), float(self.sign_heading_rad[s]), str(self.sign_name[s]))
             for s in range(self.sign_id.shape[0])
         ]  # fmt: skip
@@ -181,10 +185,16 @@ def _opt_vec(row: np.ndarray) -> tuple[float, float, float] | None:
 _FLAG = {-1: None, 0: False, 1: True}
 
 
+def _coerced(kind: type[_E], value: object) -> _E:
+    """``value`` as text, typed as the enum ``kind``: the data-model classes convert and validate
+    it in ``__post_init__`` (a bad value raises their ``ValidationError`` naming the field)."""
+    return cast(_E, str(value))
+
+
 def _actor(c: FrameColumns, row: int) -> Actor:
     s = c.signals[row]
     return Actor(
-        actor_id=str(c.actor_id[row]), kind=str(c.kind[row]), position_m=_vec(c.position_m[row]),
+        actor_id=str(c.actor_id[row]), kind=_coerced(ActorKind, c.kind[row]), position_m=_vec(c.position_m[row]),
         heading_rad=float(c.heading_rad[row]), velocity_mps=_vec(c.velocity_mps[row]), size_m=_vec(c.size_m[row]),
         acceleration_mps2=_opt_vec(c.acceleration_mps2[row]), pitch_rad=float(c.pitch_rad[row]),
         roll_rad=float(c.roll_rad[row]), angular_velocity_radps=_opt_vec(c.angular_velocity_radps[row]),
@@ -196,8 +206,8 @@ def _actor(c: FrameColumns, row: int) -> Actor:
 def _waypoint(c: FrameColumns, w: int) -> Waypoint:
     return Waypoint(
         position_m=_vec(c.wp_position_m[w]), lane_id=_opt_int(c.wp_lane_id[w]), road_id=_opt_int(c.wp_road_id[w]),
-        width_m=float(c.wp_width_m[w]), lane_type=str(c.wp_lane_type[w]), left_marking=str(c.wp_left_marking[w]),
-        right_marking=str(c.wp_right_marking[w]), lane_change=str(c.wp_lane_change[w]),
+        width_m=float(c.wp_width_m[w]), lane_type=str(c.wp_lane_type[w]), left_marking=_coerced(LaneMarking, c.wp_left_marking[w]),
+        right_marking=_coerced(LaneMarking, c.wp_right_marking[w]), lane_change=str(c.wp_lane_change[w]),
         is_junction=bool(c.wp_is_junction[w]),
     )  # fmt: skip
 

@@ -27,10 +27,10 @@ def image_data(tmp_path_factory):
 @pytest.mark.parametrize("model, task", [("cnn_lstm", "sequence_classification"), ("resnet50", "collision_prediction")])
 def test_baseline_trains_and_evaluates_with_the_trainer(image_data, tmp_path, model, task):
     import roadscene2vec.models.cnn  # noqa: F401  (registers the baselines)
-    from roadscene2vec.train.image_dataset import load_image_clip_data
     from roadscene2vec.train import TrainConfig
     from roadscene2vec.train.checkpoint import load_checkpoint
     from roadscene2vec.train.fit import fit
+    from roadscene2vec.train.image_dataset import load_image_clip_data
     from roadscene2vec.train.split import Split
 
     root, _ = image_data
