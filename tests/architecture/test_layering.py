@@ -47,8 +47,7 @@ TORCH_FREE = {"types", "util", "errors", "safety", "sources", "render", "generat
               "pretrained"}
 # Known module cycles, each a sorted tuple of modules. Only shrink this list: the check fails on a
 # new cycle and on a listed one that is gone (then delete its entry).
-# train.fit <-> train.distributed: the DDP work in progress (its owner untangles it).
-KNOWN_CYCLES: set[tuple[str, ...]] = {("roadscene2vec.train.distributed", "roadscene2vec.train.fit")}
+KNOWN_CYCLES: set[tuple[str, ...]] = set()
 
 
 def _imports(path: Path) -> set[str]:

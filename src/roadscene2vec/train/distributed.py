@@ -3,7 +3,7 @@
 How a DDP fit runs:
 
 * :func:`launch_fit` (called by ``fit``) starts ``devices`` worker processes of this machine
-  (``python -m roadscene2vec.train.distributed SPEC``) with the usual ``MASTER_ADDR`` /
+  (``python -m roadscene2vec.train.ddp_worker SPEC``) with the usual ``MASTER_ADDR`` /
   ``MASTER_PORT`` / ``RANK`` / ``LOCAL_RANK`` / ``WORLD_SIZE`` variables; Lightning's DDP strategy
   (gloo on CPU, NCCL on GPUs) joins them. Under ``torchrun`` or ``srun`` (multi-node,
   docs/cluster.md) the processes already exist and ``fit`` runs in each of them directly.
@@ -46,6 +46,7 @@ from torch.utils.data import DataLoader, Sampler
 from roadscene2vec.errors import ConfigError, RoadScene2VecError
 from roadscene2vec.train.module import ClipTaskModule, logged_metrics
 from roadscene2vec.train.predictions import Predictions, score_predictions
+from roadscene2vec.train.result import FitResult, pool_predictions
 from roadscene2vec.train.step import EvalOutput, logits_and_targets
 from roadscene2vec.train.step import forward as model_forward
 
@@ -201,8 +202,6 @@ def gather_predictions(outputs: list[EvalOutput], clip_ids: list[str], task: str
             frame_index=gathered["frame_index"][r].numpy(), collision_frame=gathered["collision_frame"][r].numpy(),
             loss=float("nan"), temporal_weights=None if tw is None else tw[r].numpy(),
         ))
-    from roadscene2vec.train.fit import pool_predictions
-
     pooled = pool_predictions(parts)
     loss = float(sums[0] / sums[1]) if float(sums[1]) > 0 else float("nan")
     return replace(pooled, loss=loss)
@@ -327,7 +326,6 @@ def launch_fit(config, store: Any, placement, *, output_dir: Path, data, split, 
         TrainingProcessError: A worker failed (its log's tail is in the message).
         KeyboardInterrupt: Interrupted; the workers are stopped.
     """
-    from roadscene2vec.train.fit import FitResult
     from roadscene2vec.train.split import Split
     from roadscene2vec.util.atomic import write_json
 
@@ -380,7 +378,7 @@ def _run_workers(spec_path: Path, work: Path, world: int) -> tuple[int, int] | N
                    "RANK": str(rank), "LOCAL_RANK": str(rank), "NODE_RANK": "0", "PYTHONUNBUFFERED": "1"}
             log = open(work / f"rank-{rank}.log", "w", encoding="utf-8")  # noqa: SIM115 (closed below)
             logs.append(log)
-            procs.append(subprocess.Popen([sys.executable, "-m", "roadscene2vec.train.distributed", str(spec_path)],
+            procs.append(subprocess.Popen([sys.executable, "-m", "roadscene2vec.train.ddp_worker", str(spec_path)],
                                           env=env, stdout=log, stderr=subprocess.STDOUT))
         return _wait_all(procs)
     except BaseException:
@@ -423,38 +421,3 @@ def result_to_json(result) -> dict[str, Any]:
         "split": {k: [int(i) for i in getattr(result.split, k)] for k in ("train", "val", "test")},
         "class_weights": result.class_weights, "notes": result.notes, "round_seconds": result.round_seconds,
     })
-
-
-def _split_from_ids(ids: dict[str, list[str]], clip_ids: list[str], source: str):
-    """The :class:`Split` of clip ids over this rank's loaded clips (every rank loads the same store)."""
-    from roadscene2vec.train.split import Split
-
-    position = {c: i for i, c in enumerate(clip_ids)}
-    missing = [c for part in ids.values() for c in part if c not in position]
-    if missing:
-        raise ConfigError(f"{source}: split: clips {missing[:5]} are not in the store as loaded by this rank")
-    return Split(*(np.asarray([position[c] for c in ids[k]], dtype=np.int64) for k in ("train", "val", "test")))
-
-
-def worker_main(spec_path: str) -> int:
-    """One rank: read the spec, run ``fit`` in this process group, rank 0 writes the result."""
-    from roadscene2vec.train.config import validate_config
-    from roadscene2vec.train.data import load_clip_data
-    from roadscene2vec.train.fit import fit
-    from roadscene2vec.util.atomic import write_json
-
-    spec = json.loads(Path(spec_path).read_text(encoding="utf-8"))
-    if spec.get("format") != SPEC_FORMAT:
-        raise ConfigError(f"{spec_path}: not a DDP spec (format {spec.get('format')!r})")
-    config = validate_config(spec["config"], f"{spec_path}: config")
-    data = load_clip_data(spec["store"], config)
-    split = None if spec["split"] is None else _split_from_ids(spec["split"], data.clip_ids, spec_path)
-    result = fit(config, output_dir=spec["output_dir"], data=data, split=split, resume=spec["resume"],
-                 run_name=spec["run_name"], write_report_files=spec["write_report_files"])
-    if result is not None:
-        write_json(spec["result"], result_to_json(result))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(worker_main(sys.argv[1]))

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from roadscene2vec.train.logging import build_loggers, finish_loggers
 from roadscene2vec.train.module import ClipTaskModule, SelectionCallback
 from roadscene2vec.train.predictions import Predictions, collect_predictions, score_predictions
 from roadscene2vec.train.report import write_report
+from roadscene2vec.train.result import FitResult, pool_predictions
 from roadscene2vec.train.runtime import build_configured_model, model_kwargs, run_settings
 from roadscene2vec.train.split import (
     Split,
@@ -46,29 +47,6 @@ from roadscene2vec.train.split import (
     stratified_split,
 )
 from roadscene2vec.util.atomic import write_json, write_text
-
-
-@dataclass
-class FitResult:
-    """What :func:`fit` produced (paths, selection, metrics, predictions)."""
-
-    output_dir: Path
-    best_checkpoint: Path
-    last_checkpoint: Path
-    monitor: str
-    best_epoch: int
-    best_score: float
-    epochs_run: int
-    stopped_early: bool
-    history: list[dict[str, Any]]
-    val_metrics: dict[str, Any]
-    test_metrics: dict[str, Any] | None
-    val_predictions: Predictions
-    test_predictions: Predictions | None
-    split: Split
-    class_weights: list[float]
-    notes: list[str] = field(default_factory=list)
-    round_seconds: list[float] = field(default_factory=list)  # wall time per validation round (rank 0)
 
 
 def make_split(config: TrainConfig, data: ClipData) -> Split:
@@ -319,22 +297,6 @@ class CVResult:
     mean: dict[str, float]
     std: dict[str, float]
     pooled_predictions: Predictions
-
-
-def pool_predictions(parts: list[Predictions]) -> Predictions:
-    """Join the test predictions of several folds (each clip appears once)."""
-    offsets = np.cumsum([0] + [len(p.clip_ids) for p in parts])[:-1]
-    weights = [p.temporal_weights for p in parts]
-    n = [len(p.target) for p in parts]
-    return Predictions(
-        task=parts[0].task, per_frame=parts[0].per_frame, clip_ids=[c for p in parts for c in p.clip_ids],
-        prob=np.concatenate([p.prob for p in parts]), target=np.concatenate([p.target for p in parts]),
-        frame_clip=np.concatenate([p.frame_clip + o for p, o in zip(parts, offsets, strict=True)]),
-        frame_index=np.concatenate([p.frame_index for p in parts]),
-        collision_frame=np.concatenate([p.collision_frame for p in parts]),
-        loss=float(np.average([p.loss for p in parts], weights=n)),
-        temporal_weights=None if any(w is None for w in weights) else np.concatenate(weights),
-    )
 
 
 def cross_validate(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data: ClipData | None = None,
