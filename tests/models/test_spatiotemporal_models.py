@@ -106,7 +106,8 @@ def test_defaults_follow_the_papers_experiments():
     assert model.dropout == 0.1 and model.activation == "relu"
     gin = MRGIN(9, 12)
     assert len(gin.pools) == 2 and gin.frame_proj.in_features == 128
-    assert gin.hparams == model.hparams
+    assert gin.hparams == {**model.hparams, "gin_mlp": "shared"}
+    assert build_model("mrgin", **gin.hparams).hparams == gin.hparams
     assert build_model("mrgcn", **model.hparams).hparams == model.hparams
 
 
