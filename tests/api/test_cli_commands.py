@@ -35,7 +35,13 @@ def test_embed_then_project(tiny_run, tiny_store, tmp_path, level):
     assert result.exit_code == 0, result.output
     table = pq.read_table(emb)
     assert table.column_names[:7] == ["clip_id", "frame", "label", "risk_mean", "collision", "collision_frame", "scenario"]
-    assert table.num_rows == (8 if level == "clip" else 120)
+    # 8 clips of 15 frames; the model (configs/train-risk.yaml, data.frame_stride: 2) sees every 2nd one
+    assert table.num_rows == (8 if level == "clip" else 8 * 8)
+    if level == "frame":
+        by_clip: dict[str, list[int]] = {}
+        for clip, frame in zip(table.column("clip_id").to_pylist(), table.column("frame").to_pylist(), strict=True):
+            by_clip.setdefault(clip, []).append(frame)
+        assert all(sorted(f) == list(range(min(f), min(f) + 15, 2)) for f in by_clip.values())
     for method, color in (("pca", "label"), ("tsne", "scenario")):
         png = tmp_path / f"{method}.png"
         shown = runner.invoke(app, ["project", str(emb), "--method", method, "--color-by", color, "--out", str(png)])

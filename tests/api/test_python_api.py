@@ -33,9 +33,12 @@ def test_example_runs_as_written(workdir):
     exec(compile(EXAMPLE, "README example", "exec"), namespace)
     result, graphs = namespace["result"], namespace["graphs"]
     assert result.clip_id == "3_highway-lanechange" and 0.0 <= result.risk_prob <= 1.0
-    assert result.frame_prob.shape == (graphs.num_frames,) and result.frame_prob[-1] == pytest.approx(result.risk_prob)
+    # configs/train-risk.yaml keeps every 2nd frame (data.frame_stride: 2); the model sees those only
+    seen = len(range(0, graphs.num_frames, 2))
+    assert list(result.frame_index) == graphs.frame_index[::2]
+    assert result.frame_prob.shape == (seen,) and result.frame_prob[-1] == pytest.approx(result.risk_prob)
     assert result.attention.sum() == pytest.approx(1.0, abs=1e-5)
-    assert result.frame_embeddings.shape[0] == graphs.num_frames and result.clip_embedding.ndim == 1
+    assert result.frame_embeddings.shape[0] == seen and result.clip_embedding.ndim == 1
     picture = rs2v.draw(graphs.frame(10))
     png = picture._repr_png_()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5_000

@@ -205,8 +205,9 @@ def test_model_view_shows_risk_attention_and_node_scores(live, page, shots):
     page.wait_for_selector("[data-testid=risk-prob]")
     prob = float(page.inner_text("[data-testid=risk-prob]"))
     assert 0.0 <= prob <= 1.0
+    page.wait_for_selector("[data-testid=timeline] polyline.prob")  # drawn once the player has loaded
     assert page.locator("[data-testid=timeline] polyline.prob").count() == 1
-    assert page.locator("[data-testid=timeline] rect.attention").count() >= 10
+    assert page.locator("[data-testid=timeline] rect.attention").count() >= 7  # 15 frames, every 2nd seen (frame_stride 2)
     page.wait_for_selector(".graph .node.kept")
     fills = set(page.eval_on_selector_all(".graph .node circle", "els => els.map(e => e.getAttribute('fill'))"))
     assert any(f.startswith("rgb(") for f in fills)  # scored nodes use the score colours
