@@ -66,6 +66,15 @@ def _stats(results: list[dict[str, Any]]) -> dict[str, tuple[float, float, int]]
     return out
 
 
+def _frames_line(meta: dict[str, Any]) -> str:
+    """What the model sees of a clip (``data.frame_stride`` of its training config)."""
+    stride = int((meta.get("training", {}).get("data", {}) or {}).get("frame_stride", 1) or 1)
+    if stride == 1:
+        return "every frame of a clip."
+    return (f"one frame in {stride} of a clip (`data.frame_stride: {stride}`, read from the checkpoint by "
+            "`rs2v predict`, `evaluate`, `explain` and `load_model`, which thin clips the same way).")
+
+
 def _card(name: str, cell_id: str, experiment: dict[str, Any], meta: dict[str, Any],
           stats: dict[str, tuple[float, float, int]], n_splits: int, size: int) -> str:
     task, dataset, variant, model = cell_id.split("/")
@@ -88,6 +97,7 @@ def _card(name: str, cell_id: str, experiment: dict[str, Any], meta: dict[str, A
         f"`{meta.get('split', {}).get('extraction_sha256')}` (stores made with another config are refused).",
         f"- **Node features / relations:** {len(meta.get('feature_spec', {}).get('columns', []) or [])} feature "
         f"columns, {len(meta.get('relations', []))} relations (`checkpoint.json`).",
+        f"- **Frames:** {_frames_line(meta)}",
         "",
         f"## Test metrics over the protocol ({protocol.get('kind')}: {n_splits} of its stratified splits, "
         f"test {protocol.get('test_fraction')}, validation {protocol.get('val_fraction')} of the training part)",

@@ -28,6 +28,7 @@ data:
   frame_labels: clip
   horizon_s: 2.0
   after_collision: null
+  frame_stride: 2
   batch_size: 32
 training:
   epochs: 40
@@ -43,6 +44,11 @@ training:
   lead_time_rule: sustained
   num_threads: 1
   deterministic: true
+  accelerator: auto
+  devices: 1
+  strategy: auto
+  num_nodes: 1
+  precision: 32-true
 logging:
   csv: true
   tensorboard: false
