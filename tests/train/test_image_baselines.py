@@ -226,3 +226,12 @@ def test_cnn_lstm_learns_bright_versus_dark_clips(tmp_path):
     assert validation["roc_auc"] >= 0.9 and validation["accuracy"] >= 0.9
     held = _evaluate(out, held_out)["metrics"]
     assert held["n"] == 10 and held["roc_auc"] >= 0.9 and held["accuracy"] >= 0.9
+
+
+def test_frame_stride_is_refused_for_image_data(datasets, tmp_path):
+    result = runner.invoke(app, ["train", "--store", str(datasets["train"]), "--config",
+                                 str(CONFIGS / "train-risk-cnn-lstm.yaml"), "--out", str(tmp_path / "run"),
+                                 *QUIET, "data.frame_stride=2"])
+    assert result.exit_code != 0
+    assert "data.frame_stride" in result.output and "found 2" in result.output
+    assert not (tmp_path / "run" / "best").exists()

@@ -24,10 +24,16 @@ def image_clip_data(root: str | Path, config, *, for_prediction: bool = False):
             used when predicting.
 
     Raises:
-        ConfigError: No clip has a usable label (training and evaluation).
+        ConfigError: No clip has a usable label (training and evaluation), or
+            ``data.frame_stride`` is not 1.
     """
+    from roadscene2vec.errors import ConfigError
     from roadscene2vec.train.data import ClipData
 
+    if config.data.frame_stride != 1:
+        # Refused rather than ignored: the frames of an image dataset are chosen when it is made.
+        raise ConfigError(f"data.frame_stride: the CNN baselines read the frames `rs2v preprocess` kept "
+                          f"(its --every and --frames-limit thin them); expected 1, found {config.data.frame_stride}")
     root = Path(root).resolve()
     if not for_prediction:
         return load_image_clip_data(root, config)
