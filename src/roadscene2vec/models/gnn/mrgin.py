@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import inspect
+from typing import Any
 
 import torch
 import torch.nn.functional as F
@@ -65,32 +66,10 @@ class MRGIN(RelationalGraphModel):
         ValidationError: Any argument outside what it accepts (the message names it).
     """
 
-    def __init__(
-        self,
-        num_node_features: int,
-        num_relations: int,
-        num_classes: int = 2,
-        hidden_dims: Sequence[int] = (64, 64),
-        conv: str = "rgcn",
-        num_bases: int | None = None,
-        activation: str = "relu",
-        dropout: float = 0.1,
-        pooling: str = "sagpool",
-        pooling_ratio: float = 0.5,
-        readout: str = "add",
-        temporal: str = "lstm_attn",
-        lstm_input_dim: int = 50,
-        lstm_hidden_dim: int = 20,
-        concat_layers: bool = True,
-        gin_mlp: str = "shared",
-    ) -> None:
-        # Set before the base constructor, which calls build_layers(). The other arguments are
-        # spelled out (not **kwargs) so that the trainer can match config fields to them.
+    def __init__(self, *args: Any, gin_mlp: str = "shared", **kwargs: Any) -> None:
+        # Set before the base constructor, which calls build_layers().
         self.gin_mlp = check_choice("gin_mlp", gin_mlp, GIN_MLPS)
-        super().__init__(
-            num_node_features, num_relations, num_classes, hidden_dims, conv, num_bases, activation, dropout,
-            pooling, pooling_ratio, readout, temporal, lstm_input_dim, lstm_hidden_dim, concat_layers,
-        )
+        super().__init__(*args, **kwargs)
         self.hparams["gin_mlp"] = self.gin_mlp
 
     def build_layers(self) -> None:
@@ -129,3 +108,13 @@ class MRGIN(RelationalGraphModel):
             readouts.append(self.readout(pooled, pooled_batch, num_graphs))
         frames = torch.cat(readouts, dim=-1) if len(readouts) > 1 else readouts[0]
         return FrameEncoding(frames, score, kept)
+
+
+# The trainer matches config fields to constructor parameters by signature: show the base
+# class's parameters plus gin_mlp rather than *args/**kwargs.
+MRGIN.__signature__ = inspect.signature(RelationalGraphModel).replace(  # type: ignore[attr-defined]
+    parameters=[
+        *inspect.signature(RelationalGraphModel).parameters.values(),
+        inspect.Parameter("gin_mlp", inspect.Parameter.KEYWORD_ONLY, default="shared", annotation="str"),
+    ]
+)
