@@ -11,6 +11,7 @@ path on every Dask worker.
 from __future__ import annotations
 
 import os
+import threading
 import uuid
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -49,9 +50,19 @@ def _inline(spec: dict[str, Any]) -> Future:
     return future
 
 
+#: Set (by the runner's SIGTERM handler) to stop waiting for local runs.
+STOP = threading.Event()
+
+
 def _wait_local(futures: list) -> list:
-    done, _ = wait(futures, return_when=FIRST_COMPLETED)
-    return list(done)
+    # Poll rather than block, and stop here, between pool calls: an exception raised by a signal
+    # handler inside ProcessPoolExecutor.submit would leave its lock held and hang the shutdown.
+    while True:
+        done, _ = wait(futures, timeout=0.5, return_when=FIRST_COMPLETED)
+        if STOP.is_set():
+            raise KeyboardInterrupt("SIGTERM")
+        if done:
+            return list(done)
 
 
 def open_backend(workers: int = 1, scheduler: str | None = None) -> Backend:

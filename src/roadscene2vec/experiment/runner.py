@@ -27,7 +27,7 @@ from typing import Any
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.experiment import plots, prepare, results
-from roadscene2vec.experiment.backends import open_backend
+from roadscene2vec.experiment.backends import STOP, _wait_local, open_backend
 from roadscene2vec.experiment.execute import clear_cache
 from roadscene2vec.experiment.grid import Grid, expand_grid
 from roadscene2vec.experiment.loader import ExperimentFile, load_experiment_config
@@ -219,6 +219,10 @@ def _schedule(specs: list[dict[str, Any]], done_ids: set[str], backend, outputs:
                 on_run(result, finished, report.total)
 
 
+#: True while the runs go to a local process pool (see :func:`_interrupt_on_sigterm`).
+_waiting_on_pool = False
+
+
 def _interrupt_on_sigterm() -> Callable[[], None]:
     """Treat SIGTERM (``kill``, a batch system's time limit) as Ctrl-C while the grid runs.
 
@@ -230,8 +234,12 @@ def _interrupt_on_sigterm() -> Callable[[], None]:
         return lambda: None
 
     def interrupt(signum, frame) -> None:
-        raise KeyboardInterrupt(f"signal {signum}")
+        if not STOP.is_set():
+            STOP.set()  # local pool runs: the scheduler's wait stops at its next poll (0.5 s)
+            if not _waiting_on_pool:
+                raise KeyboardInterrupt(f"signal {signum}")
 
+    STOP.clear()
     previous = signal.signal(signal.SIGTERM, interrupt)
     return lambda: signal.signal(signal.SIGTERM, previous)
 
@@ -288,7 +296,12 @@ def run_experiment(config_path: str | Path, out_dir: str | Path, *, workers: int
         if on_start is not None:
             on_start(len(specs), report.reused)
         todo = [s for s in specs if s["run_id"] not in done_ids]
-        _schedule(todo, done_ids, backend, outputs, on_run, report)
+        global _waiting_on_pool
+        _waiting_on_pool = backend.window > 1 and backend.wait_any is _wait_local
+        try:
+            _schedule(todo, done_ids, backend, outputs, on_run, report)
+        finally:
+            _waiting_on_pool = False
         report.summary = outputs.write()
         failed = False
     finally:
