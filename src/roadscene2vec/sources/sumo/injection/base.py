@@ -190,3 +190,77 @@ def hold(api, vehicle_id: str, speed_mps: float, mode: int) -> None:
     """Set ``vehicle_id``'s speed mode and hold it at ``speed_mps`` [m/s] (negative -> 0)."""
     api.vehicle.setSpeedMode(vehicle_id, mode)
     api.vehicle.setSpeed(vehicle_id, max(speed_mps, 0.0))
+
+
+@dataclass(slots=True)
+class LeaderInjection(Injection):
+    """Base of the kinds whose key vehicle is the ego's leader (``hard_brake``, ``speeding``).
+
+    Staging keeps the scenario's leader in its lane ahead of the ego (:func:`stage_leader`),
+    at :meth:`leader_headway_s` once the ego is behind it.
+    """
+
+    def leader_headway_s(self) -> float:
+        """Time gap to hold the leader at before the trigger [s]."""
+        raise NotImplementedError
+
+    def stage(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
+        self.target = self.key(api, "leader")
+        if self.target is not None:
+            stage_leader(api, self.target, ego, self.leader_headway_s())
+
+
+@dataclass(slots=True)
+class AdjacentLaneInjection(Injection):
+    """Base of the kinds whose key vehicle drives in a lane next to the ego's.
+
+    ``cut_in`` (the scenario's ``neighbour``) and ``unsafe_lane_change`` (its ``follower``)
+    stage the same way: the ego is held at a cruise speed while the key vehicle is steered to
+    :meth:`target_offset` relative to the ego, arriving there at the trigger; the act waits until
+    the vehicle is beside the ego's lane and within 3 m of that offset.
+    """
+
+    #: Key-vehicle role in the scenario's ``key_vehicles``.
+    role = ""
+
+    def target_offset(self, api, ego: EgoState) -> tuple[float, float]:
+        """Key vehicle's front-to-front offset [m] and speed relative to the ego [m/s] at the trigger."""
+        raise NotImplementedError
+
+    def cruise_mps(self, ego: EgoState) -> float:
+        """Speed the ego is held at while the key vehicle lines up [m/s] (fixed at the first call)."""
+        raise NotImplementedError
+
+    def act_lane_change_mode(self) -> int:
+        """Lane-change mode of the vehicle that changes lanes at the act.
+
+        At severity 1 it still avoids an immediate collision (the change is merely rude); above,
+        it changes blind.
+        """
+        return LC_MODE_AVOID_IMMEDIATE if self.severity == 1 else LC_MODE_BLIND
+
+    def beside(self, api, ego: EgoState, vehicle_id: str | None) -> bool:
+        """True when ``vehicle_id`` is in the simulation, on the ego's edge, one lane off the ego's."""
+        return (vehicle_id is not None and vehicle_id in api.vehicle.getIDList()
+                and api.vehicle.getRoadID(vehicle_id) == ego.edge_id
+                and abs(api.vehicle.getLaneIndex(vehicle_id) - ego.lane_index) == 1)
+
+    def stage(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
+        self.target = self.key(api, self.role)
+        if self.target is None:
+            return
+        if in_ego_lane(api, ego, self.target):
+            # already in the ego's lane (the neighbour ahead, the follower behind): SUMO drives it
+            # until it is beside the ego again, as steering a vehicle ahead would slow the ego
+            api.vehicle.setSpeed(self.target, -1.0)
+            return
+        api.vehicle.setSpeed(EGO_ID, self.cruise_mps(ego))
+        api.vehicle.setLaneChangeMode(self.target, LC_MODE_EGO)
+        offset, relative = self.target_offset(api, ego)
+        steer(api, self.target, ego.speed_mps, x_offset_m(api, self.target), offset,
+              relative_speed_mps=relative, time_to_trigger_s=self.trigger_s - t_s)
+
+    def ready(self, api, net: NetInfo, ego: EgoState) -> bool:
+        if not self.beside(api, ego, self.target):
+            return False
+        return abs(x_offset_m(api, self.target) - self.target_offset(api, ego)[0]) < 3.0

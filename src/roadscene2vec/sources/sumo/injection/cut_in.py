@@ -5,16 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from roadscene2vec.sources.sumo.injection.base import (
-    LC_MODE_AVOID_IMMEDIATE,
-    LC_MODE_BLIND,
     LC_MODE_EGO,
     SPEED_MODE_DEFAULT,
     SPEED_MODE_INATTENTIVE,
-    Injection,
+    AdjacentLaneInjection,
     hold,
-    in_ego_lane,
     release,
-    steer,
     x_offset_m,
 )
 from roadscene2vec.sources.sumo.roadmap import NetInfo
@@ -23,45 +19,26 @@ from roadscene2vec.types.actor import EGO_ID
 
 
 @dataclass(slots=True)
-class CutIn(Injection):
+class CutIn(AdjacentLaneInjection):
     """The neighbour (a vehicle in a lane next to the ego's) cuts into the ego's lane."""
 
     kind = "cut_in"
+    role = "neighbour"
     changed_at_s: float | None = None
+    #: The ego's cruise speed while staging, then the cutter's speed at the act [m/s] (0: not yet set).
     v_ref_mps: float = 0.0
 
-    def _target(self, api) -> tuple[float, float]:
-        """Front-to-front offset [m] and speed relative to the ego [m/s] at the trigger."""
+    def target_offset(self, api, ego: EgoState) -> tuple[float, float]:
         if self.severity == 3:
             return 0.0, 0.0
         gap_s, closing = {1: (0.9, 2.0), 2: (0.45, 5.0)}[self.severity]
         speed = api.vehicle.getSpeed(EGO_ID)
         return speed * gap_s + api.vehicle.getLength(self.target), -closing
 
-    def stage(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
-        self.target = self.key(api, "neighbour")
-        if self.target is None:
-            return
-        if in_ego_lane(api, ego, self.target):
-            api.vehicle.setSpeed(self.target, -1.0)  # ahead in the ego's lane: steering it would slow the ego
-            return
-        if self.v_ref_mps == 0.0:
+    def cruise_mps(self, ego: EgoState) -> float:
+        if self.v_ref_mps == 0.0:  # a standing ego is not a cruise speed: read it again next step
             self.v_ref_mps = ego.speed_mps
-        api.vehicle.setSpeed(EGO_ID, self.v_ref_mps)  # cruise control while the neighbour lines up
-        api.vehicle.setLaneChangeMode(self.target, LC_MODE_EGO)
-        offset, relative = self._target(api)
-        steer(api, self.target, ego.speed_mps, x_offset_m(api, self.target), offset,
-              relative_speed_mps=relative, time_to_trigger_s=self.trigger_s - t_s)
-
-    def ready(self, api, net: NetInfo, ego: EgoState) -> bool:
-        if not self._adjacent(api, ego, self.target):
-            return False
-        return abs(x_offset_m(api, self.target) - self._target(api)[0]) < 3.0
-
-    def _adjacent(self, api, ego: EgoState, vehicle_id: str | None) -> bool:
-        return (vehicle_id is not None and vehicle_id in api.vehicle.getIDList()
-                and api.vehicle.getRoadID(vehicle_id) == ego.edge_id
-                and abs(api.vehicle.getLaneIndex(vehicle_id) - ego.lane_index) == 1)
+        return self.v_ref_mps
 
     def _fallback(self, api, net: NetInfo, ego: EgoState) -> str | None:
         """Nearest suitable vehicle in a lane next to the ego when the neighbour is not there."""
@@ -81,11 +58,11 @@ class CutIn(Injection):
         return None if best is None else best[1]
 
     def trigger(self, api, net: NetInfo, ego: EgoState, t_s: float) -> bool:
-        if not self._adjacent(api, ego, self.target):
+        if not self.beside(api, ego, self.target):
             self.target = self._fallback(api, net, ego)
             if self.target is None:
                 return False
-        api.vehicle.setLaneChangeMode(self.target, LC_MODE_AVOID_IMMEDIATE if self.severity == 1 else LC_MODE_BLIND)
+        api.vehicle.setLaneChangeMode(self.target, self.act_lane_change_mode())
         api.vehicle.setSpeed(EGO_ID, -1.0)
         self.v_ref_mps = api.vehicle.getSpeed(self.target)
         if self.severity == 3:  # neither driver looks: the cutter swerves into the ego

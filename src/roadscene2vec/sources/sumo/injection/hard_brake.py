@@ -8,11 +8,10 @@ from roadscene2vec.sources.sumo.injection.base import (
     LC_MODE_EGO,
     SPEED_MODE_INATTENTIVE,
     SPEED_MODE_NO_DECEL_LIMIT,
-    Injection,
+    LeaderInjection,
     hold,
     leader_of_ego,
     release,
-    stage_leader,
 )
 from roadscene2vec.sources.sumo.roadmap import NetInfo
 from roadscene2vec.sources.sumo.scenarios.base import EgoState
@@ -20,7 +19,7 @@ from roadscene2vec.types.actor import EGO_ID
 
 
 @dataclass(slots=True)
-class HardBrake(Injection):
+class HardBrake(LeaderInjection):
     """The ego's leader brakes hard; at higher severity the ego reacts late or not at all."""
 
     kind = "hard_brake"
@@ -36,10 +35,8 @@ class HardBrake(Injection):
         reaction = {1: 0.0, 2: 1.2, 3: 6.0}[self.severity]
         return headway, decel, final, reaction
 
-    def stage(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
-        self.target = self.key(api, "leader")
-        if self.target is not None:
-            stage_leader(api, self.target, ego, self._params()[0])
+    def leader_headway_s(self) -> float:
+        return self._params()[0]
 
     def trigger(self, api, net: NetInfo, ego: EgoState, t_s: float) -> bool:
         found = leader_of_ego(api)

@@ -7,11 +7,10 @@ from dataclasses import dataclass
 from roadscene2vec.sources.sumo.injection.base import (
     LC_MODE_EGO,
     SPEED_MODE_INATTENTIVE,
-    Injection,
+    LeaderInjection,
     hold,
     leader_of_ego,
     release,
-    stage_leader,
 )
 from roadscene2vec.sources.sumo.roadmap import NetInfo
 from roadscene2vec.sources.sumo.scenarios.base import EgoState
@@ -19,7 +18,7 @@ from roadscene2vec.types.actor import EGO_ID
 
 
 @dataclass(slots=True)
-class Speeding(Injection):
+class Speeding(LeaderInjection):
     """The ego exceeds the speed limit; tailgates at severity 2; drives blind at severity 3."""
 
     kind = "speeding"
@@ -27,10 +26,8 @@ class Speeding(Injection):
     def _factor(self) -> float:
         return {1: 1.25, 2: 1.4, 3: 1.6}[self.severity]
 
-    def stage(self, api, net: NetInfo, ego: EgoState, t_s: float) -> None:
-        self.target = self.key(api, "leader")
-        if self.target is not None:
-            stage_leader(api, self.target, ego, 1.6)
+    def leader_headway_s(self) -> float:
+        return 1.6
 
     def trigger(self, api, net: NetInfo, ego: EgoState, t_s: float) -> bool:
         factor = self._factor()
