@@ -1,9 +1,10 @@
 """Dataset folder -> store: list clip folders, extract them (here, in processes or on Dask), write.
 
 Work is per clip folder and results are written in folder order, a part every ``chunk_clips``
-clips. A clip joins the write buffer only once converted to its Arrow tables
-(:mod:`.prepared`), so with ``on_error="skip"`` a clip that fails anywhere (reading, extraction,
-conversion) is recorded in the manifest with the exception and never takes other clips with it. Clips already in the store are not submitted again, so rerunning an interrupted (or
+clips. The write buffer (:mod:`.buffer`) converts a part's clips to Arrow tables together and,
+if that fails, clip by clip, so with ``on_error="skip"`` a clip that fails anywhere (reading,
+extraction, conversion) is recorded in the manifest with the exception and never takes other
+clips with it. Clips already in the store are not submitted again, so rerunning an interrupted (or
 failed) extraction resumes it; completed clips are committed before an interruption or error
 propagates.
 """
@@ -112,7 +113,8 @@ def extract_dataset(
             report.already_stored += 1  # committed by an earlier run: resume past it
         else:
             buffer.skip(SkipRecord(folder.name, str(folder), f"duplicate: clip id already stored from {known}"))
-    kwargs = {"include_ignored": options.include_ignored, "skip_errors": skip, "prepare": True,
+    # prepare=False: the buffer converts a whole part at once (and clip by clip only to contain a bad one).
+    kwargs = {"include_ignored": options.include_ignored, "skip_errors": skip, "prepare": False,
               "limits": options.limits, "read_clip": reader, "extractor_factory": extractor_factory}  # fmt: skip
     try:
         with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs)) as results:

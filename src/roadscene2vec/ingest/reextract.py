@@ -25,6 +25,7 @@ from roadscene2vec.ingest.options import ExtractOptions, ExtractReport, Progress
 from roadscene2vec.ingest.work import ExtractionOutcome, extract_columnar
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
+from roadscene2vec.store.prepared import prepare_part
 from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
 from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
@@ -108,8 +109,10 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
         if progress is not None:
             progress(done, total, clip.clip_id)
     if len(clip_ids) == len(part.clip_ids) and all(o.skip is None for o in outcomes):
+        info = writer.manifest.extraction
         try:
-            graphs_only = [writer.prepare(replace(o.clip, raw=None)) for o in outcomes]
+            graphs_only = prepare_part([replace(o.clip, raw=None) for o in outcomes if o.clip is not None],
+                                       info.node_kinds, info.relations)  # fmt: skip
         except Exception:  # a clip that cannot be converted: the general path below reports it
             graphs_only = None
         if graphs_only is not None:
@@ -127,8 +130,9 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
 def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[ColumnarClip, str]]:
     """The clips ``clip_ids`` of one part, rebuilt from its clips and raw tables, with their source folders."""
     name = part_file_name(part)
-    rows = {r["clip_id"]: ClipRecord.from_row(r) for r in pq.read_table(root / "clips" / name).to_pylist()}
-    tables = {t: pq.read_table(root / t / name) for t in RAW_TABLES}
+    # ParquetFile, not pq.read_table: the latter imports pyarrow.dataset and pandas (~1 s per run).
+    rows = {r["clip_id"]: ClipRecord.from_row(r) for r in pq.ParquetFile(root / "clips" / name).read().to_pylist()}
+    tables = {t: pq.ParquetFile(root / t / name).read() for t in RAW_TABLES}
     columns = columns_of_part(tables, clip_ids, where=str(root / "raw_frames" / name))
     out = []
     for clip_id in clip_ids:

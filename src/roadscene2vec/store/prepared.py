@@ -2,8 +2,12 @@
 
 Converting a clip (its ``clips`` row, graph tables and raw-frames tables) is where hostile values
 surface last: an id that cannot be encoded as UTF-8, a count beyond int32, metadata that is not
-JSON. Doing it per clip, in the worker, means a bad clip is refused alone, with a reason naming
-its folder, and a part is only ever the concatenation of clips that converted cleanly.
+JSON. A part is only ever made of clips that convert cleanly, and a bad clip is refused alone,
+with a reason naming its folder.
+
+Converting clip by clip costs a table build per clip, so the writers convert a whole part at once
+(:func:`prepare_part`) and convert clip by clip (:func:`prepare_clip`) only when that fails, to
+find the clip at fault: the same tables either way (tested), at a fraction of the cost.
 """
 
 from __future__ import annotations
@@ -17,6 +21,9 @@ from roadscene2vec.errors import RoadScene2VecError, SourceFormatError
 from roadscene2vec.store.raw import raw_tables
 from roadscene2vec.store.records import ExtractedClip
 from roadscene2vec.store.tables import build_tables
+
+__all__ = ["MAX_REASON_CHARS", "PreparedClip", "PreparedPart", "concat_prepared", "describe", "prepare_clip",
+           "prepare_part"]
 
 #: Longest exception message kept in an error or skip reason [characters] (a hostile value can be huge).
 MAX_REASON_CHARS = 500
@@ -55,6 +62,35 @@ class PreparedClip:
         return "raw_frames" in self.tables
 
 
+@dataclass(frozen=True, slots=True, eq=False)
+class PreparedPart:
+    """The tables of one part, ready to be written.
+
+    Attributes:
+        clip_ids: Its clips, in row order.
+        source_paths: Each clip's source folder (the ``clips`` rows' ``source_path``).
+        tables: Table name -> table of all its clips (the raw-frames tables only when every
+            clip has raw frames).
+    """
+
+    clip_ids: tuple[str, ...]
+    source_paths: tuple[str, ...]
+    tables: dict[str, pa.Table]
+
+    @property
+    def has_raw(self) -> bool:
+        """True when the raw-frames tables are present."""
+        return "raw_frames" in self.tables
+
+
+def _convert(clips: Sequence[ExtractedClip], node_kinds: Sequence[str], relations: Sequence[str]) -> dict[str, pa.Table]:
+    """The tables of ``clips`` in one build (raw-frames tables when every clip has raw frames)."""
+    tables = build_tables(clips, node_kinds, relations)
+    if clips and all(c.raw is not None for c in clips):
+        tables.update(raw_tables([(c.clip_id, c.raw) for c in clips]))
+    return tables
+
+
 def prepare_clip(clip: ExtractedClip, node_kinds: Sequence[str], relations: Sequence[str]) -> PreparedClip:
     """Convert ``clip`` to its tables (the same conversion :class:`StoreWriter` writes).
 
@@ -62,9 +98,7 @@ def prepare_clip(clip: ExtractedClip, node_kinds: Sequence[str], relations: Sequ
         SourceFormatError: The clip cannot be converted; names its source folder and the cause.
     """
     try:
-        tables = build_tables([clip], node_kinds, relations)
-        if clip.raw is not None:
-            tables.update(raw_tables([(clip.clip_id, clip.raw)]))
+        tables = _convert([clip], node_kinds, relations)
     except RoadScene2VecError:
         raise
     # Why broad: pyarrow and json raise many types (ArrowInvalid, OverflowError, UnicodeEncodeError,
@@ -90,3 +124,26 @@ def concat_prepared(clips: Sequence[PreparedClip]) -> dict[str, pa.Table]:
         table = pa.concat_tables([c.tables[name] for c in clips])
         out[name] = table.unify_dictionaries().combine_chunks()
     return out
+
+
+def prepare_part(clips: Sequence[ExtractedClip | PreparedClip], node_kinds: Sequence[str],
+                 relations: Sequence[str]) -> PreparedPart:  # fmt: skip
+    """Convert the clips of one part at once (clips already prepared are concatenated as they are).
+
+    Gives the tables ``concat_prepared([prepare_clip(c) ...])`` gives. When the one build fails,
+    the clips are converted one by one so the error is the first bad clip's own.
+
+    Raises:
+        SourceFormatError: A clip cannot be converted (names its source folder and the cause).
+        SceneGraphError: A graph is inconsistent with itself or the vocabularies.
+    """
+    ids = tuple(c.clip_id for c in clips)
+    paths = tuple(c.source_path if isinstance(c, PreparedClip) else c.record.source_path for c in clips)
+    extracted = [c for c in clips if isinstance(c, ExtractedClip)]
+    if len(extracted) == len(clips):
+        try:
+            return PreparedPart(ids, paths, _convert(extracted, node_kinds, relations))
+        except Exception:  # find the clip at fault (and its precise error) below
+            pass
+    prepared = [c if isinstance(c, PreparedClip) else prepare_clip(c, node_kinds, relations) for c in clips]
+    return PreparedPart(ids, paths, concat_prepared(prepared))

@@ -30,6 +30,7 @@ import numpy as np
 import pyarrow as pa
 
 from roadscene2vec.errors import SourceFormatError
+from roadscene2vec.store import arrow_arrays as arrow
 from roadscene2vec.types.columns import INT_NULL, FrameColumns
 
 RAW_TABLES: tuple[str, ...] = ("raw_frames", "raw_actors", "raw_lights", "raw_signs", "raw_waypoints")
@@ -70,42 +71,36 @@ _GROUPS = {"raw_actors": "actor_ptr", "raw_lights": "light_ptr", "raw_signs": "s
 
 def _arrow(values: np.ndarray, kind: str) -> pa.Array:
     if kind == "f":
-        return pa.array(values, pa.float64())
+        return arrow.numeric(values, pa.float64())
     if kind == "n":
-        return pa.array(values, pa.float64(), mask=np.isnan(values))
+        return arrow.numeric(values, pa.float64(), np.isnan(values))
     if kind == "i":
-        return pa.array(values, pa.int64(), mask=values == INT_NULL)
+        return arrow.numeric(values, pa.int64(), values == INT_NULL)
     if kind == "g":
-        return pa.array(values == 1, pa.bool_(), mask=values < 0)
+        return arrow.numeric(values == 1, pa.bool_(), values < 0)
     if kind == "r":
-        return pa.array(values, pa.int8())
+        return arrow.numeric(values, pa.int8())
     if kind == "b":
-        return pa.array(values, pa.bool_())
-    return pa.array(values.tolist(), pa.string()).dictionary_encode()
+        return arrow.numeric(values, pa.bool_())
+    return arrow.encode_strings(values)
 
 
 def _numpy(column: pa.ChunkedArray | pa.Array, kind: str) -> np.ndarray:
     """One column of a whole part as numpy (missing values coded as in :class:`FrameColumns`)."""
-    if isinstance(column, pa.ChunkedArray):
-        column = column.combine_chunks()
+    if kind == "s":
+        return arrow.decode_strings(column)
+    values = arrow.to_numpy(column)
     if kind in ("f", "n"):
-        return column.to_numpy(zero_copy_only=False).astype(np.float64)  # nulls come back as NaN
+        values = values.astype(np.float64)
+        values[arrow.null_mask(column)] = np.nan  # nulls come back as NaN
+        return values
     if kind == "i":
-        return column.fill_null(INT_NULL).to_numpy().astype(np.int64)
+        return np.where(arrow.null_mask(column), INT_NULL, values).astype(np.int64)
     if kind == "g":
-        codes = column.cast(pa.int8()).fill_null(-1)
-        return codes.to_numpy().astype(np.int8)
+        return np.where(arrow.null_mask(column), -1, values).astype(np.int8)
     if kind == "r":
-        return column.to_numpy().astype(np.int8)
-    if kind == "b":
-        return column.to_numpy(zero_copy_only=False).astype(bool)
-    if not isinstance(column, pa.DictionaryArray):
-        column = column.dictionary_encode()
-    if column.null_count:
-        raise ValueError("null in a string column")
-    values = np.empty(len(column.dictionary), dtype=object)
-    values[:] = column.dictionary.cast(pa.string()).to_pylist()
-    return values[column.indices.to_numpy(zero_copy_only=False).astype(np.int64)]
+        return values.astype(np.int8)
+    return values.astype(bool)
 
 
 def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]:
@@ -119,11 +114,11 @@ def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]
             frame_numbers.append(rows)
             extra.append(_position_in_group(c, table))
         clip_index = np.repeat(np.arange(len(clips)), lengths).astype(np.int32)
-        arrays = [pa.DictionaryArray.from_arrays(pa.array(clip_index), pa.array([cid for cid, _ in clips], pa.string())),
-                  pa.array(np.concatenate(frame_numbers or [np.zeros(0, np.int64)]), pa.int64())]  # fmt: skip
+        arrays = [arrow.dictionary(clip_index, [cid for cid, _ in clips]),
+                  arrow.numeric(np.concatenate(frame_numbers or [np.zeros(0, np.int64)]), pa.int64())]  # fmt: skip
         names = ["clip_id", "frame_index"]
         if table != "raw_frames":
-            arrays.append(pa.array(np.concatenate(extra or [np.zeros(0, np.int32)]).astype(np.int32), pa.int32()))
+            arrays.append(arrow.numeric(np.concatenate(extra or [np.zeros(0, np.int32)]).astype(np.int32), pa.int32()))
             names.append("lane" if table == "raw_waypoints" else "row")
         for column, field, component, kind in layout:
             if table == "raw_frames" and column == "frame_index":
@@ -159,10 +154,10 @@ def _position_in_group(c: FrameColumns, table: str) -> np.ndarray:
 
 
 def _clip_slices(table: pa.Table) -> dict[str, slice]:
-    ids = table.column("clip_id").combine_chunks()
+    ids = arrow.one_chunk(table.column("clip_id"))
     if not isinstance(ids, pa.DictionaryArray):
-        ids = ids.dictionary_encode()
-    codes = ids.indices.to_numpy(zero_copy_only=False)
+        ids = arrow.encode_strings(arrow.decode_strings(ids))
+    codes = arrow.to_numpy(ids.indices)
     names = ids.dictionary.to_pylist()
     out: dict[str, slice] = {}
     if codes.size:
@@ -188,8 +183,8 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
         part = {table: _part_fields(tables[table], layout) for table, layout in _LAYOUT.items()}
     except ValueError as exc:
         raise SourceFormatError(f"damaged raw table: {exc}", path=where) from None
-    numbers = {table: tables[table].column("frame_index").to_numpy() for table in RAW_TABLES}
-    wp_lanes = tables["raw_waypoints"].column("lane").to_numpy().astype(np.int64)
+    numbers = {table: arrow.to_numpy(tables[table].column("frame_index")) for table in RAW_TABLES}
+    wp_lanes = arrow.to_numpy(tables["raw_waypoints"].column("lane")).astype(np.int64)
     out = {}
     empty = slice(0, 0)
     for clip_id in clip_ids:

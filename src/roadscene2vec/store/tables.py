@@ -1,4 +1,8 @@
-"""Conversions between extracted clips and Arrow tables (vectorised, numpy + pyarrow)."""
+"""Conversions between extracted clips and Arrow tables (vectorised, numpy + pyarrow).
+
+Arrays are built from their buffers (:mod:`.arrow_arrays`), one build per part rather than per
+clip: the same tables as ``pa.array``/``from_pylist`` would give, without pyarrow's pandas import.
+"""
 
 from __future__ import annotations
 
@@ -8,15 +12,37 @@ import numpy as np
 import pyarrow as pa
 
 from roadscene2vec.errors import SceneGraphError
+from roadscene2vec.store import arrow_arrays as arrow
 from roadscene2vec.store.records import ExtractedClip
 from roadscene2vec.store.schema import CLIPS_SCHEMA, EDGES_SCHEMA, FRAMES_SCHEMA, NODES_SCHEMA
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
 
 
-def _dictionary(indices: np.ndarray, vocabulary: Sequence[str]) -> pa.DictionaryArray:
-    return pa.DictionaryArray.from_arrays(
-        pa.array(np.asarray(indices, dtype=np.int32), type=pa.int32()), pa.array(list(vocabulary), pa.string())
-    )
+def _column(values: list, field: pa.Field) -> pa.Array:
+    """One ``clips`` column from Python values (``None`` is null), typed as ``pa.Table.from_pylist`` would."""
+    type_ = field.type
+    if type_ == pa.string():
+        return arrow.strings(values)
+    null = np.fromiter((v is None for v in values), dtype=bool, count=len(values))
+    filled: list[bool] | list[int] | list[float]
+    if type_ == pa.bool_():
+        if any(v is not None and not isinstance(v, bool | np.bool_) for v in values):
+            raise TypeError(f"{field.name}: expected booleans, found {values[:5]!r}")
+        filled = [bool(v) for v in values]
+    elif pa.types.is_integer(type_):
+        if any(v is not None and (isinstance(v, bool | float) or not isinstance(v, int | np.integer)) for v in values):
+            raise TypeError(f"{field.name}: expected integers, found {values[:5]!r}")
+        filled = [0 if v is None else v for v in values]
+    else:
+        filled = [0.0 if v is None else float(v) for v in values]
+    dtype = {pa.bool_(): bool, pa.int32(): np.int32, pa.int64(): np.int64, pa.float64(): np.float64}[type_]
+    return arrow.numeric(np.asarray(filled, dtype=dtype), type_, null if null.any() else None)
+
+
+def clips_table(clips: Sequence[ExtractedClip]) -> pa.Table:
+    """The ``clips`` table of ``clips`` (one row each, in order)."""
+    rows = [c.record.to_row() for c in clips]
+    return pa.Table.from_arrays([_column([r[f.name] for r in rows], f) for f in CLIPS_SCHEMA], schema=CLIPS_SCHEMA)
 
 
 def check_graphs(clip_id: str, graphs: GraphBatch, num_kinds: int, num_relations: int) -> None:
@@ -72,16 +98,17 @@ def build_tables(
     edges_per_frame = np.concatenate([np.diff(g.edge_ptr) for g in graphs] or [np.zeros(0, np.int64)])
     frame_clip = np.repeat(np.arange(len(clips)), num_frames)
     frame_index = np.concatenate([np.asarray(g.frame_index, np.int64) for g in graphs] or [np.zeros(0, np.int64)])
+    clip_of_frame = arrow.dictionary(frame_clip, clip_ids)
+    position = np.arange(frame_index.shape[0]) - np.repeat(np.cumsum(num_frames) - num_frames, num_frames)
 
-    clips_table = pa.Table.from_pylist([c.record.to_row() for c in clips], schema=CLIPS_SCHEMA)
     frames_table = pa.Table.from_arrays(
         [
-            _dictionary(frame_clip, clip_ids),
-            pa.array(np.concatenate([np.arange(f) for f in num_frames] or [np.zeros(0)]).astype(np.int32)),
-            pa.array(frame_index),
-            pa.array(np.concatenate([c.timestamps_s for c in clips] or [np.zeros(0)]).astype(np.float64)),
-            pa.array(nodes_per_frame.astype(np.int32)),
-            pa.array(edges_per_frame.astype(np.int32)),
+            clip_of_frame,
+            arrow.numeric(position.astype(np.int32), pa.int32()),
+            arrow.numeric(frame_index, pa.int64()),
+            arrow.numeric(np.concatenate([c.timestamps_s for c in clips] or [np.zeros(0)]), pa.float64()),
+            arrow.numeric(arrow.checked_int32(nodes_per_frame, "nodes per frame"), pa.int32()),
+            arrow.numeric(arrow.checked_int32(edges_per_frame, "edges per frame"), pa.int32()),
         ],
         schema=FRAMES_SCHEMA,
     )
@@ -89,20 +116,21 @@ def build_tables(
     node_frame = np.repeat(np.arange(frame_index.shape[0]), nodes_per_frame)
     node_start = np.concatenate([[0], np.cumsum(nodes_per_frame)])[:-1]
     node_row = np.arange(node_frame.shape[0]) - np.repeat(node_start, nodes_per_frame)
-    node_ids = pa.array([i for g in graphs for i in g.node_ids], pa.string()).dictionary_encode()
+    node_ids = arrow.encode_strings([i for g in graphs for i in g.node_ids])
     node_kind = np.concatenate([g.node_kind for g in graphs] or [np.zeros(0, np.int64)])
     values = [
-        pa.array(np.concatenate([np.asarray(g.node_values[name], np.float32) for g in graphs] or [np.zeros(0, np.float32)]))
+        arrow.numeric(np.concatenate([np.asarray(g.node_values[name], np.float32) for g in graphs]
+                                     or [np.zeros(0, np.float32)]), pa.float32())
         for name in NODE_COLUMNS
-    ]
+    ]  # fmt: skip
     nodes_table = pa.Table.from_arrays(
         [
-            _dictionary(frame_clip[node_frame], clip_ids),
-            pa.array(frame_index[node_frame]),
-            pa.array(node_row.astype(np.int32)),
-            node_ids.cast(NODES_SCHEMA.field("node_id").type),
-            _dictionary(node_kind, node_kinds),
-            pa.array(node_kind.astype(np.int32)),
+            arrow.dictionary(frame_clip[node_frame], clip_ids),
+            arrow.numeric(frame_index[node_frame], pa.int64()),
+            arrow.numeric(node_row.astype(np.int32), pa.int32()),
+            node_ids,
+            arrow.dictionary(node_kind, node_kinds),
+            arrow.numeric(node_kind.astype(np.int32), pa.int32()),
             *values,
         ],
         schema=NODES_SCHEMA,
@@ -113,13 +141,13 @@ def build_tables(
     edge_type = np.concatenate([g.edge_type for g in graphs] or [np.zeros(0, np.int64)])
     edges_table = pa.Table.from_arrays(
         [
-            _dictionary(frame_clip[edge_frame], clip_ids),
-            pa.array(frame_index[edge_frame]),
-            pa.array(edge_index[0].astype(np.int32)),
-            pa.array(edge_index[1].astype(np.int32)),
-            _dictionary(edge_type, relations),
-            pa.array(edge_type.astype(np.int32)),
+            arrow.dictionary(frame_clip[edge_frame], clip_ids),
+            arrow.numeric(frame_index[edge_frame], pa.int64()),
+            arrow.numeric(edge_index[0].astype(np.int32), pa.int32()),
+            arrow.numeric(edge_index[1].astype(np.int32), pa.int32()),
+            arrow.dictionary(edge_type, relations),
+            arrow.numeric(edge_type.astype(np.int32), pa.int32()),
         ],
         schema=EDGES_SCHEMA,
     )
-    return {"clips": clips_table, "frames": frames_table, "nodes": nodes_table, "edges": edges_table}
+    return {"clips": clips_table(clips), "frames": frames_table, "nodes": nodes_table, "edges": edges_table}

@@ -22,6 +22,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from roadscene2vec.errors import ConfigError, SourceFormatError, ValidationError
@@ -38,7 +39,7 @@ from roadscene2vec.store.manifest import (
     utc_now,
     write_manifest,
 )
-from roadscene2vec.store.prepared import PreparedClip, concat_prepared, prepare_clip
+from roadscene2vec.store.prepared import PreparedClip, PreparedPart, prepare_clip, prepare_part
 from roadscene2vec.store.raw import RAW_TABLES
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.schema import (
@@ -52,8 +53,19 @@ from roadscene2vec.store.schema import (
 from roadscene2vec.util import atomic
 
 LOCK_NAME = ".writer.lock"
-#: zstd level of part files (level 6: ~10% smaller than the default 1, write cost negligible here).
-ZSTD_LEVEL = 6
+#: zstd level of part files. With dictionary pages only for non-float columns (below), level 1
+#: files are 0.2 % larger than level 3 and 20 % smaller than level 6 with dictionaries everywhere,
+#: and written in half the time (100 highway clips, 2026-12-22).
+ZSTD_LEVEL = 1
+
+
+def _dictionary_columns(schema: pa.Schema) -> list[str]:
+    """Columns written with Parquet dictionary pages: all but floats.
+
+    Float columns (positions, features) rarely repeat a value, so a dictionary page is built,
+    overflows and is abandoned: it cost a third of the write time and made files larger.
+    """
+    return [field.name for field in schema if not pa.types.is_floating(field.type)]
 
 
 class StoreLockedError(ConfigError):
@@ -87,9 +99,10 @@ class StoreWriter:
         self._paths: dict[str, str] = {}
         self._skipped: dict[str, SkipRecord] = {s.clip_id: s for s in manifest.skipped}
         self._dirty = False
-        if manifest.parts:
-            table = pq.read_table([self._file("clips", p.part) for p in manifest.parts], columns=["clip_id", "source_path"])
-            self._paths = dict(zip(table["clip_id"].to_pylist(), table["source_path"].to_pylist(), strict=True))
+        for p in manifest.parts:
+            # ParquetFile, not pq.read_table: the latter imports pyarrow.dataset and pandas (~1 s).
+            table = pq.ParquetFile(self._file("clips", p.part)).read(columns=["clip_id", "source_path"])
+            self._paths.update(zip(table["clip_id"].to_pylist(), table["source_path"].to_pylist(), strict=True))
 
     @classmethod
     def open(
@@ -175,13 +188,14 @@ class StoreWriter:
         info = self.manifest.extraction
         return prepare_clip(clip, info.node_kinds, info.relations)
 
-    def write(self, clips: Sequence[ExtractedClip | PreparedClip], *,
+    def write(self, clips: Sequence[ExtractedClip | PreparedClip] | PreparedPart, *,
               raw_files: Mapping[str, Path] | None = None) -> PartRecord | None:  # fmt: skip
         """Write ``clips`` as one new part and commit it.
 
-        Clips already converted (:meth:`prepare`) are concatenated as they are; extracted clips
-        are converted first (one bad clip then fails the whole call: prepare clips one by one
-        to contain it).
+        Extracted clips are converted in one build (:func:`.prepared.prepare_part`), clips
+        already converted (:meth:`prepare`) are concatenated as they are, and a
+        :class:`~.prepared.PreparedPart` is written as it is. One bad clip fails the whole call:
+        convert clips one by one (:meth:`prepare`) to contain it.
 
         ``raw_files`` (raw table name -> Parquet file of another store's part) copies existing
         raw-frames tables instead of converting the clips' raw frames (re-extraction): the
@@ -196,22 +210,24 @@ class StoreWriter:
             SourceFormatError: A clip cannot be converted to the store's tables.
         """
         self._check_open()
-        if not clips:
+        ids = list(clips.clip_ids) if isinstance(clips, PreparedPart) else [c.clip_id for c in clips]
+        if not ids:
             return None
-        ids = [c.clip_id for c in clips]
         repeated = sorted({i for i, n in Counter(ids).items() if n > 1} | {i for i in ids if i in self._paths})
         if repeated:
             raise ValidationError(f"{self.root}: clips already in the store or repeated in this write: {repeated[:10]}")
-        prepared = [c if isinstance(c, PreparedClip) else self.prepare(c) for c in clips]
-        tables = concat_prepared(prepared)
-        names = TABLES + (RAW_TABLES if raw_files is None and all(c.has_raw for c in prepared) else ())
+        info = self.manifest.extraction
+        prepared = clips if isinstance(clips, PreparedPart) else prepare_part(clips, info.node_kinds, info.relations)
+        tables = prepared.tables
+        names = TABLES + (RAW_TABLES if raw_files is None and prepared.has_raw else ())
         part = self.manifest.next_part
         for name in names:
             (self.root / name).mkdir(exist_ok=True)
             meta = {META_SCHEMA_VERSION: str(SCHEMA_VERSION).encode(), META_TABLE: name.encode()}
             table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
             with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
-                pq.write_table(table, tmp, compression="zstd", compression_level=ZSTD_LEVEL)
+                pq.write_table(table, tmp, compression="zstd", compression_level=ZSTD_LEVEL,
+                               use_dictionary=_dictionary_columns(table.schema))  # fmt: skip
         if raw_files is not None:
             for name in RAW_TABLES:
                 (self.root / name).mkdir(exist_ok=True)
@@ -236,7 +252,7 @@ class StoreWriter:
         self._dirty = False
         for name in names:
             os.replace(self._file(name, part, hidden=True), self._file(name, part))
-        self._paths.update((c.clip_id, c.source_path) for c in prepared)
+        self._paths.update(zip(prepared.clip_ids, prepared.source_paths, strict=True))
         return record
 
     def record_skipped(self, skips: Iterable[SkipRecord]) -> None:
