@@ -1,9 +1,11 @@
 """The corrected ("default") rules over a whole :class:`FrameBatch` at once.
 
 Pairs are handled as ``[F, P]`` arrays over the unordered slot pairs ``i < j`` and then as a
-compacted list of the pairs close enough for any relation; there is no Python loop over frames or
-pairs (only over blocks of ``CHUNK_FRAMES`` frames). Node rows per frame: the entity slots
-(ego first), then the lanes (``lane_0`` = leftmost), then ``road``.
+compacted list of the pairs close enough for any relation; there is no Python loop over pairs
+(only over blocks of up to ``CHUNK_FRAMES`` frames). A block never holds more than
+``pair_budget`` pairs: frames too crowded for that are swept sparsely, one at a time
+(:mod:`.relations.pairs`), with the same result, so memory does not grow with actors². Node rows
+per frame: the entity slots (ego first), then the lanes (``lane_0`` = leftmost), then ``road``.
 """
 
 from __future__ import annotations
@@ -21,20 +23,26 @@ from roadscene2vec.extract.relations import (
     sector_relation,
 )
 from roadscene2vec.extract.relations.lanes import LaneAssignment
+from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET, dense_close_pairs, sparse_close_pairs
 from roadscene2vec.extract.relations.timing import extent_along_axes, timing_relations
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import GraphBatch
 
 #: Frames per block of pair tensors: keeps the temporaries near the CPU caches.
 CHUNK_FRAMES = 512
+#: Largest slot count whose pair triangle is kept between calls (256 slots: 0.5 MB).
+_CACHED_TRIANGLE_SLOTS = 256
 
 
 class DefaultRules:
     """The default rule set compiled for one config."""
 
-    def __init__(self, config: ExtractionConfig, tables: RuleTables) -> None:
+    def __init__(self, config: ExtractionConfig, tables: RuleTables, *, pair_budget: int = DEFAULT_PAIR_BUDGET) -> None:
+        if pair_budget < 1:
+            raise ConfigError(f"pair_budget: expected >= 1 slot pairs, found {pair_budget}")
         self.config = config
         self.tables = tables
+        self.pair_budget = pair_budget
         # Squared maximum distances per kind pair, flattened for one np.take per family;
         # -1 where the family is absent, so no squared distance passes.
         self.max2 = {
@@ -51,9 +59,8 @@ class DefaultRules:
         """Graphs of every frame of ``batch``."""
         lanes = assign_lanes(batch, self.config, self.tables)
         groups = self._belonging(batch, lanes)
-        close = [self._close_pairs(batch, start, min(start + CHUNK_FRAMES, batch.num_frames))
-                 for start in range(0, max(batch.num_frames, 1), CHUNK_FRAMES)]
-        groups.append(self._relations(batch, lanes, *(np.concatenate(c) for c in zip(*close, strict=True))))
+        close = self._close_pairs(batch)
+        groups.append(self._relations(batch, lanes, *close))
         return self._nodes(batch, lanes, interleave(groups, batch.num_frames))
 
     # ------------------------------------------------------------------ edges
@@ -70,25 +77,42 @@ class DefaultRules:
         out.append(Edges(f, n[f] + k, n[f] + lanes.count[f], np.full(f.shape, self.tables.in_rel)))
         return out
 
-    def _close_pairs(self, batch: FrameBatch, start: int, stop: int) -> tuple[np.ndarray, ...]:
-        """The unordered slot pairs ``i < j`` of frames ``start:stop`` close enough for any family.
+    def _close_pairs(self, batch: FrameBatch) -> tuple[np.ndarray, ...]:
+        """The unordered slot pairs ``i < j`` close enough for any family, frame-sorted.
 
-        Gated densely over ``[f, P]``; returns the compacted frame, pair and ``dx, dy, d2, code``.
+        Blocks of frames are gated densely while a block's ``frames x P`` pairs fit the pair
+        budget; a frame whose ``P`` alone exceeds it goes through the sparse sweep
+        (:mod:`.relations.pairs`), which gives the same pairs and values.
+
+        Returns:
+            ``(f, i, j, dx, dy, d2, code)``, each ``[E]``, sorted by ``(f, i, j)``.
         """
-        M = batch.valid.shape[1]
-        ii, jj = self._triangle(M)
-        x = batch.xy_ego_m[start:stop, :, 0]
-        y = batch.xy_ego_m[start:stop, :, 1]
-        dx = x[:, jj] - x[:, ii]  # j relative to i, ego frame
-        dy = y[:, jj] - y[:, ii]
-        d2 = dx * dx + dy * dy
-        kind = np.maximum(batch.kind[start:stop], 0)
-        code = kind[:, ii] * self.tables.num_kinds + kind[:, jj]
-        valid = batch.valid[start:stop]
-        f, p = np.nonzero(valid[:, ii] & valid[:, jj] & (d2 < self.gate2[code]))
-        return f + start, p, dx[f, p], dy[f, p], d2[f, p], code[f, p]
+        F, M = batch.valid.shape
+        P = M * (M - 1) // 2
+        kind = np.maximum(batch.kind, 0)
+        x, y = batch.xy_ego_m[..., 0], batch.xy_ego_m[..., 1]
+        K = self.tables.num_kinds
+        parts: list[tuple[np.ndarray, ...]] = []
+        if P <= self.pair_budget:
+            step = max(1, min(CHUNK_FRAMES, self.pair_budget // max(P, 1)))
+            triangle = self._triangle(M)
+            for start in range(0, F, step):
+                stop = min(start + step, F)
+                rows, *rest = dense_close_pairs(x[start:stop], y[start:stop], kind[start:stop], batch.valid[start:stop],
+                                                self.gate2, K, triangle)  # fmt: skip
+                parts.append((rows + start, *rest))
+        else:
+            for frame in range(F):
+                pairs = sparse_close_pairs(x[frame], y[frame], kind[frame], batch.valid[frame], self.gate2, K,
+                                           self.pair_budget)  # fmt: skip
+                parts.append((np.full(pairs[0].shape, frame, dtype=np.int64), *pairs))
+        if not parts:
+            empty = np.zeros(0, dtype=np.int64)
+            nothing = np.zeros(0, dtype=np.float32)
+            return empty, empty, empty, nothing, nothing, nothing, empty
+        return tuple(np.concatenate(c) for c in zip(*parts, strict=True))
 
-    def _relations(self, batch: FrameBatch, lanes: LaneAssignment, f: np.ndarray, p: np.ndarray,
+    def _relations(self, batch: FrameBatch, lanes: LaneAssignment, f: np.ndarray, i: np.ndarray, j: np.ndarray,
                    dx: np.ndarray, dy: np.ndarray, d2: np.ndarray, code: np.ndarray) -> Edges:
         """Proximity, directional and lateral edges of the close pairs, frame-sorted.
 
@@ -96,8 +120,6 @@ class DefaultRules:
         reverse, for proximity, directional, lateral, TTC and headway (``c = 0 .. 4``).
         """
         M = batch.valid.shape[1]
-        ii, jj = self._triangle(M)
-        i, j = ii[p], jj[p]
         at_i, at_j = f * M + i, f * M + j  # flat indices: np.take beats 2-D fancy indexing
         rel = np.full((f.size, 10), -1, dtype=np.int16)
         if self.active["proximity"]:
@@ -152,6 +174,8 @@ class DefaultRules:
         )
 
     def _triangle(self, M: int) -> tuple[np.ndarray, np.ndarray]:
+        if M > _CACHED_TRIANGLE_SLOTS:  # cached per slot count for the life of the extractor: keep them small
+            return np.triu_indices(M, 1)
         if M not in self._triangles:
             self._triangles[M] = np.triu_indices(M, 1)
         return self._triangles[M]

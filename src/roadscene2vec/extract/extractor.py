@@ -9,6 +9,7 @@ from roadscene2vec.extract.arrays import FrameBatch
 from roadscene2vec.extract.compat import CompatRules
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.default_rules import DefaultRules
+from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET
 from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types import Clip, Frame
@@ -20,6 +21,8 @@ class GraphExtractor:
 
     Args:
         config: Extraction config (``rules`` selects the default or compat rule set).
+        pair_budget: Most actor pairs the default rules gate at once (frames with more pairs are
+            swept sparsely, with identical results): bounds the memory of crowded frames.
 
     Example:
         >>> from roadscene2vec.extract import GraphExtractor, load_extraction_config
@@ -27,13 +30,18 @@ class GraphExtractor:
         >>> graphs = extractor.extract_clip(clip)  # doctest: +SKIP
     """
 
-    def __init__(self, config: ExtractionConfig) -> None:
+    def __init__(self, config: ExtractionConfig, *, pair_budget: int = DEFAULT_PAIR_BUDGET) -> None:
         if not isinstance(config, ExtractionConfig):
             raise ConfigError(f"GraphExtractor: expected an ExtractionConfig, found {type(config).__name__}")
+        if isinstance(pair_budget, bool) or not isinstance(pair_budget, int) or pair_budget < 1:
+            raise ConfigError(f"GraphExtractor: pair_budget: expected an integer >= 1, found {pair_budget!r}")
         self.config = config
         self.tables = RuleTables.build(config)
-        rules = CompatRules if config.rules == "compat" else DefaultRules
-        self._rules = rules(config, self.tables)
+        self._rules: CompatRules | DefaultRules
+        if config.rules == "compat":
+            self._rules = CompatRules(config, self.tables)
+        else:
+            self._rules = DefaultRules(config, self.tables, pair_budget=pair_budget)
         self._sha = config.sha256
 
     def batch(self, frames: Sequence[Frame], *, clip_id: str | None = None) -> FrameBatch:
