@@ -145,11 +145,11 @@ def _break(root: Path, name: str) -> None:
 
 def test_on_error_policies(generated, tmp_path):
     _break(generated, "2_lanechange")
-    result = _run("--input", generated, "--output", tmp_path / "s")
+    result = _run("--input", generated, "--out", tmp_path / "s", "--on-error", "raise")
     assert result.exit_code == 1
     assert "2_lanechange" in result.output and "--on-error skip" in result.output
     assert len(SceneGraphStore(tmp_path / "s")) == 2  # clips before the bad one are kept
-    result = _run("--input", generated, "--output", tmp_path / "s", "--on-error", "skip")
+    result = _run("-i", generated, "-o", tmp_path / "s")  # skip is the default
     assert result.exit_code == 0 and "skipped SourceFormatError: 1 (2_lanechange)" in result.output
     manifest = json.loads((tmp_path / "s" / "manifest.json").read_text())
     assert {s["clip_id"]: s["reason"].split(":")[0] for s in manifest["skipped"]} == {
@@ -182,7 +182,7 @@ def test_config_mismatch_and_bad_options(generated, tmp_path):
     result = _run("--input", tmp_path / "missing", "--output", tmp_path / "t")
     assert result.exit_code == 2 and "does not exist" in result.output
     result = _run("--input", generated, "--output", tmp_path / "t", "--on-error", "ignore")
-    assert result.exit_code == 2 and "on_error" in result.output
+    assert result.exit_code == 2 and "--on-error" in result.output and "'ignore' is not one of" in result.output
 
 
 def test_worker_processes(generated, tmp_path):

@@ -174,15 +174,15 @@ def test_an_explicit_camera_bev_is_recorded_and_gives_the_same_graphs(stores, tm
     ("args", "expected"),
     [
         (["--source", "images"], "--source images needs --detector"),
-        (["--source", "pictures", "--detector", "oracle"], "--source: expected 'scenes' or 'images', found 'pictures'"),
+        (["--source", "pictures", "--detector", "oracle"], "'pictures' is not one of 'scenes', 'images'"),
         (["--detector", "oracle"], "--detector: only used with --source images"),
         (["--source", "images", "--detector", "no/such/detector"], "--detector no/such/detector"),
-        (["--source", "images", "--detector", "oracle", "--lanes", "sideways"], "--lanes: expected auto"),
+        (["--source", "images", "--detector", "oracle", "--lanes", "sideways"], "'sideways' is not one of 'auto'"),
     ],
 )
 def test_bad_options_exit_2(stores, tmp_path, args, expected):
     data, _, _ = stores
-    result = _run("--input", data, "--output", tmp_path / "s", *args)
+    result = _run("-i", data, "-o", tmp_path / "s", *args)
     assert result.exit_code == 2 and expected in _text(result), _text(result)
     assert not (tmp_path / "s").exists()
 

@@ -1,6 +1,6 @@
-"""``rs2v app DATASET``: the browser app (clips, player, annotator, calibration, model view).
+"""``rs2v app -i DATASET``: the browser app (clips, player, annotator, calibration, model view).
 
-    rs2v app demo-output/data --store demo-output/store --checkpoint demo-output/run/best
+    rs2v app -i demo-output/data --store demo-output/store --checkpoint demo-output/run/best
 
 Binds 127.0.0.1 by default. Another ``--host`` prints a warning and a token that every request
 must then carry (the printed URL has it). Needs the extra ``roadscene2vec[web]``.
@@ -14,14 +14,19 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import add_command
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``app`` command to ``app``."""
-    app.command("app")(serve_app)
+    """Add the ``app`` command to ``app`` (``rs2v app DATASET`` is the old form of ``--input``)."""
+    add_command(app, "app", serve_app, positional="--input", examples=(
+        "rs2v app -i demo-output/data --store demo-output/store --checkpoint demo-output/run/best",
+        "rs2v app -i data/ --host 0.0.0.0 --port 8080",
+    ))
 
 
 def serve_app(
-    dataset: Annotated[Path, typer.Argument(help="Dataset folder (clip folders); the votes database is kept here.")],
+    dataset: Annotated[Path, typer.Option("--input", "-i", help="Dataset folder (clip folders); the votes database is kept here.")],
     store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store of the dataset (graphs, model view).")] = None,
     checkpoint: Annotated[Path | None, typer.Option("--checkpoint", help="Checkpoint or run folder for the model view.")] = None,
     host: Annotated[str, typer.Option("--host", help="Interface to bind; anything but loopback requires a token.")] = "127.0.0.1",

@@ -1,4 +1,4 @@
-"""``rs2v calibrate-bev IMAGE``: BEV parameters (the original's bev.json) from lane-line points."""
+"""``rs2v calibrate-bev -i IMAGE``: BEV parameters (the original's bev.json) from lane-line points."""
 
 from __future__ import annotations
 
@@ -7,10 +7,15 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import add_command
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``calibrate-bev`` command to ``app``."""
-    app.command("calibrate-bev")(calibrate_bev)
+    """Add the ``calibrate-bev`` command to ``app`` (``rs2v calibrate-bev IMAGE`` is the old form of ``--input``)."""
+    add_command(app, "calibrate-bev", calibrate_bev, positional="--input", examples=(
+        "rs2v calibrate-bev -i frame.jpg --left 300,700,560,420 --right 980,700,720,420 --dash 640,520,628,470 -o bev.json",
+        "rs2v calibrate-bev -i frame.jpg -o bev.json --preview warped.png",
+    ))
 
 
 def parse_segment(name: str, text: str | None) -> tuple[float, float, float, float] | None:
@@ -32,13 +37,13 @@ def parse_segment(name: str, text: str | None) -> tuple[float, float, float, flo
 
 
 def calibrate_bev(
-    image: Annotated[Path, typer.Argument(help="A dash-cam image of a straight, flat road.")],
+    image: Annotated[Path, typer.Option("--input", "-i", help="A dash-cam image of a straight, flat road.")],
     left: Annotated[str | None, typer.Option("--left", help="Two points on the ego lane's left line: x1,y1,x2,y2 (px).")] = None,
     right: Annotated[str | None, typer.Option("--right", help="Two points on its right line: x1,y1,x2,y2 (px).")] = None,
     dash: Annotated[str | None, typer.Option("--dash", help="Top and bottom end of one dashed marking: x1,y1,x2,y2 (px).")] = None,
     lane_width_ft: Annotated[float, typer.Option("--lane-width-ft", help="Distance between the two lines (ft).")] = 12.0,
     dash_length_ft: Annotated[float, typer.Option("--dash-length-ft", help="Length of one dash (ft).")] = 10.0,
-    out: Annotated[Path, typer.Option("--out", help="bev.json to write.")] = Path("bev.json"),
+    out: Annotated[Path, typer.Option("--out", "-o", help="bev.json to write.")] = Path("bev.json"),
     preview: Annotated[Path | None, typer.Option("--preview", help="Also write original | warped side by side (PNG).")] = None,
 ) -> None:
     """Derive the original bev.json parameters (horizon, proj_ratio, xscale, yscale) from lane lines.

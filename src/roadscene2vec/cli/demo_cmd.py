@@ -8,14 +8,19 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import add_command
+
 
 def register(app: typer.Typer) -> None:
     """Add the ``demo`` command to ``app``."""
-    app.command("demo")(demo)
+    add_command(app, "demo", demo, examples=(
+        "rs2v demo -o demo-output",
+        "rs2v demo -o /tmp/demo --clips 40 --epochs 5 --no-images",
+    ))
 
 
 def demo(
-    out: Annotated[Path, typer.Option("--out", help="Output folder (a rerun resumes).")] = Path("demo-output"),
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (a rerun resumes).")] = Path("demo-output"),
     clips: Annotated[int, typer.Option("--clips", min=8, help="Clips to generate with SUMO.")] = 200,
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of generation, split and training.")] = 0,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Worker processes.")] = 2,

@@ -1,7 +1,7 @@
 """``rs2v embed`` (clip or frame embeddings to Parquet) and ``rs2v project`` (their 2-D picture).
 
-    rs2v embed --checkpoint runs/risk/best --store store/ --level clip --out emb.parquet
-    rs2v project emb.parquet --method pca --color-by label --out proj.png
+    rs2v embed --checkpoint runs/risk/best -i store/ --level clip -o emb.parquet
+    rs2v project -i emb.parquet --method pca --color-by label -o proj.png
 """
 
 from __future__ import annotations
@@ -11,44 +11,45 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.explain_cmd import ALIASES, CLIP_HELP, INPUT_HELP
+from roadscene2vec.cli.vocabulary import CHECKPOINT_HELP, ColorBy, Level, Method, add_command
 from roadscene2vec.errors import RoadScene2VecError
-
-COLOR_BY = ("label", "scenario", "collision")
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``embed`` and ``project`` commands to ``app``."""
-    app.command("embed")(embed)
-    app.command("project")(project)
+    add_command(app, "embed", embed, aliases=ALIASES, examples=(
+        "rs2v embed --checkpoint runs/risk -i store/ --level clip -o emb.parquet",
+        "rs2v embed --checkpoint runs/risk -i data/ --level frame --clip 3_urban -o frames.parquet",
+    ))
+    add_command(app, "project", project, positional="--input", examples=(
+        "rs2v project -i emb.parquet --method pca --color-by label -o proj.png",
+        "rs2v project -i emb.parquet --method tsne --color-by scenario --seed 1 -o tsne.png",
+    ))
 
 
 def embed(
-    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help=CHECKPOINT_HELP)],
     out: Annotated[Path, typer.Option("--out", "-o", help="Parquet file to write.")],
-    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store.")] = None,
-    dataset: Annotated[Path | None, typer.Option("--input", "-i", help="Raw dataset or one clip folder (extracted on the fly).")] = None,
-    level: Annotated[str, typer.Option("--level", help="clip (one vector per clip) | frame (one per frame graph).")] = "clip",
-    clips: Annotated[str | None, typer.Option("--clips", help="Comma-separated clip ids (default: all).")] = None,
+    source: Annotated[Path, typer.Option("--input", "-i", help=INPUT_HELP)],
+    level: Annotated[Level, typer.Option("--level", help="clip: one vector per clip; frame: one per frame graph.")] = "clip",
+    clips: Annotated[list[str] | None, typer.Option("--clip", help=CLIP_HELP, show_default="every clip")] = None,
 ) -> None:
     """Write embeddings with clip id, frame, labels and scenario (columns e0..e{D-1})."""
     import pyarrow.parquet as pq
     from rich.console import Console
 
-    from roadscene2vec.cli.explain_cmd import clip_list, source_of
+    from roadscene2vec.cli.explain_cmd import clip_list
     from roadscene2vec.explain import open_inputs
     from roadscene2vec.explain.embed import embedding_table
     from roadscene2vec.train.runtime import run_settings
     from roadscene2vec.util.atomic import atomic_path
 
-    if level not in ("clip", "frame"):
-        typer.echo(f"error: --level: expected 'clip' or 'frame', found {level!r}", err=True)
-        raise typer.Exit(2)
-    source = source_of(store, dataset)
     console = Console(stderr=True)
     try:
         with open_inputs(checkpoint, source, clip_ids=clip_list(clips)) as inputs, run_settings(inputs.config):
             with console.status(f"embedding {len(inputs.dataset)} clip(s)"):
-                table = embedding_table(inputs, level)  # type: ignore[arg-type]
+                table = embedding_table(inputs, level)
     except (RoadScene2VecError, OSError) as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(1) from exc
@@ -59,11 +60,11 @@ def embed(
 
 
 def project(
-    embeddings: Annotated[Path, typer.Argument(help="Parquet file of `rs2v embed`.")],
+    embeddings: Annotated[Path, typer.Option("--input", "-i", help="Parquet file of `rs2v embed`.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="PNG to write.")],
-    method: Annotated[str, typer.Option("--method", help="pca | tsne | umap (umap needs umap-learn).")] = "pca",
-    color_by: Annotated[str, typer.Option("--color-by", help="label | scenario | collision.")] = "label",
-    seed: Annotated[int, typer.Option("--seed", help="Random state of t-SNE / UMAP.")] = 0,
+    method: Annotated[Method, typer.Option("--method", help="Projection (umap needs the umap-learn package).")] = "pca",
+    color_by: Annotated[ColorBy, typer.Option("--color-by", help="Column the points are coloured by.")] = "label",
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Random state of t-SNE / UMAP.")] = 0,
 ) -> None:
     """Draw a 2-D projection of embeddings, coloured by label, scenario or collision."""
     import pyarrow.parquet as pq
@@ -72,9 +73,6 @@ def project(
     from roadscene2vec.explain.embed import project as run_projection
     from roadscene2vec.viz.projection import plot_projection
 
-    if color_by not in COLOR_BY:
-        typer.echo(f"error: --color-by: expected one of {', '.join(COLOR_BY)}, found {color_by!r}", err=True)
-        raise typer.Exit(2)
     try:
         table = pq.read_table(embeddings)
         if color_by not in table.column_names:

@@ -1,7 +1,7 @@
-"""``rs2v experiment CONFIG.yaml --out DIR [--workers N | --scheduler ADDR]``: the declarative grid runner.
+"""``rs2v experiment -c CONFIG.yaml -o DIR [--workers N | --scheduler ADDR]``: the declarative grid runner.
 
-    rs2v experiment configs/experiments/paper-risk.yaml --out runs/paper-risk --workers 2
-    rs2v experiment configs/experiments/tiny.yaml --out /tmp/tiny --dry-run
+    rs2v experiment -c configs/experiments/paper-risk.yaml -o runs/paper-risk --workers 2
+    rs2v experiment -c configs/experiments/tiny.yaml -o /tmp/tiny --dry-run
 """
 
 from __future__ import annotations
@@ -11,10 +11,16 @@ from typing import Annotated, Any
 
 import typer
 
+from roadscene2vec.cli.vocabulary import add_command
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``experiment`` command to ``app``."""
-    app.command("experiment")(experiment)
+    """Add the ``experiment`` command to ``app`` (``rs2v experiment CONFIG`` is the old form of ``--config``)."""
+    add_command(app, "experiment", experiment, positional="--config", examples=(
+        "rs2v experiment -c configs/experiments/paper-risk.yaml -o runs/paper-risk --workers 2",
+        "rs2v experiment -c configs/experiments/paper-risk.yaml -o runs/one --cells 'risk/syn-1043/*/mrgcn' --splits 1",
+        "rs2v experiment -c configs/experiments/tiny.yaml -o /tmp/tiny --dry-run",
+    ))
 
 
 def _fmt(value: Any) -> str:
@@ -44,7 +50,7 @@ def run_line(result: dict[str, Any]) -> str:
 
 
 def experiment(
-    config: Annotated[Path, typer.Argument(help="Experiment YAML (see configs/experiments/).")],
+    config: Annotated[Path, typer.Option("--config", "-c", help="Experiment YAML (see configs/experiments/).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (created; rerun the same command to resume).")],
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (spawn): runs go in parallel across processes, each with max(1, cores // N) torch threads; 1 runs in this process with the training config's training.num_threads. Generation and extraction use them too.")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address tcp://host:port: runs go to the cluster (paths must be the same on its workers; start workers with --nthreads 1).")] = None,

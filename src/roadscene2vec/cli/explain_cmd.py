@@ -1,6 +1,6 @@
 """``rs2v explain``: per-clip explanations of a checkpoint's predictions (use case 5).
 
-    rs2v explain --checkpoint runs/risk/best --store store/ --clips 3_urban,4_highway-lanechange --out explain/
+    rs2v explain --checkpoint runs/risk/best -i store/ --clip 3_urban --clip 4_highway-lanechange -o explain/
 
 Writes, per clip, node-score and attention CSVs, the most attended frames' scene graphs with
 nodes coloured by score, a timeline, and ``index.md`` / ``index.html`` (see docs/explain.md).
@@ -13,35 +13,36 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import CHECKPOINT_HELP, DEVICE_HELP, add_command
 from roadscene2vec.errors import RoadScene2VecError
+
+#: Old spellings: a store and a raw dataset were two options; ``--input`` now takes either.
+ALIASES = {"--store": "--input", "--clips": "--clip"}
+INPUT_HELP = "Scene-graph store, raw dataset or one clip folder (graphs extracted on the fly)."
+CLIP_HELP = "Clip id (repeatable, or comma-separated)."
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``explain`` command to ``app``."""
-    app.command("explain")(explain)
+    add_command(app, "explain", explain, aliases=ALIASES, examples=(
+        "rs2v explain --checkpoint runs/risk -i store/ --clip 3_urban -o explain/",
+        "rs2v explain --checkpoint pretrained:risk-mrgcn -i data/ --top-frames 5 -o explain/",
+    ))
 
 
-def source_of(store: Path | None, dataset: Path | None) -> Path:
-    """The one of ``--store`` / ``--input`` given (exit 2 otherwise)."""
-    if (store is None) == (dataset is None):
-        typer.echo("error: give exactly one of --store STORE and --input DATASET", err=True)
-        raise typer.Exit(2)
-    return store if store is not None else dataset  # type: ignore[return-value]
-
-
-def clip_list(clips: str | None) -> list[str] | None:
-    """``--clips a,b`` -> ``["a", "b"]``."""
-    return None if not clips else [c.strip() for c in clips.split(",") if c.strip()]
+def clip_list(clips: list[str] | None) -> list[str] | None:
+    """``--clip a,b --clip c`` -> ``["a", "b", "c"]`` (``None``: every clip)."""
+    found = [c.strip() for item in clips or [] for c in item.split(",") if c.strip()]
+    return found or None
 
 
 def explain(
-    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help=CHECKPOINT_HELP)],
     out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (index.html, per-clip CSVs and pictures).")],
-    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store.")] = None,
-    dataset: Annotated[Path | None, typer.Option("--input", "-i", help="Raw dataset or one clip folder (extracted on the fly).")] = None,
-    clips: Annotated[str | None, typer.Option("--clips", help="Comma-separated clip ids (default: all).")] = None,
+    source: Annotated[Path, typer.Option("--input", "-i", help=INPUT_HELP)],
+    clips: Annotated[list[str] | None, typer.Option("--clip", help=CLIP_HELP, show_default="every clip")] = None,
     top_k: Annotated[int, typer.Option("--top-frames", min=1, help="Most attended frames drawn per clip.")] = 3,
-    device: Annotated[str | None, typer.Option("--device", help="Inference device: cpu (default), cuda, cuda:N, mps or auto (a GPU when there is one).")] = None,
+    device: Annotated[str, typer.Option("--device", help="Inference device: " + DEVICE_HELP)] = "cpu",
 ) -> None:
     """Explain predictions: node scores, temporal attention, scored scene graphs, timelines."""
     from rich.console import Console
@@ -51,7 +52,6 @@ def explain(
     from roadscene2vec.train.devices import resolve_device
     from roadscene2vec.train.runtime import run_settings
 
-    source = source_of(store, dataset)
     console = Console(stderr=True)
     try:
         target = resolve_device(device)

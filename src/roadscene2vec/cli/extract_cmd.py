@@ -20,39 +20,60 @@ from typing import Annotated, Any
 
 import typer
 
+from roadscene2vec.cli.vocabulary import (
+    DEVICE_HELP,
+    LANES_HELP,
+    ON_ERROR_DEFAULT,
+    ON_ERROR_HELP,
+    SCORE_THRESHOLD_DEFAULT,
+    SCORE_THRESHOLD_HELP,
+    FrameSource,
+    Lanes,
+    OnError,
+    Preset,
+    Rules,
+    add_command,
+)
+
+EXAMPLES = (
+    "rs2v extract -i data/ -o store/ --preset risk --workers 2",
+    "rs2v extract -i data/ -o store-img/ --source images --detector oracle",
+    "rs2v extract --from-store store/ -c other.yaml -o store2/",
+)
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``extract`` command to ``app``."""
-    app.command("extract")(extract)
+    """Add the ``extract`` command to ``app`` (``--output`` is the old spelling of ``--out``)."""
+    add_command(app, "extract", extract, examples=EXAMPLES, aliases={"--output": "--out"})
 
 
 def extract(
-    output: Annotated[Path, typer.Option("--output", help="Store folder (created, or appended to / resumed).")],
-    input_root: Annotated[Path | None, typer.Option("--input", help="Dataset root: a folder of <integer>_<suffix> clip folders.")] = None,
+    output: Annotated[Path, typer.Option("--out", "-o", help="Store folder (created, or appended to / resumed).")],
+    input_root: Annotated[Path | None, typer.Option("--input", "-i", help="Dataset root: a folder of <integer>_<suffix> clip folders.")] = None,
     from_store: Annotated[Path | None, typer.Option("--from-store", help="Instead of --input: re-extract a store's raw-frames tables (no clip JSON read) with --config/--rules.")] = None,
-    config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML (ours or the original's).")] = None,
-    rules: Annotated[str | None, typer.Option("--rules", help="Rule set: default (corrected) or compat (original).")] = None,
-    preset: Annotated[str | None, typer.Option("--preset", help="Extraction preset: default, compat, metres, or risk (metres + time-to-collision and headway relations; for risk and collision work). With --config: the preset the file's keys override.")] = None,
+    config: Annotated[Path | None, typer.Option("--config", "-c", help="Extraction config YAML (ours or the original's).")] = None,
+    rules: Annotated[Rules | None, typer.Option("--rules", help="Rule set: default (corrected) or compat (original).", show_default="the config's, else default")] = None,
+    preset: Annotated[Preset | None, typer.Option("--preset", help="Extraction preset: default (corrected rules), compat (the original's), metres (default rules in metres) or risk (metres plus time-to-collision and headway relations; for risk and collision work). With --config: the preset the file's keys override.", show_default="default")] = None,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (1: in this process).")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address, tcp://host:port.")] = None,
-    on_error: Annotated[str, typer.Option("--on-error", help="raise: stop at a bad clip; skip: record it and go on.")] = "raise",
-    limit: Annotated[int | None, typer.Option("--limit", min=0, help="Only the first N clip folders.")] = None,
+    on_error: Annotated[OnError, typer.Option("--on-error", help=ON_ERROR_HELP)] = ON_ERROR_DEFAULT,
+    limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clip folders.")] = None,
     include_ignored: Annotated[bool, typer.Option("--include-ignored", help="Keep clips whose ignore.txt is non-zero.")] = False,
-    overwrite: Annotated[bool, typer.Option("--overwrite", help="Delete an existing store at --output first.")] = False,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="Delete an existing store at --out first.")] = False,
     chunk_clips: Annotated[int, typer.Option("--chunk-clips", min=1, help="Clips per written part file.")] = 32,
     kinematic_features: Annotated[
-        bool, typer.Option("--kinematic-features", help="Save a feature spec with ego-relative kinematics (default: one-hot kinds).")
+        bool, typer.Option("--kinematic-features", help="Save a feature spec with ego-relative kinematics (without it: one-hot kinds only).")
     ] = False,
-    source: Annotated[str, typer.Option("--source", help="scenes: ground-truth scene files; images: camera images through --detector.")] = "scenes",
+    source: Annotated[FrameSource, typer.Option("--source", help="scenes: ground-truth scene files; images: camera images through --detector.")] = "scenes",
     detector: Annotated[str | None, typer.Option("--detector", help="With --source images: oracle, precomputed:FILE, yolo:FILE, torchvision:ARCH, or a detector.json/folder from rs2v train-detector.")] = None,
-    bev: Annotated[Path | None, typer.Option("--bev", help="With --source images: bev.json (original parameters or a camera model); default: each clip's rs2v/camera.json.")] = None,
-    score_threshold: Annotated[float | None, typer.Option("--score-threshold", min=0.0, max=1.0, help="With --source images: minimum detection confidence (default: the detector's recommended one, else 0.5).")] = None,
-    device: Annotated[str | None, typer.Option("--device", help="With --source images: cpu (default), cuda, cuda:N or auto.")] = None,
-    batch_size: Annotated[int | None, typer.Option("--batch-size", min=1, help="With --source images: images per forward pass (default 1, fastest on a CPU).")] = None,
-    lanes: Annotated[str | None, typer.Option("--lanes", help="With --source images: auto (lane lines where a camera model exists, default), offsets or markings.")] = None,
+    bev: Annotated[Path | None, typer.Option("--bev", help="With --source images: bev.json (original parameters or a camera model).", show_default="each clip's rs2v/camera.json")] = None,
+    score_threshold: Annotated[float | None, typer.Option("--score-threshold", min=0.0, max=1.0, help="With --source images: " + SCORE_THRESHOLD_HELP.lower(), show_default=SCORE_THRESHOLD_DEFAULT)] = None,
+    device: Annotated[str, typer.Option("--device", help="With --source images: " + DEVICE_HELP)] = "cpu",
+    batch_size: Annotated[int | None, typer.Option("--batch-size", min=1, help="With --source images: images per forward pass (1 is fastest on a CPU; more on a GPU).", show_default="1")] = None,
+    lanes: Annotated[Lanes | None, typer.Option("--lanes", help="With --source images: " + LANES_HELP[0].lower() + LANES_HELP[1:], show_default="auto")] = None,
     debug: Annotated[bool, typer.Option("--debug", help="On a failed clip, also print the traceback of its cause.")] = False,
-    max_actors_per_frame: Annotated[int, typer.Option("--max-actors-per-frame", min=1, help="Refuse clips with more road users in a frame (default 10000).")] = 10_000,
-    max_frames: Annotated[int, typer.Option("--max-frames", min=1, help="Refuse clips with more frames (default 200000).")] = 200_000,
+    max_actors_per_frame: Annotated[int, typer.Option("--max-actors-per-frame", min=1, help="Refuse clips with more road users in a frame.")] = 10_000,
+    max_frames: Annotated[int, typer.Option("--max-frames", min=1, help="Refuse clips with more frames.")] = 200_000,
 ) -> None:
     """Extract scene graphs from every clip of a dataset into a store, from ground-truth scenes or (--source images) from camera images.
 
@@ -73,7 +94,7 @@ def extract(
 
     err = Console(stderr=True, soft_wrap=True)
     if (input_root is None) == (from_store is None):
-        err.print("[red]error:[/red] give exactly one of --input (clip folders) and --from-store (a store)", highlight=False)
+        err.print("[red]error:[/red] give exactly one of --input/-i (clip folders) and --from-store (a store)", highlight=False)
         raise typer.Exit(code=2)
     if from_store is not None and source != "scenes":
         err.print("[red]error:[/red] --from-store re-extracts ground-truth raw frames; it cannot be used with --source images",
@@ -86,7 +107,8 @@ def extract(
             limit=limit, chunk_clips=chunk_clips, overwrite=overwrite, kinematic_features=kinematic_features,
             limits=ReadLimits(max_actors_per_frame=max_actors_per_frame, max_frames=max_frames),
         )  # fmt: skip
-        image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold, "device": device,
+        image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold,
+                         "device": None if device == "cpu" else device,  # the default is no image option
                          "batch_size": batch_size, "lanes": lanes}
         work_kwargs, source_info = _source_setup(source, image_options, cfg, 1 if scheduler else workers)
         folders = [] if from_store is not None else list_clip_folders(input_root, limit)
@@ -222,7 +244,7 @@ def _interrupted(console, output: Path) -> None:
 def _summary(console, report) -> None:
     from rich.table import Table
 
-    table = Table(title=f"store {report.store}", show_header=False, title_justify="left")
+    table = Table(title=f"extracted into {report.store}", show_header=False, title_justify="left")
     table.add_column(style="bold")
     table.add_column(justify="right")
     rows = [

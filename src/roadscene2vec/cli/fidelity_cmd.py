@@ -7,10 +7,23 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import (
+    DEVICE_HELP,
+    LANES_HELP,
+    SCORE_THRESHOLD_DEFAULT,
+    SCORE_THRESHOLD_HELP,
+    Lanes,
+    Rules,
+    add_command,
+)
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``fidelity`` command to ``app``."""
-    app.command("fidelity")(fidelity)
+    """Add the ``fidelity`` command to ``app`` (``--json PATH`` is the old spelling of ``--json-out PATH``)."""
+    add_command(app, "fidelity", fidelity, value_aliases={"--json": "--json-out"}, examples=(
+        "rs2v fidelity -i data/ --detector oracle --detector detector/detector.json --json-out fidelity.json",
+        "rs2v fidelity -i data/ --limit 10 --every 2 --json",
+    ))
 
 
 def _num(value, percent: bool = True) -> str:
@@ -76,21 +89,22 @@ def print_reports(console, reports: list[dict]) -> None:
 
 
 def fidelity(
-    input_root: Annotated[Path, typer.Option("--input", help="Generated dataset (scene_raw, raw_images, rs2v/boxes.json).")],
+    input_root: Annotated[Path, typer.Option("--input", "-i", help="Generated dataset (scene_raw, raw_images, rs2v/boxes.json).")],
     detectors: Annotated[list[str] | None, typer.Option(
-        "--detector", help="oracle (default), detector.json, precomputed:FILE, yolo:FILE, torchvision:ARCH; "
-                           "repeat to compare several.")] = None,
-    bev: Annotated[Path | None, typer.Option("--bev", help="BEV file (default: each clip's rs2v/camera.json).")] = None,
-    config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML (both sides use it).")] = None,
-    rules: Annotated[str | None, typer.Option("--rules", help="Rule set: default or compat.")] = None,
-    lanes: Annotated[str, typer.Option("--lanes", help="auto (lane lines where a camera model exists) or offsets.")] = "auto",
+        "--detector", help="oracle, detector.json, precomputed:FILE, yolo:FILE, torchvision:ARCH; "
+                           "repeat to compare several.", show_default="oracle")] = None,
+    bev: Annotated[Path | None, typer.Option("--bev", help="BEV file.", show_default="each clip's rs2v/camera.json")] = None,
+    config: Annotated[Path | None, typer.Option("--config", "-c", help="Extraction config YAML (both sides use it).")] = None,
+    rules: Annotated[Rules | None, typer.Option("--rules", help="Rule set: default (corrected) or compat (original).", show_default="the config's, else default")] = None,
+    lanes: Annotated[Lanes, typer.Option("--lanes", help=LANES_HELP)] = "auto",
     every: Annotated[int, typer.Option("--every", min=1, help="Compare every N-th frame.")] = 1,
     limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clips.")] = None,
     score_threshold: Annotated[float | None, typer.Option(
-        "--score-threshold", help="Minimum detection confidence (default: the detector's recommended one, else 0.5).")] = None,
-    device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
+        "--score-threshold", min=0.0, max=1.0, help=SCORE_THRESHOLD_HELP, show_default=SCORE_THRESHOLD_DEFAULT)] = None,
+    device: Annotated[str, typer.Option("--device", help=DEVICE_HELP)] = "cpu",
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Images per forward pass (1 is fastest on a CPU; more on a GPU).")] = 1,
-    json_out: Annotated[Path | None, typer.Option("--json", help="Also write the figures as JSON.")] = None,
+    json_out: Annotated[Path | None, typer.Option("--json-out", help="Also write the figures to this JSON file.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the figures as JSON to stdout instead of tables.")] = False,
 ) -> None:
     """Compare image extraction with ground-truth extraction on the same frames.
 
@@ -114,7 +128,7 @@ def fidelity(
         from roadscene2vec.images.to_frames import ToFramesConfig
         from roadscene2vec.util.atomic import write_json
 
-        extractor = GraphExtractor(load_extraction_config(config, rules=rules))  # type: ignore[arg-type]
+        extractor = GraphExtractor(load_extraction_config(config, rules=rules))
         folders = clip_folders(input_root)[:limit]
         if not folders:
             raise FileNotFoundError(f"{input_root}: no clip folders")
@@ -137,9 +151,15 @@ def fidelity(
             summary["detector"] = _label(spec)
             summary["seconds"] = {k: round(v, 2) for k, v in run.seconds.items()}
             reports.append(summary)
+        figures = {"input": str(input_root), "clips": len(folders), "every": every, "reports": reports}
         if json_out is not None:
-            write_json(json_out, {"input": str(input_root), "clips": len(folders), "every": every, "reports": reports})
+            write_json(json_out, figures)
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None
-    print_reports(Console(), reports)
+    if as_json:
+        import json
+
+        typer.echo(json.dumps(figures, indent=2, allow_nan=False))
+    else:
+        print_reports(Console(), reports)

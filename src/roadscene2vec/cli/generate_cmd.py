@@ -8,33 +8,41 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import add_command
 from roadscene2vec.util.dask_client import SCHEDULER_HELP
+
+EXAMPLES = (
+    "rs2v generate -o data/ --clips 200 --scenario highway-lanechange,urban --workers 2",
+    "rs2v generate -o data/ -c generate.yaml --seed 1 --json",
+)
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``generate`` command to ``app``."""
-    app.command("generate")(generate)
+    add_command(app, "generate", generate, examples=EXAMPLES)
 
 
+# The options default to None so that a --config file's settings apply unless a flag is given;
+# the defaults shown are GenerateConfig's (tests/cli/test_vocabulary.py checks they agree).
 def generate(
-    out: Annotated[Path, typer.Option("--out", help="Dataset folder (created; an interrupted run there resumes).")],
-    simulator: Annotated[str | None, typer.Option("--simulator", help="sumo (default) or highway-env.")] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Dataset folder (created; an interrupted run there resumes).")],
+    simulator: Annotated[str | None, typer.Option("--simulator", metavar="<name>", help="Simulator: sumo or highway-env (or a plugin's name).", show_default="sumo")] = None,
     scenario: Annotated[list[str] | None, typer.Option(
-        "--scenario",
-        help="Scenario, repeat or comma-separate for a mix: highway-lanechange (default), urban; "
-             "highway-env has its own.",
+        "--scenario", metavar="<name>",
+        help="Scenario, repeat or comma-separate for a mix: highway-lanechange, urban; highway-env has its own.",
+        show_default="highway-lanechange",
     )] = None,
-    clips: Annotated[int | None, typer.Option("--clips", min=0, help="Number of clips (default 10).")] = None,
-    seed: Annotated[int | None, typer.Option("--seed", min=0, help="Run seed; same seed, same dataset (default 0).")] = None,
-    workers: Annotated[int | None, typer.Option("--workers", min=1, help="Worker processes (default 1).")] = None,
+    clips: Annotated[int | None, typer.Option("--clips", min=0, help="Number of clips.", show_default="10")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", min=0, help="Run seed; same seed, same dataset.", show_default="0")] = None,
+    workers: Annotated[int | None, typer.Option("--workers", min=1, help="Worker processes.", show_default="1")] = None,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help=SCHEDULER_HELP + " SUMO: workers with --nthreads 1.")] = None,
-    fps: Annotated[float | None, typer.Option("--fps", help="Frames per second (default 10).")] = None,
-    seconds: Annotated[float | None, typer.Option("--seconds", help="Clip length in seconds (default 10).")] = None,
-    image_size: Annotated[str | None, typer.Option("--image-size", help="Camera image WIDTHxHEIGHT (default 640x360).")] = None,
+    fps: Annotated[float | None, typer.Option("--fps", help="Frames per second (Hz).", show_default="10.0")] = None,
+    seconds: Annotated[float | None, typer.Option("--seconds", help="Clip length (s).", show_default="10.0")] = None,
+    image_size: Annotated[str | None, typer.Option("--image-size", help="Camera image size WIDTHxHEIGHT (px).", show_default="640x360")] = None,
     no_images: Annotated[bool, typer.Option("--no-images", help="Frames and labels only (no images, no boxes).")] = False,
     no_topdown: Annotated[bool, typer.Option("--no-topdown", help="Skip the bird's-eye views.")] = False,
     risky_share: Annotated[float | None, typer.Option(
-        "--risky-share", help="Share of clips with injected unsafe behaviour (default 0.5)."
+        "--risky-share", min=0.0, max=1.0, help="Share of clips with injected unsafe behaviour.", show_default="0.5",
     )] = None,
     collision_share: Annotated[float | None, typer.Option(
         "--collision-share", min=0.0, max=1.0,
@@ -45,16 +53,16 @@ def generate(
     )] = None,
     collision_retries: Annotated[int | None, typer.Option(
         "--collision-retries", min=0, max=10,
-        help="Re-simulate a clip asked to collide that did not, with derived seeds, up to N times (default 0).",
+        help="Re-simulate a clip asked to collide that did not, with derived seeds, up to N times.", show_default="0",
     )] = None,
     injection: Annotated[list[str] | None, typer.Option(
-        "--injection", help="Restrict injections to these kinds (repeatable)."
+        "--injection", metavar="<kind>", help="Restrict injections to these kinds (repeatable)."
     )] = None,
     cache_dir: Annotated[Path | None, typer.Option("--cache-dir", help="Cache of built road networks.")] = None,
     config_file: Annotated[Path | None, typer.Option(
-        "--config", help="YAML file with generate settings (flags given on the command line win)."
+        "--config", "-c", help="YAML file with generate settings (flags given on the command line win)."
     )] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print the run report as JSON.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the run report as JSON to stdout instead of tables.")] = False,
 ) -> None:
     """Generate a dataset of clips with risk and collision labels (original folder layout)."""
     from rich.console import Console
@@ -84,6 +92,7 @@ def generate(
             settings["topdown"] = False
         config = GenerateConfig.from_mapping(settings)
         check_run(config)  # bad settings fail before the progress bar appears
+        refuse_other_settings(config)  # and so does a rerun with another seed or other settings
         if scheduler and workers not in (None, 1):
             raise ConfigError("--workers: the cluster decides with --scheduler, found --workers "
                               f"{workers}; drop one of them")
@@ -97,12 +106,57 @@ def generate(
     except KeyboardInterrupt:
         console.print("[yellow]interrupted[/yellow]: finished clips are kept; rerun the same command to resume")
         raise typer.Exit(code=130) from None
+    warnings = injection_warnings(report, config.duration_s)
+    for warning in warnings:
+        console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
     if as_json:
-        typer.echo(json.dumps(report.to_json(), indent=2))
+        typer.echo(json.dumps({**report.to_json(), "warnings": warnings}, indent=2))
     else:
         _print_summary(console, report)
     if report.failed:
         raise typer.Exit(code=1)
+
+
+def refuse_other_settings(config) -> None:
+    """Refuse, before any progress bar, a folder that holds clips generated with other settings.
+
+    ``generate_dataset`` refuses it too (and records the settings); reading its manifest here
+    only moves the refusal ahead of the bar. An unreadable manifest is left for it to report.
+
+    Raises:
+        ConfigError: The folder's manifest records other settings (named with both values).
+    """
+    from roadscene2vec.errors import ConfigError
+    from roadscene2vec.generate.runner import MANIFEST
+
+    path = config.out_dir / MANIFEST
+    if not path.is_file():
+        return
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8")).get("config", {})
+        changed = config.differences(saved)
+    except (OSError, ValueError, AttributeError):
+        return
+    if changed:
+        now = config.to_json()
+        detail = ", ".join(f"{k}: was {saved.get(k)!r}, now {now[k]!r}" for k in changed)
+        raise ConfigError(f"{config.out_dir}: holds clips generated with other settings ({detail}); "
+                          "rerun with the same settings to resume, or choose another --out")
+
+
+def injection_warnings(report, duration_s: float) -> list[str]:
+    """Warnings about this run's injected clips: all of them came out safe.
+
+    Args:
+        report: The ``GenerateReport`` of the run.
+        duration_s: Clip length [s] (named in the hint: too short a clip leaves an injection no
+            time to act).
+    """
+    injected = [o for o in report.outcomes if o.status == "written" and o.severity > 0]
+    if not injected or any(o.outcome != "safe" for o in injected):
+        return []
+    return [f"all {len(injected)} clip(s) with an injected unsafe behaviour came out safe (risk score below 3); "
+            f"the clips may be too short for the injection to act (--seconds {duration_s:g}); try longer clips"]
 
 
 def _file_settings(path: Path) -> dict:

@@ -1,4 +1,4 @@
-"""``rs2v graph STORE --clip ID --frame K --out f.png``: draw or export one frame's scene graph."""
+"""``rs2v graph -i STORE --clip ID --frame K -o f.png``: draw or export one frame's scene graph."""
 
 from __future__ import annotations
 
@@ -7,19 +7,27 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import Layout, add_command
+
+EXAMPLES = (
+    "rs2v graph -i store/ --clip 3_urban --frame 40 -o frame.png",
+    "rs2v graph -i store/ --position 0 --layout neato -o frame.svg",
+    "rs2v graph -i store/ --clip 3_urban -o frame.graphml",
+)
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``graph`` command to ``app``."""
-    app.command("graph")(graph)
+    """Add the ``graph`` command to ``app`` (``rs2v graph STORE`` is the old form of ``--input``)."""
+    add_command(app, "graph", graph, examples=EXAMPLES, positional="--input")
 
 
 def graph(
-    store_root: Annotated[Path, typer.Argument(metavar="STORE", help="Scene-graph store written by `rs2v extract`.")],
-    out: Annotated[Path, typer.Option("--out", help="Output: .png, .svg, .pdf (drawing), .graphml, .json (export) or .dot.")],
-    clip: Annotated[str | None, typer.Option("--clip", help="Clip id (default: the store's first clip).")] = None,
+    store_root: Annotated[Path, typer.Option("--input", "-i", help="Scene-graph store written by `rs2v extract`.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output: .png, .svg, .pdf (drawing), .graphml, .json (export) or .dot.")],
+    clip: Annotated[str | None, typer.Option("--clip", help="Clip id.", show_default="the store's first clip")] = None,
     frame: Annotated[int | None, typer.Option("--frame", help="Source frame number (as stored).")] = None,
     position: Annotated[int | None, typer.Option("--position", help="Or: 0-based position among the clip's kept frames.")] = None,
-    layout: Annotated[str, typer.Option("--layout", help="dot (layered) or neato (actors at their positions).")] = "dot",
+    layout: Annotated[Layout, typer.Option("--layout", help="dot (layered) or neato (actors at their positions).")] = "dot",
 ) -> None:
     """Draw one frame of a stored clip (Graphviz) or export it (GraphML / JSON via networkx)."""
     from rich.console import Console
@@ -63,7 +71,7 @@ def graph(
             relations=info.relations,
             relation_colors=info.relation_colors,
             ego_kind=str(info.config.get("ego_kind", "ego")),
-            layout=layout,  # type: ignore[arg-type]
+            layout=layout,
             title=title,
             metadata={"clip_id": clip, "frame_index": frame_graph.frame_index, "store": str(store_root)},
         )

@@ -9,10 +9,18 @@ from typing import Annotated, Any
 
 import typer
 
+from roadscene2vec.cli.vocabulary import JSON_HELP, ON_ERROR_DEFAULT, ON_ERROR_HELP, OnError, add_command
+
+EXAMPLES = (
+    "rs2v inspect -i data/",
+    "rs2v inspect -i store/ --json",
+    "rs2v inspect -i data/ --on-error raise --no-extract-check",
+)
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``inspect`` command to ``app``."""
-    app.command("inspect")(inspect)
+    """Add the ``inspect`` command to ``app`` (``rs2v inspect PATH`` is the old form of ``--input``)."""
+    add_command(app, "inspect", inspect, examples=EXAMPLES, positional="--input")
 
 
 def _fmt(value: float | None, digits: int = 2) -> str:
@@ -95,21 +103,16 @@ def _render_outcomes(console, outcomes: dict[str, dict[str, int]]) -> None:
 
 
 def inspect(
-    dataset: Annotated[
-        Path, typer.Argument(help="Dataset root (a folder of <integer>_<suffix> clip folders) or a scene-graph store.")
-    ],
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")] = False,
-    on_error: Annotated[
-        str,
-        typer.Option(
-            "--on-error", help="skip: report bad clips and go on; raise: stop at the first bad clip."
-        ),
-    ] = "skip",
+    dataset: Annotated[Path, typer.Option(
+        "--input", "-i", help="Dataset root (a folder of <integer>_<suffix> clip folders) or a scene-graph store.")],
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
+    on_error: Annotated[OnError, typer.Option("--on-error", help=ON_ERROR_HELP)] = ON_ERROR_DEFAULT,
     risky_threshold: Annotated[
         float | None,
         typer.Option(
             "--risky-threshold",
-            help="Mean rating (1-5) from which a clip is risky (default: the threshold stored with the clip, else 3.0).",
+            help="Mean rating (1-5) from which a clip is risky.",
+            show_default="the threshold stored with the clip, else 3.0",
         ),
     ] = None,
     extract_check: Annotated[

@@ -7,17 +7,22 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import Color, add_command
+
 
 def register(app: typer.Typer) -> None:
     """Add the ``preprocess`` command to ``app``."""
-    app.command("preprocess")(preprocess)
+    add_command(app, "preprocess", preprocess, examples=(
+        "rs2v preprocess -i data/ -o images/ --size 128x72 --color bgr",
+        "rs2v preprocess -i data/ -o images-gray/ --color gray --frames-limit 20",
+    ))
 
 
 def preprocess(
-    input_root: Annotated[Path, typer.Option("--input", help="Dataset of clip folders with raw_images/.")],
-    out: Annotated[Path, typer.Option("--out", help="Output folder (manifest.json, labels.json, clips/).")],
+    input_root: Annotated[Path, typer.Option("--input", "-i", help="Dataset of clip folders with raw_images/.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (manifest.json, labels.json, clips/).")],
     size: Annotated[str, typer.Option("--size", help="Frame size WIDTHxHEIGHT (the original: 128x72).")] = "128x72",
-    color: Annotated[str, typer.Option("--color", help="rgb, bgr (the original's order) or gray.")] = "rgb",
+    color: Annotated[Color, typer.Option("--color", help="Channel order: rgb, bgr (the original's) or gray.")] = "rgb",
     every: Annotated[int, typer.Option("--every", min=1, help="Keep every N-th frame first.")] = 1,
     frames_limit: Annotated[int | None, typer.Option("--frames-limit", min=1, help="Then keep at most N frames, evenly spaced (the original's frames_limit).")] = None,
     limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clips.")] = None,

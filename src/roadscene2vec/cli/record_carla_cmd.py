@@ -11,10 +11,17 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import add_command
+
+EXAMPLES = (
+    "rs2v record-carla -o carla-data/ --clips 10 --town Town04",
+    "rs2v record-carla -o carla-data/ --host 10.0.0.5 --port 2000 --no-images",
+)
+
 
 def register(app: typer.Typer) -> None:
     """Add the ``record-carla`` command to ``app``."""
-    app.command("record-carla")(record_carla)
+    add_command(app, "record-carla", record_carla, examples=EXAMPLES)
 
 
 def _split(text: str) -> tuple[str, ...]:
@@ -31,23 +38,23 @@ def _size(text: str) -> tuple[int, int]:
 
 def record_carla(
     out: Annotated[
-        Path, typer.Option("--out", help="Dataset folder to write clips into (created if missing).")
+        Path, typer.Option("--out", "-o", help="Dataset folder to write clips into (created if missing).")
     ],
     host: Annotated[str, typer.Option("--host", help="CARLA server host.")] = "127.0.0.1",
-    port: Annotated[int, typer.Option("--port", help="CARLA server RPC port.")] = 2000,
-    clips: Annotated[int, typer.Option("--clips", help="Number of clips to record.")] = 1,
+    port: Annotated[int, typer.Option("--port", min=0, max=65535, help="CARLA server RPC port.")] = 2000,
+    clips: Annotated[int, typer.Option("--clips", min=0, help="Number of clips to record.")] = 1,
     town: Annotated[
         str, typer.Option("--town", help="Map to record on (loaded if another is running).")
     ] = "Town04",
     npcs: Annotated[int, typer.Option("--npcs", help="Autopilot vehicles per clip.")] = 30,
     pedestrians: Annotated[int, typer.Option("--pedestrians", help="Walkers per clip.")] = 20,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of every random choice.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of every random choice.")] = 0,
     timeout_s: Annotated[float, typer.Option("--timeout-s", help="Connection and call timeout (s).")] = 5.0,
-    tm_port: Annotated[int, typer.Option("--tm-port", help="Traffic Manager port.")] = 8000,
+    tm_port: Annotated[int, typer.Option("--tm-port", min=0, max=65535, help="Traffic Manager port.")] = 8000,
     fps: Annotated[float, typer.Option("--fps", help="Simulation and recording rate (Hz).")] = 20.0,
     seconds: Annotated[float, typer.Option("--seconds", help="Longest clip (s).")] = 10.0,
     weather: Annotated[
-        str, typer.Option("--weather", help="Comma-separated weather presets (default: the original's 14).")
+        str, typer.Option("--weather", help="Comma-separated weather presets.", show_default="the original's 14")
     ] = "",
     speed_difference: Annotated[
         str, typer.Option("--speed-difference", help="NPC speed difference range MIN,MAX (%).")

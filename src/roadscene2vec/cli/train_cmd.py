@@ -1,10 +1,10 @@
 """``rs2v train``, ``rs2v evaluate`` and ``rs2v predict``: thin wrappers over ``roadscene2vec.train``.
 
-    rs2v train --store STORE --config configs/train-risk.yaml --out runs/risk training.epochs=5
-    rs2v evaluate --checkpoint runs/risk --store OTHER_STORE --out runs/risk/transfer
-    rs2v predict --checkpoint runs/risk --input DATASET_OR_STORE --out predictions.jsonl
+    rs2v train -i STORE -c configs/train-risk.yaml -o runs/risk training.epochs=5
+    rs2v evaluate --checkpoint runs/risk -i OTHER_STORE -o runs/risk/transfer
+    rs2v predict --checkpoint runs/risk -i DATASET_OR_STORE -o predictions.jsonl
 
-``--store`` may also be a preprocessed image dataset (``rs2v preprocess``) for the image
+``--input`` of ``train`` and ``evaluate`` (``--store`` in earlier releases) may also be a preprocessed image dataset (``rs2v preprocess``) for the image
 baselines (``model.name: resnet50 | cnn_lstm``): the clips are loaded with
 ``train.image_dataset.load_image_clip_data`` and go through the same trainer, checkpoints and reports.
 """
@@ -18,6 +18,16 @@ from typing import Annotated, Any
 
 import typer
 
+from roadscene2vec.cli.vocabulary import (
+    CHECKPOINT_HELP,
+    DEVICE_HELP,
+    JSON_HELP,
+    ON_ERROR_DEFAULT,
+    ON_ERROR_HELP,
+    OnError,
+    Part,
+    add_command,
+)
 from roadscene2vec.errors import RoadScene2VecError
 
 _SHOWN = ("roc_auc", "accuracy", "balanced_accuracy", "mcc", "f1", "precision", "recall", "fpr", "fnr", "loss")
@@ -25,9 +35,19 @@ _SHOWN = ("roc_auc", "accuracy", "balanced_accuracy", "mcc", "f1", "precision", 
 
 def register(app: typer.Typer) -> None:
     """Add the ``train``, ``evaluate`` and ``predict`` commands to ``app``."""
-    app.command("train")(train)
-    app.command("evaluate")(evaluate)
-    app.command("predict")(predict)
+    add_command(app, "train", train, aliases={"--store": "--input"}, examples=(
+        "rs2v train -i store/ -c configs/train-risk.yaml -o runs/risk",
+        "rs2v train -i store/ -c configs/train-risk.yaml -o runs/risk training.epochs=5 --json",
+        "rs2v train -o runs/risk --resume",
+    ))
+    add_command(app, "evaluate", evaluate, aliases={"--store": "--input"}, examples=(
+        "rs2v evaluate --checkpoint runs/risk -i other-store/ -o runs/risk/transfer",
+        "rs2v evaluate --checkpoint runs/risk/best -i store/ --part test --json",
+    ))
+    add_command(app, "predict", predict, examples=(
+        "rs2v predict --checkpoint runs/risk -i data/ -o predictions.jsonl",
+        "rs2v predict --checkpoint pretrained:risk-mrgcn -i data/3_urban --json",
+    ))
 
 
 def _fail(exc: Exception, code: int = 1) -> typer.Exit:
@@ -96,13 +116,13 @@ def _checkpoint_dir(path: Path) -> Path:
 
 
 def train(
-    store: Annotated[Path | None, typer.Option("--store", help="Scene-graph store, or a preprocessed image dataset for resnet50/cnn_lstm (default: data.store of the config).")] = None,
+    store: Annotated[Path | None, typer.Option("--input", "-i", help="Scene-graph store, or a preprocessed image dataset for resnet50/cnn_lstm.", show_default="data.store of the config")] = None,
     config: Annotated[Path | None, typer.Option("--config", "-c", help="Training YAML (ours, or the original's graph_learning_config.yaml).")] = None,
     overrides: Annotated[list[str] | None, typer.Argument(help="Dotted overrides: training.epochs=5 model.hidden_dims=[32,32]")] = None,
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="Run folder (default: output_dir of the config, else runs/<task>).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Run folder.", show_default="output_dir of the config, else runs/<task>")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last/ checkpoint.")] = False,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Start over even if --out already holds a run.")] = False,
-    as_json: Annotated[bool, typer.Option("--json", help="Print a JSON summary instead of tables.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Train a model on a store; select it on validation, test it once, write checkpoints and a report."""
     from rich.console import Console
@@ -119,7 +139,8 @@ def train(
         console.print(f"[yellow]note:[/] {note}")
     store = store or (Path(cfg.data.store) if cfg.data.store else None)
     if store is None:
-        raise _fail(ValueError("no store: pass --store or set data.store in the config"), 2)
+        raise _fail(ValueError("no store: pass --input/-i STORE (--store in earlier releases) or set data.store "
+                               "in the config"), 2)
     run = out or Path(cfg.output_dir or f"runs/{cfg.task}")
     if (run / "best").exists() and not (resume or overwrite):
         raise _fail(ValueError(f"{run} already holds a run; pass --resume to continue it, --overwrite or another --out"), 2)
@@ -140,12 +161,15 @@ def train(
     else:
         Console().print(_table(f"{cfg.task}: {run}", summary["metrics"]))
         console.print(f"report: {summary['report']}")
+    for warning in summary["warnings"]:  # again after the tables, where they are read
+        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False)
 
 
 def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any] | None:
     """Train (or cross-validate); ``None`` on a DDP rank other than 0, which writes and reports nothing."""
     import shutil
 
+    from roadscene2vec.cli.train_checks import one_class_warnings, split_warnings, store_class_counts
     from roadscene2vec.train.distributed import env_rank_and_world
     from roadscene2vec.train.fit import cross_validate, fit
     from roadscene2vec.train.progress import epoch_progress
@@ -159,6 +183,9 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
 
             data = image_clip_data(store, cfg)
     rank, _ = env_rank_and_world()  # under torchrun/srun every rank runs this command
+    warnings = one_class_warnings(f"the training store {store}", store_class_counts(cfg.task, store, data))
+    for warning in warnings if rank == 0 else []:  # before training, so a pointless run can be stopped
+        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False)
     if not resume and rank == 0 and (run / "best" / "checkpoint.json").is_file():  # --overwrite of a previous run
         shutil.rmtree(run)
     if cfg.training.n_folds > 1:
@@ -169,7 +196,7 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
             return None
         return {"output_dir": str(run), "report": str(run / "report" / "report.md"),
                 "metrics": {"fold mean": cv.mean, "pooled": cv.pooled},
-                "best_epochs": [f.best_epoch for f in cv.folds]}
+                "best_epochs": [f.best_epoch for f in cv.folds], "warnings": warnings}
     console.print(f"training {cfg.model.name} for up to {cfg.training.epochs} epochs")
     with epoch_progress(console):
         result = fit(cfg, store, output_dir=run, resume=resume, data=data)
@@ -177,12 +204,15 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
         return None
     for note in result.notes:
         console.print(f"[yellow]note:[/] {note}")
+    if not warnings:  # a one-class store makes one-class parts too: one warning says it
+        warnings += split_warnings(result)  # printed with the results
     metrics = {"validation": result.val_metrics}
     if result.test_metrics is not None:
         metrics["test"] = result.test_metrics
     summary = {"output_dir": str(run), "checkpoint": str(result.best_checkpoint),
                "report": str(run / "report" / "report.md"), "best_epoch": result.best_epoch,
-               "epochs_run": result.epochs_run, "stopped_early": result.stopped_early, "metrics": metrics}
+               "epochs_run": result.epochs_run, "stopped_early": result.stopped_early, "metrics": metrics,
+               "warnings": warnings}
     if cfg.data.transfer_store:
         report = _evaluate_any(result.best_checkpoint, Path(cfg.data.transfer_store), output_dir=run / "transfer")
         metrics["transfer"] = report.metrics
@@ -191,18 +221,16 @@ def _train(cfg, store: Path, run: Path, resume: bool, console) -> dict[str, Any]
 
 
 def evaluate(
-    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
-    store: Annotated[Path, typer.Option("--store", help="Store to evaluate on (any store with the same features), or a preprocessed image dataset.")],
-    part: Annotated[str, typer.Option("--part", help="auto (test clips of the training store, else all) | all | train | val | test.")] = "auto",
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help=CHECKPOINT_HELP)],
+    store: Annotated[Path, typer.Option("--input", "-i", help="Store to evaluate on (any store with the same features), or a preprocessed image dataset.")],
+    part: Annotated[Part, typer.Option("--part", help="Clips to evaluate on: auto (the test clips of the training store, else all), all, or one part of the training split.")] = "auto",
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write metrics.json, roc/pr/confusion PNGs and report.md here.")] = None,
-    threshold: Annotated[float | None, typer.Option("--threshold", help="Decision threshold (default: the training config's).")] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")] = False,
+    threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold.", show_default="the training config's")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help=JSON_HELP)] = False,
 ) -> None:
     """Evaluate a checkpoint on a store: original vs transfer metrics side by side (no adaptation)."""
     from rich.console import Console
 
-    if part not in ("auto", "all", "train", "val", "test"):
-        raise _fail(ValueError(f"--part: expected auto, all, train, val or test, found {part!r}"), 2)
     try:
         report = _evaluate_any(_checkpoint_dir(checkpoint), store, part=part, threshold=threshold, output_dir=out)
     except (RoadScene2VecError, OSError) as exc:
@@ -220,14 +248,14 @@ def evaluate(
 
 
 def predict(
-    checkpoint: Annotated[Path, typer.Option("--checkpoint", help="Checkpoint folder, or a run folder (uses its best/).")],
+    checkpoint: Annotated[Path, typer.Option("--checkpoint", help=CHECKPOINT_HELP)],
     source: Annotated[Path, typer.Option("--input", "-i", help="A scene-graph store, a raw dataset or one clip folder (graphs extracted on the fly), or a preprocessed image dataset.")],
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write one JSON line per clip here.")] = None,
-    threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold (default: the training config's).")] = None,
+    threshold: Annotated[float | None, typer.Option("--threshold", help="Alarm / risky threshold.", show_default="the training config's")] = None,
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Clips per forward pass.")] = 32,
-    on_error: Annotated[str, typer.Option("--on-error", help="Raw datasets: skip bad clips (listed) or raise.")] = "skip",
-    device: Annotated[str | None, typer.Option("--device", help="Inference device: cpu (default), cuda, cuda:N, mps or auto (a GPU when there is one).")] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON lines instead of a table.")] = False,
+    on_error: Annotated[OnError, typer.Option("--on-error", help="Raw datasets: " + ON_ERROR_HELP)] = ON_ERROR_DEFAULT,
+    device: Annotated[str, typer.Option("--device", help="Inference device: " + DEVICE_HELP)] = "cpu",
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON lines (one per clip) to stdout instead of a table.")] = False,
 ) -> None:
     """Risk per clip, or collision probability per frame, for every clip of a store or dataset."""
     from rich.console import Console
@@ -236,8 +264,6 @@ def predict(
     from roadscene2vec.train.predict import predict as run_predict
     from roadscene2vec.util.atomic import write_text
 
-    if on_error not in ("skip", "raise"):
-        raise _fail(ValueError(f"--on-error: expected 'skip' or 'raise', found {on_error!r}"), 2)
     try:
         folder = _checkpoint_dir(checkpoint)
         if _is_image_dataset(source):

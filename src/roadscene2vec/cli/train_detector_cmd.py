@@ -7,10 +7,16 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import DEVICE_HELP, add_command
+
 
 def register(app: typer.Typer) -> None:
     """Add the ``train-detector`` command to ``app``."""
-    app.command("train-detector")(train_detector)
+    add_command(app, "train-detector", train_detector, examples=(
+        "rs2v train-detector -i data/ -o detector/ --steps 2000",
+        "rs2v train-detector --simulate 20 --examples 200 -o detector/detector.json --device auto",
+        "rs2v train-detector -i data/ --init detector/detector.json -o detector2/ --steps 500",
+    ))
 
 
 def clip_folders(root: Path) -> list[Path]:
@@ -47,10 +53,10 @@ def _samples(input_root, simulate, scenario, examples, every, val_fraction, seed
 
 
 def train_detector(
-    out: Annotated[Path, typer.Option("--out", help="detector.json to write (or a folder for it).")],
-    input_root: Annotated[Path | None, typer.Option("--input", help="Generated dataset (clip folders with rs2v/boxes.json).")] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="detector.json to write (or a folder for it).")],
+    input_root: Annotated[Path | None, typer.Option("--input", "-i", help="Generated dataset (clip folders with rs2v/boxes.json).")] = None,
     simulate: Annotated[int, typer.Option("--simulate", min=0, help="Also simulate and render this many SUMO clips in memory.")] = 0,
-    scenario: Annotated[str, typer.Option("--scenario", help="Scenario of --simulate.")] = "highway-lanechange",
+    scenario: Annotated[str, typer.Option("--scenario", metavar="<name>", help="Scenario of --simulate.")] = "highway-lanechange",
     examples: Annotated[int, typer.Option("--examples", min=0, help="Also render this many hand-built example scenes.")] = 0,
     every: Annotated[int, typer.Option("--every", min=1, help="Use every N-th frame of each clip.")] = 4,
     val_fraction: Annotated[float, typer.Option("--val-fraction", min=0.0, max=0.5, help="Clips held out for evaluation.")] = 0.1,
@@ -59,18 +65,19 @@ def train_detector(
     learning_rate: Annotated[float, typer.Option("--lr", help="Peak AdamW learning rate.")] = 1e-3,
     arch: Annotated[str, typer.Option("--arch", help="Torchvision architecture.")] = "fasterrcnn_mobilenet_v3_large_fpn",
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of initialisation, sampling and augmentation.")] = 0,
-    device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
-    threads: Annotated[int | None, typer.Option("--threads", min=1, help="Torch CPU threads (default: torch's choice).")] = None,
+    device: Annotated[str, typer.Option("--device", help=DEVICE_HELP)] = "cpu",
+    threads: Annotated[int | None, typer.Option("--threads", min=1, help="Torch CPU threads.", show_default="torch's choice")] = None,
     score_threshold: Annotated[float | None, typer.Option(
-        "--score-threshold", help="Threshold of the final evaluation (default: the best F1 on the held-out images).")] = None,
+        "--score-threshold", min=0.0, max=1.0, help="Minimum detection confidence of the final evaluation.",
+        show_default="the best F1 on the held-out images")] = None,
     init: Annotated[Path | None, typer.Option("--init", help="Start from this detector.json (same architecture).")] = None,
     checkpoint_every: Annotated[int, typer.Option("--checkpoint-every", min=0, help="Write OUT every N steps while training (0: only at the end).")] = 250,
 ) -> None:
     """Train a detector from scratch on rendered images (no pretrained weights are needed).
 
-    Writes OUT (.json) and its .safetensors weights; the JSON records the loss of every step and
-    precision/recall on the held-out clips. Use it with ``--detector OUT`` in ``rs2v fidelity``,
-    ``rs2v visualize`` and image extraction.
+    Writes --out (a .json) and its .safetensors weights; the JSON records the loss of every step
+    and precision/recall on the held-out clips. Give that file as --detector to rs2v fidelity,
+    rs2v visualize and rs2v extract --source images.
     """
     from rich.console import Console
     from rich.progress import (

@@ -1,4 +1,4 @@
-"""``rs2v visualize CLIP``: per-frame pictures of image extraction (and an animated clip)."""
+"""``rs2v visualize -i CLIP``: per-frame pictures of image extraction (and an animated clip)."""
 
 from __future__ import annotations
 
@@ -7,28 +7,40 @@ from typing import Annotated
 
 import typer
 
+from roadscene2vec.cli.vocabulary import (
+    DEVICE_HELP,
+    LANES_HELP,
+    SCORE_THRESHOLD_DEFAULT,
+    SCORE_THRESHOLD_HELP,
+    Lanes,
+    add_command,
+)
+
 
 def register(app: typer.Typer) -> None:
-    """Add the ``visualize`` command to ``app``."""
-    app.command("visualize")(visualize)
+    """Add the ``visualize`` command to ``app`` (``rs2v visualize CLIP`` is the old form of ``--input``)."""
+    add_command(app, "visualize", visualize, positional="--input", examples=(
+        "rs2v visualize -i data/3_urban --detector oracle -o pictures/ --gif clip.gif",
+        "rs2v visualize -i data/3_urban --detector detector/detector.json --frame 40 --frame 41 -o pictures/",
+    ))
 
 
 def visualize(
-    clip: Annotated[Path, typer.Argument(help="Clip folder with raw_images/.")],
+    clip: Annotated[Path, typer.Option("--input", "-i", help="Clip folder with raw_images/.")],
     detector: Annotated[str, typer.Option("--detector", help="oracle, detector.json, precomputed:FILE, yolo:FILE, ...")],
-    out: Annotated[Path, typer.Option("--out", help="Folder for one PNG per frame.")] = Path("visualize"),
-    bev: Annotated[Path | None, typer.Option("--bev", help="BEV file (default: the clip's rs2v/camera.json).")] = None,
-    config: Annotated[Path | None, typer.Option("--config", help="Extraction config YAML.")] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Folder for one PNG per frame.")] = Path("visualize"),
+    bev: Annotated[Path | None, typer.Option("--bev", help="BEV file.", show_default="each clip's rs2v/camera.json")] = None,
+    config: Annotated[Path | None, typer.Option("--config", "-c", help="Extraction config YAML.")] = None,
     every: Annotated[int, typer.Option("--every", min=1, help="Draw every N-th frame.")] = 1,
     max_frames: Annotated[int | None, typer.Option("--max-frames", min=1, help="Draw at most N frames.")] = None,
     frames: Annotated[list[int] | None, typer.Option("--frame", help="Draw only this frame number (repeatable).")] = None,
     gif: Annotated[Path | None, typer.Option("--gif", help="Also write the frames as an animated GIF.")] = None,
     mp4: Annotated[Path | None, typer.Option("--mp4", help="Also write them as an MP4 video.")] = None,
     fps: Annotated[float, typer.Option("--fps", help="Frame rate of the animation.")] = 5.0,
-    lanes: Annotated[str, typer.Option("--lanes", help="auto (lane lines where a camera model exists) or offsets.")] = "auto",
+    lanes: Annotated[Lanes, typer.Option("--lanes", help=LANES_HELP)] = "auto",
     score_threshold: Annotated[float | None, typer.Option(
-        "--score-threshold", help="Minimum detection confidence (default: the detector's recommended one, else 0.5).")] = None,
-    device: Annotated[str, typer.Option("--device", help="cpu, cuda, cuda:N or auto.")] = "cpu",
+        "--score-threshold", min=0.0, max=1.0, help=SCORE_THRESHOLD_HELP, show_default=SCORE_THRESHOLD_DEFAULT)] = None,
+    device: Annotated[str, typer.Option("--device", help=DEVICE_HELP)] = "cpu",
 ) -> None:
     """Draw input, detections, bird's-eye projection and scene graph of each frame (headless)."""
     from rich.console import Console
