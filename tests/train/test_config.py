@@ -150,3 +150,30 @@ def test_repo_example_configs_load():
     collision = load_train_config(root / "train-collision.yaml").config
     assert risk.task == "sequence_classification"
     assert collision.task == "collision_prediction" and collision.data.frame_labels == "horizon"
+
+
+@pytest.mark.parametrize(("written", "stored"), [
+    ("sequence_classification", "sequence_classification"),
+    ("collision_prediction", "collision_prediction"),
+    ("graph_classification", "graph_classification"),
+    ("risk", "sequence_classification"),
+    ("collision", "collision_prediction"),
+])
+def test_task_names_come_from_the_task_enum(written, stored):
+    from roadscene2vec.types.task import Task
+
+    config = validate_config({"task": written})
+    # a plain string, so that f-strings downstream print the name, not "Task.X"
+    assert type(config.task) is str and config.task == stored
+    assert config.task_kind is Task(stored) and config.per_frame == Task(stored).per_frame
+    assert validate_config(config.to_dict()) == config
+
+
+def test_a_bad_task_lists_every_accepted_name():
+    from roadscene2vec.types.task import TASK_NAMES
+
+    with pytest.raises(ConfigError) as info:
+        validate_config({"task": "regression"}, "cfg.yaml")
+    message = str(info.value)
+    assert message.startswith("cfg.yaml: ") and "task: expected one of" in message and "found 'regression'" in message
+    assert all(repr(name) in message for name in TASK_NAMES)

@@ -26,14 +26,14 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, model_validator
 
+from roadscene2vec.train.config import TaskName
+from roadscene2vec.types.task import TASK_ALIASES, TASK_NAMES
+
 #: Names of datasets, variants, models and tasks: used as folder names.
 Name = Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=64)]
-TaskKind = Literal["sequence_classification", "collision_prediction", "graph_classification"]
 #: Variant name of cells whose data is not extracted by a variant: image frames, existing stores.
 IMAGE_VARIANT = "frames"
 STORE_VARIANT = "store"
-#: Task kind of the conventional task names, when ``kind`` is left out.
-TASK_KINDS: dict[str, str] = {"risk": "sequence_classification", "collision": "collision_prediction"}
 
 
 class _Section(BaseModel):
@@ -152,13 +152,15 @@ class TaskSpec(_Section):
     """One task of the grid.
 
     Attributes:
-        kind: Training task; default from the name (``risk``, ``collision``).
+        kind: Training task (a :class:`~roadscene2vec.types.task.Task` value or short name,
+            stored as the long name); a task named ``risk`` or ``collision`` (the short names of
+            :data:`~roadscene2vec.types.task.TASK_ALIASES`) defaults to the task of that name.
         models: Models run on this task (default: every model).
         overrides: ``dotted=value`` for every model of the task (e.g. ``data.horizon_s=2``).
         model_overrides: Model name -> extra overrides on this task.
     """
 
-    kind: TaskKind | None = None
+    kind: TaskName | None = None
     models: tuple[Name, ...] | None = None
     overrides: tuple[str, ...] = ()
     model_overrides: dict[Name, tuple[str, ...]] = Field(default_factory=dict)
@@ -244,9 +246,9 @@ class ExperimentConfig(_Section):
     @model_validator(mode="after")
     def _references(self) -> ExperimentConfig:
         for name, task in self.tasks.items():
-            if task.kind is None and name not in TASK_KINDS:
-                raise ValueError(f"tasks.{name}.kind: expected one of {sorted(set(TASK_KINDS.values()))} "
-                                 f"(only tasks named {sorted(TASK_KINDS)} have a default), found none")
+            if task.kind is None and name not in TASK_ALIASES:
+                raise ValueError(f"tasks.{name}.kind: expected one of {list(TASK_NAMES)} "
+                                 f"(only tasks named {sorted(TASK_ALIASES)} have a default), found none")
             _known(f"tasks.{name}.models", task.models or (), self.models)
             _known(f"tasks.{name}.model_overrides", tuple(task.model_overrides), self.models)
         for where, selectors in (("grid.cells", self.grid.cells or ()), ("grid.exclude", self.grid.exclude)):
@@ -268,7 +270,7 @@ class ExperimentConfig(_Section):
 
     def task_kind(self, task: str) -> str:
         """The training task of task ``task``."""
-        return self.tasks[task].kind or TASK_KINDS[task]
+        return self.tasks[task].kind or TASK_ALIASES[task].value
 
     def task_models(self, task: str) -> tuple[str, ...]:
         """Models of task ``task``, in the order of ``models``."""

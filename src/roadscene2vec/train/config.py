@@ -2,7 +2,7 @@
 
 Our own layout (see ``configs/train-risk.yaml``)::
 
-    task: sequence_classification      # | collision_prediction | graph_classification
+    task: sequence_classification      # | collision_prediction | graph_classification (Task)
     seed: 0
     model:    {name: mrgcn, hidden_dims: [64, 64], temporal: lstm_attn, ...}
     data:     {val_fraction: 0.15, test_fraction: 0.15, batch_size: 32, class_weights: balanced, ...}
@@ -22,11 +22,12 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PositiveInt, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PositiveInt, model_validator
 from pydantic import ValidationError as PydanticValidationError
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train.overrides import apply_overrides, parse_overrides
+from roadscene2vec.types.task import Task, task_value
 from roadscene2vec.util.atomic import write_text
 from roadscene2vec.util.safe_load import load_yaml
 
@@ -34,19 +35,22 @@ from roadscene2vec.util.safe_load import load_yaml
 ClassWeight = Annotated[float, Field(ge=1e-6, le=1e6, allow_inf_nan=False)]
 #: A layer width: positive and buildable on a workstation.
 LayerSize = Annotated[int, Field(gt=0, le=65536)]
-Task = Literal["sequence_classification", "collision_prediction", "graph_classification"]
+
+#: A task by the values of :class:`Task`; a short name (:data:`TASK_ALIASES`) is stored as its
+#: long name, and the field holds the plain string (see :func:`task_value`).
+TaskName = Annotated[str, BeforeValidator(task_value)]
 #: Temporal heads that give one output per clip, and those that give one per frame.
 SEQUENCE_HEADS = ("mean", "lstm_last", "lstm_sum", "lstm_attn")
 FRAME_HEADS = ("lstm_seq", "none")
-DEFAULT_HEAD: dict[str, str] = {
-    "sequence_classification": "lstm_attn",
-    "collision_prediction": "lstm_seq",
-    "graph_classification": "none",
+DEFAULT_HEAD: dict[Task, str] = {
+    Task.SEQUENCE_CLASSIFICATION: "lstm_attn",
+    Task.COLLISION_PREDICTION: "lstm_seq",
+    Task.GRAPH_CLASSIFICATION: "none",
 }
-ALLOWED_HEADS: dict[str, tuple[str, ...]] = {
-    "sequence_classification": SEQUENCE_HEADS,
-    "collision_prediction": FRAME_HEADS,
-    "graph_classification": ("none",),
+ALLOWED_HEADS: dict[Task, tuple[str, ...]] = {
+    Task.SEQUENCE_CLASSIFICATION: SEQUENCE_HEADS,
+    Task.COLLISION_PREDICTION: FRAME_HEADS,
+    Task.GRAPH_CLASSIFICATION: ("none",),
 }
 
 
@@ -179,7 +183,7 @@ class LoggingSection(_Section):
 class TrainConfig(_Section):
     """Root training configuration (resolved: ``seed`` is always an integer)."""
 
-    task: Task = "sequence_classification"
+    task: TaskName = Task.SEQUENCE_CLASSIFICATION.value
     seed: int = Field(0, ge=0, lt=2**31)  # below 2**31: splits and folds derive seed + 1 + k
     output_dir: str | None = None
     model: ModelSection = ModelSection()
@@ -190,7 +194,7 @@ class TrainConfig(_Section):
     @model_validator(mode="after")
     def _head_matches_task(self) -> TrainConfig:
         head = self.model.temporal
-        allowed = ALLOWED_HEADS[self.task]
+        allowed = ALLOWED_HEADS[self.task_kind]
         if head is not None and head not in allowed:
             raise ValueError(
                 f"model.temporal {head!r} does not fit task {self.task!r}; expected one of {list(allowed)}"
@@ -198,21 +202,26 @@ class TrainConfig(_Section):
         return self
 
     @property
+    def task_kind(self) -> Task:
+        """:attr:`task` as the enum member."""
+        return Task(self.task)
+
+    @property
     def temporal_head(self) -> str:
         """The temporal head in use (the task's default when ``model.temporal`` is unset)."""
-        return self.model.temporal or DEFAULT_HEAD[self.task]
+        return self.model.temporal or DEFAULT_HEAD[self.task_kind]
 
     @property
     def after_collision(self) -> str:
         """``data.after_collision``, or the task's default (drop for collision prediction)."""
         if self.data.after_collision is not None:
             return self.data.after_collision
-        return "drop" if self.task == "collision_prediction" else "keep"
+        return "drop" if self.task_kind is Task.COLLISION_PREDICTION else "keep"
 
     @property
     def per_frame(self) -> bool:
         """True for tasks scored per frame (collision prediction, graph classification)."""
-        return self.task != "sequence_classification"
+        return self.task_kind.per_frame
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-compatible nested dict."""

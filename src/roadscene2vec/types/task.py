@@ -3,7 +3,8 @@
 The training config, checkpoints and experiment files spell a task by its long name
 (``"sequence_classification"`` ...). The label policies and the experiment grids also use two
 short names, ``"risk"`` and ``"collision"``; :data:`TASK_ALIASES` is the one mapping from those
-to the long names, and :meth:`Task.parse` accepts both spellings.
+to the long names, and :meth:`Task.parse` accepts both spellings (:func:`task_value` is the same
+check for config validators, which keep the task as its plain long name).
 """
 
 from __future__ import annotations
@@ -41,8 +42,7 @@ class Task(str, Enum):  # noqa: UP042 (kept `(str, Enum)` like roadscene2vec.typ
         try:
             return cls(value)
         except ValueError:
-            valid = [t.value for t in cls] + sorted(TASK_ALIASES)
-            raise ValueError(f"task: expected one of {valid}, found {value!r}") from None
+            raise ValueError(f"task: expected one of {list(TASK_NAMES)}, found {value!r}") from None
 
 
 #: Short task names (label policies, experiment task names) -> task.
@@ -50,3 +50,23 @@ TASK_ALIASES: dict[str, Task] = {
     "risk": Task.SEQUENCE_CLASSIFICATION,
     "collision": Task.COLLISION_PREDICTION,
 }
+#: Every name :meth:`Task.parse` accepts: the long names, then the short ones.
+TASK_NAMES: tuple[str, ...] = (*(task.value for task in Task), *sorted(TASK_ALIASES))
+
+
+def task_value(value: object) -> str:
+    """The long name of the task ``value`` names (a :class:`Task`, a long name or a short alias).
+
+    For config validators: a config keeps the plain string, since a ``(str, Enum)`` member formats
+    as ``Task.SEQUENCE_CLASSIFICATION`` in the f-strings of reports, logs and messages.
+
+    Raises:
+        ValueError: ``value`` names no task. The message lists :data:`TASK_NAMES` and leaves the
+            field and the value found to the caller's error format.
+    """
+    if isinstance(value, str):  # a Task member is a str too
+        try:
+            return Task.parse(value).value
+        except ValueError:
+            pass
+    raise ValueError(f"expected one of {list(TASK_NAMES)}")
