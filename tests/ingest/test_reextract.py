@@ -102,6 +102,8 @@ def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_pat
             clip, path, config, options)
 
     monkeypatch.setattr(reextract, "_extract", failing)
+    # A part is extracted in one pass unless that fails; fail it so the clip-by-clip path runs.
+    monkeypatch.setattr(reextract, "extract_columnar_many", lambda *args, **kwargs: None)
     report = reextract.reextract_store(first, out, load_extraction_config(), ExtractOptions(on_error="skip"))
     assert report.written == 5 and [s.clip_id for s in report.skipped] == [dropped]
     kept = {name: [r for r in rows if r["clip_id"] != dropped] for name, rows in _raw_rows(first).items()}

@@ -8,6 +8,7 @@ once per distinct ``(kind, display name)`` pair.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import cast
 
 import numpy as np
@@ -68,10 +69,11 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     is_ego = np.zeros(columns.actor_id.shape[0], dtype=bool)
     is_ego[columns.ego_rows] = True
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
-    # One code per distinct (kind, name) pair, in order of first appearance.
-    uniques: dict[tuple[str, str], int] = {}
-    pairs = zip(columns.kind.tolist(), columns.name.tolist(), strict=True)
-    codes = np.fromiter((uniques.setdefault(p, len(uniques)) for p in pairs), dtype=np.int64, count=columns.kind.shape[0])
+    # One code per distinct (kind, name) pair, in order of first appearance. C-level loops only
+    # (dict.fromkeys, map): a Python loop per row was half of this function's time.
+    pairs = list(zip(columns.kind.tolist(), columns.name.tolist(), strict=True))
+    uniques = {pair: code for code, pair in enumerate(dict.fromkeys(pairs))}
+    codes = np.array(list(map(uniques.__getitem__, pairs)), dtype=np.int64).reshape(-1)
     rows = np.flatnonzero(~is_ego)
     seen, first_at = np.unique(codes[rows], return_index=True)
     first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))
@@ -176,3 +178,26 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
         ego_invading_lane=invading.astype(np.int64), carla=carla,
         length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32),
     )  # fmt: skip
+
+
+#: Offsets fields of :class:`FrameColumns` (``ptr[-1]``: the rows they count).
+_PTRS = frozenset({"actor_ptr", "light_ptr", "sign_ptr", "lane_ptr", "waypoint_ptr"})
+
+
+def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
+    """The frames of several :class:`FrameColumns` one after the other (offsets rebased).
+
+    Frame numbers may repeat across parts (each clip counts its own): the result is an
+    extraction input for frame-independent rules, split again by frame counts, not a clip.
+    """
+    if len(parts) == 1:
+        return parts[0]
+    values: dict[str, np.ndarray] = {}
+    for name in FrameColumns.__slots__:
+        arrays = [getattr(p, name) for p in parts]
+        if name in _PTRS:
+            shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
+            values[name] = np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
+        else:
+            values[name] = np.concatenate(arrays)
+    return FrameColumns(**values)

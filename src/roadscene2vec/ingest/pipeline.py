@@ -1,12 +1,13 @@
 """Dataset folder -> store: list clip folders, extract them (here, in processes or on Dask), write.
 
-Work is per clip folder and results are written in folder order, a part every ``chunk_clips``
-clips. The write buffer (:mod:`.buffer`) converts a part's clips to Arrow tables together and,
+Work items are groups of up to :data:`MAX_GROUP_CLIPS` consecutive clip folders: each folder is
+read on its own, the group's clips are extracted in one pass (``work.process_folders``), and
+results are written in folder order, a part every ``chunk_clips`` clips. The write buffer (:mod:`.buffer`) converts a part's clips to Arrow tables together and,
 if that fails, clip by clip, so with ``on_error="skip"`` a clip that fails anywhere (reading,
 extraction, conversion) is recorded in the manifest with the exception and never takes other
 clips with it. Clips already in the store are not submitted again, so rerunning an interrupted (or
 failed) extraction resumes it; completed clips are committed before an interruption or error
-propagates.
+propagates (an interrupt loses the group in progress, which a rerun extracts again).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from roadscene2vec.ingest.backends import Backend
 from roadscene2vec.ingest.buffer import ClipBuffer
 from roadscene2vec.ingest.options import ExtractionFailedError, ExtractOptions, ExtractReport, ProgressFn
 from roadscene2vec.ingest.reader import ClipReader, ExtractorFactory
-from roadscene2vec.ingest.work import ExtractionOutcome, process_folder
+from roadscene2vec.ingest.work import ExtractionOutcome, process_folders
 from roadscene2vec.sources import iter_clip_folders
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo
@@ -116,9 +117,14 @@ def extract_dataset(
     # prepare=False: the buffer converts a whole part at once (and clip by clip only to contain a bad one).
     kwargs = {"include_ignored": options.include_ignored, "skip_errors": skip, "prepare": False,
               "limits": options.limits, "read_clip": reader, "extractor_factory": extractor_factory}  # fmt: skip
+    # A custom reader or extractor gains nothing from groups (process_folders runs them folder by
+    # folder): one folder per work item keeps their interrupt granularity.
+    group_clips = options.chunk_clips if reader is None and extractor_factory is None else 1
     try:
-        with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs)) as results:
+        with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs, group_clips)) as results:
             for done, (folder, outcome) in enumerate(results, start=1):
+                if outcome.error is not None:
+                    raise ExtractionFailedError(str(folder), outcome.error) from outcome.error
                 buffer.take(outcome)
                 if progress is not None:
                     progress(done, len(todo), folder.name)
@@ -144,28 +150,43 @@ def _work_functions(reader: ClipReader | None, factory: ExtractorFactory | None,
     return work_kwargs.get("read_clip", reader), work_kwargs.get("extractor_factory", factory)
 
 
-def _ordered(submit: Any, folders: Sequence[Path], config: ExtractionConfig,
-             kwargs: dict[str, Any]) -> Iterator[tuple[Path, ExtractionOutcome]]:
-    """Results in folder order, with a bounded number of folders in flight."""
+#: Most clip folders per work item: their clips are extracted in one pass (``process_folders``).
+MAX_GROUP_CLIPS = 16
+
+
+def _groups(folders: Sequence[Path], chunk_clips: int, window: int) -> list[list[Path]]:
+    """Consecutive groups of folders, one work item each: at most :data:`MAX_GROUP_CLIPS` and
+    ``chunk_clips`` folders, and with workers (``window`` > 1) at least ``window`` groups, so
+    every worker gets work."""
+    size = min(MAX_GROUP_CLIPS, chunk_clips)
+    if window > 1:
+        size = min(size, -(-len(folders) // window))
+    size = max(1, size)
+    return [list(folders[i : i + size]) for i in range(0, len(folders), size)]
+
+
+def _ordered(submit: Any, folders: Sequence[Path], config: ExtractionConfig, kwargs: dict[str, Any],
+             chunk_clips: int) -> Iterator[tuple[Path, ExtractionOutcome]]:  # fmt: skip
+    """Results in folder order, with a bounded number of folder groups in flight."""
     window = submit.window
     pending: deque = deque()
-    queue = iter(folders)
     try:
-        for folder in queue:
-            pending.append((folder, submit(process_folder, str(folder), config, **kwargs)))
+        for group in _groups(folders, chunk_clips, window):
+            pending.append((group, submit(process_folders, [str(f) for f in group], config, **kwargs)))
             if len(pending) >= window:
-                yield _result(*pending.popleft())
+                yield from _results(*pending.popleft())
         while pending:
-            yield _result(*pending.popleft())
+            yield from _results(*pending.popleft())
     finally:
         for _, future in pending:
             future.cancel()
 
 
-def _result(folder: Path, future: Future) -> tuple[Path, ExtractionOutcome]:
+def _results(group: list[Path], future: Future) -> list[tuple[Path, ExtractionOutcome]]:
     try:
-        return folder, future.result()
+        outcomes = future.result()
     except (KeyboardInterrupt, SystemExit):
         raise
-    except Exception as exc:
-        raise ExtractionFailedError(str(folder), exc) from exc
+    except Exception as exc:  # the work item itself failed (a worker died...): name its first folder
+        raise ExtractionFailedError(str(group[0]), exc) from exc
+    return list(zip(group, outcomes, strict=False))  # with an error, the outcomes stop at it

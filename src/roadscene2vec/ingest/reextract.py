@@ -22,7 +22,7 @@ from roadscene2vec.errors import ConfigError, RoadScene2VecError
 from roadscene2vec.extract import ExtractionConfig
 from roadscene2vec.ingest.buffer import ClipBuffer
 from roadscene2vec.ingest.options import ExtractOptions, ExtractReport, ProgressFn
-from roadscene2vec.ingest.work import ExtractionOutcome, extract_columnar
+from roadscene2vec.ingest.work import ExtractionOutcome, extract_columnar, extract_columnar_many
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
 from roadscene2vec.store.prepared import prepare_part
@@ -102,9 +102,12 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
     buffer.report.already_stored += len(part.clip_ids) - len(clip_ids)
     if not clip_ids:
         return done
-    outcomes = []
-    for clip, clip_source in _part_clips(source, part.part, clip_ids):
-        outcomes.append(_extract(clip, clip_source, config, options))
+    clips = _part_clips(source, part.part, clip_ids)
+    # The whole part in one extraction pass; clip by clip only when it fails (a bad clip).
+    outcomes = extract_columnar_many([c for c, _ in clips], config, source_paths=[p for _, p in clips])
+    if outcomes is None:
+        outcomes = [_extract(clip, clip_source, config, options) for clip, clip_source in clips]
+    for clip, _ in clips:
         done += 1
         if progress is not None:
             progress(done, total, clip.clip_id)

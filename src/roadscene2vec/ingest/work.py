@@ -12,13 +12,14 @@ failure on it, typed or not, is that clip's failure and must not stop the others
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from roadscene2vec.extract import ExtractionConfig
-from roadscene2vec.extract.columnar import batch_from_columns, select_frames
+from roadscene2vec.extract.columnar import batch_from_columns, concat_columns, select_frames
 from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.ingest.reader import (
     ClipExtractor,
@@ -29,14 +30,14 @@ from roadscene2vec.ingest.reader import (
 )
 from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, check_columns
 from roadscene2vec.sources.original.columnar import read_clip_columns
-from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
+from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks, split_graphs
 from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.tables import check_graphs
 from roadscene2vec.types.columns import ColumnarClip
 
 __all__ = ["IGNORED_REASON", "ExtractionOutcome", "default_extractor", "default_read_clip", "extract_columnar",
-           "process_folder"]
+           "extract_columnar_many", "process_folder", "process_folders"]
 
 #: Reason of clips left out because their ``ignore.txt`` is non-zero (the reason's kind is "ignored").
 IGNORED_REASON = "ignored: ignore.txt is non-zero; pass --include-ignored to keep it"
@@ -46,12 +47,15 @@ _EXTRACTORS: dict[tuple[ExtractorFactory, str], ClipExtractor] = {}
 
 @dataclass(frozen=True, slots=True, eq=False)
 class ExtractionOutcome:
-    """Result of one folder: an extracted clip, its prepared tables, or a skip record (one is set)."""
+    """Result of one folder: an extracted clip, its prepared tables, a skip record or an error (one is set)."""
 
     folder: str
     clip: ExtractedClip | None = None
     skip: SkipRecord | None = None
     prepared: PreparedClip | None = None
+    #: With ``skip_errors`` off, the exception that stopped :func:`process_folders` at this folder
+    #: (always its last outcome; the caller raises it as the old per-folder work did).
+    error: Exception | None = None
 
 
 def _done(clip: ExtractedClip, config: ExtractionConfig, folder: str, prepare: bool) -> ExtractionOutcome:
@@ -147,6 +151,46 @@ def extract_columnar(clip: ColumnarClip, config: ExtractionConfig, *, source_pat
     return _done(ExtractedClip.from_columns(clip, graphs, source_path=source_path), config, source_path, prepare)
 
 
+def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfig, *, source_paths: Sequence[str],
+                          pair_budget: int = DEFAULT_PAIR_BUDGET) -> list[ExtractionOutcome] | None:  # fmt: skip
+    """Extract several clips in one pass: their kept frames concatenated into one batch.
+
+    The rules treat frames independently (as :func:`extract_columnar`'s frame chunks rely on),
+    so each clip's graphs equal those of :func:`extract_columnar` (tested); building one batch
+    instead of one per clip removes most of the per-clip cost of extraction. Frame chunks keep the
+    padded pairs of a chunk within ``pair_budget``.
+
+    Returns:
+        One outcome per clip (graphs, or a "no frames" skip), or ``None`` when anything fails:
+        the caller then extracts the clips one by one, so a bad clip's error is its own.
+    """
+    if not clips:
+        return []
+    try:
+        extractor = _extractor(default_extractor, config)
+        kept = [select_frames(c.columns, np.asarray(subsample(range(c.columns.num_frames), config.frames_limit),
+                                                    dtype=np.int64)) for c in clips]  # fmt: skip
+        columns = concat_columns(kept)
+
+        def extract(chunk):
+            return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config))
+
+        graphs = extract_in_chunks(range(columns.num_frames), np.diff(columns.actor_ptr), pair_budget, extract)
+        if graphs.num_frames != columns.num_frames:
+            return None
+        outcomes = []
+        for clip, part, path in zip(clips, split_graphs(graphs, [k.num_frames for k in kept]), source_paths, strict=True):
+            if part.num_frames == 0:
+                reason = f"no frames: the extractor kept none of the clip's {clip.columns.num_frames} frames"
+                outcomes.append(ExtractionOutcome(path, skip=SkipRecord(clip.clip_id, path, reason)))
+                continue
+            check_graphs(clip.clip_id, part, len(config.node_kinds), len(config.relations))
+            outcomes.append(ExtractionOutcome(path, clip=ExtractedClip.from_columns(clip, part, source_path=path)))
+        return outcomes
+    except Exception:  # any failure: the caller extracts clip by clip (see Returns)
+        return None
+
+
 def _process_columnar(path: Path, config: ExtractionConfig, *, include_ignored: bool, skip_errors: bool, prepare: bool,
                       limits: ReadLimits) -> ExtractionOutcome:  # fmt: skip
     """Ground-truth scenes: the columnar reader and extractor (the fast path of ``rs2v extract``)."""
@@ -161,3 +205,75 @@ def _process_columnar(path: Path, config: ExtractionConfig, *, include_ignored: 
         if not skip_errors:
             raise
         return _failed(path, exc)
+
+
+def process_folders(
+    folders: Sequence[str],
+    config: ExtractionConfig,
+    *,
+    include_ignored: bool = False,
+    skip_errors: bool = False,
+    read_clip: ClipReader | None = None,
+    extractor_factory: ExtractorFactory | None = None,
+    prepare: bool = False,
+    limits: ReadLimits = DEFAULT_LIMITS,
+) -> list[ExtractionOutcome]:
+    """:func:`process_folder` for several folders, extracting the readable clips in one pass.
+
+    Each folder is read (and checked) on its own, so a bad folder is refused alone as before;
+    the clips read are then extracted together (:func:`extract_columnar_many`), and one by one
+    only when that fails. Arguments as :func:`process_folder`; a custom reader or extractor, or
+    ``prepare``, runs :func:`process_folder` per folder.
+
+    Returns:
+        One outcome per folder, in order. With ``skip_errors`` off, the outcomes stop at the
+        first folder that failed, whose outcome holds the exception (``error``): what
+        :func:`process_folder` would have raised there, after the folders before it.
+    """
+    if read_clip is not None or extractor_factory is not None or prepare:
+        done = []
+        for folder in folders:
+            try:
+                done.append(process_folder(folder, config, include_ignored=include_ignored, skip_errors=skip_errors,
+                                           read_clip=read_clip, extractor_factory=extractor_factory, prepare=prepare,
+                                           limits=limits))  # fmt: skip
+            except Exception as exc:  # raised as the per-folder work raised it (see Returns)
+                done.append(ExtractionOutcome(folder, error=exc))
+                break
+        return done
+    outcomes: list[ExtractionOutcome | None] = [None] * len(folders)
+    errors: dict[int, Exception] = {}
+    clips: list[tuple[int, ColumnarClip]] = []
+    for i, folder in enumerate(folders):
+        path = Path(folder)
+        try:
+            clip = read_clip_columns(path)
+            check_columns(clip.columns, path, limits)
+        except Exception as exc:  # any failure on untrusted input is this clip's (module docstring)
+            if not skip_errors:
+                errors[i] = exc
+                break  # the folders after it are not read, as before
+            outcomes[i] = _failed(path, exc)
+            continue
+        if clip.ignored and not include_ignored:
+            outcomes[i] = ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
+        else:
+            clips.append((i, clip))
+    together = extract_columnar_many([c for _, c in clips], config, source_paths=[folders[i] for i, _ in clips])
+    if together is not None:
+        for (i, _), outcome in zip(clips, together, strict=True):
+            outcomes[i] = outcome
+    else:
+        for i, clip in clips:
+            try:
+                outcomes[i] = extract_columnar(clip, config, source_path=folders[i])
+            except Exception as exc:  # this clip's failure, as in process_folder
+                if not skip_errors:
+                    errors[i] = exc
+                    break
+                outcomes[i] = _failed(Path(folders[i]), exc)
+    stop = min(errors, default=len(folders))
+    done = [o for o in outcomes[:stop] if o is not None]
+    if stop < len(folders):
+        done.append(ExtractionOutcome(folders[stop], error=errors[stop]))
+    return done

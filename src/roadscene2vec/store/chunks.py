@@ -65,3 +65,23 @@ def extract_in_chunks(positions: Sequence[int], actors_per_frame: np.ndarray, pa
                       extract: Callable[[np.ndarray], GraphBatch]) -> GraphBatch:  # fmt: skip
     """``extract(chunk_positions)`` per chunk (see :func:`chunk_positions`), concatenated."""
     return concat_graphs([extract(chunk) for chunk in chunk_positions(positions, actors_per_frame, pair_budget)])
+
+
+def split_graphs(graphs: GraphBatch, frames: Sequence[int]) -> list[GraphBatch]:
+    """Inverse of :func:`concat_graphs`: consecutive batches of ``frames[i]`` frames each."""
+    if len(frames) == 1:
+        return [graphs]
+    bounds = np.cumsum([0, *frames])
+    if int(bounds[-1]) != graphs.num_frames:
+        raise ValueError(f"split_graphs: {int(bounds[-1])} frames asked of a batch of {graphs.num_frames}")
+    node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
+    out = []
+    for f0, f1 in zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True):
+        n0, n1, e0, e1 = int(node_ptr[f0]), int(node_ptr[f1]), int(edge_ptr[f0]), int(edge_ptr[f1])
+        out.append(GraphBatch(
+            frame_index=np.asarray(graphs.frame_index[f0:f1], dtype=np.int64), node_ptr=node_ptr[f0 : f1 + 1] - n0,
+            node_ids=graphs.node_ids[n0:n1], node_kind=graphs.node_kind[n0:n1],
+            node_values={k: np.asarray(v)[n0:n1] for k, v in graphs.node_values.items()},
+            edge_ptr=edge_ptr[f0 : f1 + 1] - e0, edge_index=graphs.edge_index[:, e0:e1], edge_type=graphs.edge_type[e0:e1],
+        ))  # fmt: skip
+    return out
