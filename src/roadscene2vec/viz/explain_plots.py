@@ -14,6 +14,7 @@ import numpy as np
 
 from roadscene2vec.types.graph import FrameGraph
 from roadscene2vec.util import atomic
+from roadscene2vec.viz.figure import new_figure, save_png
 
 #: Fill of nodes without a score (dropped by pooling).
 UNSCORED = "#f5f5f5"
@@ -84,14 +85,7 @@ def plot_timeline(frame_index: np.ndarray, prob: np.ndarray, out: str | Path, *,
         threshold: Decision threshold, a dashed line.
         title: Title prefix (clip id).
     """
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 3.6), dpi=110)
+    fig, ax = new_figure(8, 3.6)
     x = np.asarray(frame_index)
     if attention is not None:
         width = 0.8 * (float(np.min(np.diff(x))) if x.size > 1 else 1.0)
@@ -105,8 +99,4 @@ def plot_timeline(frame_index: np.ndarray, prob: np.ndarray, out: str | Path, *,
     ax.set_xlabel("frame")
     ax.set_ylim(0, 1.05)
     ax.legend(loc="upper left", fontsize=8)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", bbox_inches="tight")
-    plt.close(fig)
-    atomic.write_bytes(out, buffer.getvalue())
-    return Path(out)
+    return save_png(fig, out)

@@ -20,6 +20,7 @@ import numpy as np
 from roadscene2vec.errors import ValidationError
 from roadscene2vec.types.graph import NODE_COLUMNS, FrameGraph
 from roadscene2vec.util import atomic
+from roadscene2vec.viz.figure import figure_bytes, new_figure
 
 Layout = Literal["dot", "neato"]
 IMAGE_FORMATS = ("png", "svg", "pdf")
@@ -291,12 +292,6 @@ def _export(graph: FrameGraph, out: Path, fmt: str, node_kinds, relations, metad
 
 def _matplotlib(graph: FrameGraph, fmt: str, *, node_kinds, relations, relation_colors, ego_kind, title) -> bytes:
     """Fallback drawing without Graphviz: networkx layout, curved parallel edges, legend."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import networkx as nx
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -305,7 +300,7 @@ def _matplotlib(graph: FrameGraph, fmt: str, *, node_kinds, relations, relation_
     g.add_nodes_from(range(graph.num_nodes))
     pos = nx.kamada_kawai_layout(nx.Graph(list(zip(*graph.edge_index.tolist(), strict=True))) if graph.num_edges else g)
     pos = {n: pos.get(n, np.zeros(2)) for n in range(graph.num_nodes)}
-    fig, ax = plt.subplots(figsize=(10, 8), dpi=110)
+    fig, ax = new_figure(10, 8)
     kinds = [node_kinds[int(k)] for k in graph.node_kind]
     colors = [kind_color(k, int(i)) for k, i in zip(kinds, graph.node_kind, strict=True)]
     edgecolors = ["#c62828" if k == ego_kind else "#424242" for k in kinds]
@@ -332,8 +327,5 @@ def _matplotlib(graph: FrameGraph, fmt: str, *, node_kinds, relations, relation_
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="kinds / relations")
     ax.set_title(title or f"frame {graph.frame_index}")
     ax.axis("off")
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format=fmt, bbox_inches="tight")
-    plt.close(fig)
-    return buffer.getvalue()
+    return figure_bytes(fig, fmt)
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadscene2vec.util import atomic
+from roadscene2vec.viz.figure import new_figure, save_png
 
 
 def plot_projection(xy: np.ndarray, values: Sequence, out: str | Path, *, color_by: str,
@@ -21,16 +21,11 @@ def plot_projection(xy: np.ndarray, values: Sequence, out: str | Path, *, color_
         color_by: Name of the colouring, in the legend title.
         title: Figure title.
     """
-    import io
+    from matplotlib import colormaps
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=110)
+    fig, ax = new_figure(6.4, 5.2)
     cats = [str(v) for v in values]
-    palette = plt.get_cmap("tab10")
+    palette = colormaps["tab10"]
     for i, cat in enumerate(sorted(set(cats))):
         mask = np.array([c == cat for c in cats])
         ax.scatter(xy[mask, 0], xy[mask, 1], s=18, color=palette(i % 10), label=f"{cat} ({int(mask.sum())})",
@@ -39,8 +34,4 @@ def plot_projection(xy: np.ndarray, values: Sequence, out: str | Path, *, color_
     ax.set_title(title)
     ax.set_xticks([])
     ax.set_yticks([])
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", bbox_inches="tight")
-    plt.close(fig)
-    atomic.write_bytes(out, buffer.getvalue())
-    return Path(out)
+    return save_png(fig, out)
