@@ -13,6 +13,14 @@ Frame timing: ``timestamp_s = (frame - first frame) * frame_period_s`` where the
 ``rs2v/clip.json``'s ``frame_period_s`` or, for original data, the recorder's 0.05 s (CARLA
 synchronous mode at 20 Hz); stored timestamps win when ``clip.json`` has them.
 
+Memory: a ``<first>-<last>.json`` is decoded one frame object at a time. A first pass checks the
+file's syntax and top-level keys frame by frame, keeping only where each frame's text lies; frames
+are then decoded again, one at a time, as they are converted, so the clip is never held as
+parsed JSON objects all at once (a 4,000-actor frame's dicts are freed before the next is
+decoded). Anything unusual in that first pass (a syntax error, a repeated or non-canonical
+frame key, an empty file...) hands the file to the whole-file decoder, which raises its precise
+error, so errors are exactly those of decoding the file whole.
+
 Labels: ``label.txt`` is the authority (the original annotator updates only that file). When
 ``rs2v/clip.json`` holds the same rating count and a mean equal within 1e-9, its full-precision
 mean is used (the text form loses the last bit in ``mean - 3 + 3``); when they disagree the clip
@@ -21,16 +29,19 @@ was re-annotated, ``label.txt`` wins and a note says so. Collision flags come fr
 
 from __future__ import annotations
 
+import json
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from roadscene2vec.errors import SourceFormatError, ValidationError
 from roadscene2vec.sources.original import _json
 from roadscene2vec.sources.original import labels as label_files
-from roadscene2vec.sources.original._fields import Where
+from roadscene2vec.sources.original._fields import Where, frame_number
 from roadscene2vec.sources.original.frame_json import decode_frame
 from roadscene2vec.sources.original.images import RAW_IMAGES, list_images
-from roadscene2vec.sources.original.legacy import RawFrames, frames_of_file, merge_frame_files
+from roadscene2vec.sources.original.legacy import frames_of_file, merge_frame_files
 from roadscene2vec.sources.original.sidecar import ClipSidecar, read_clip_sidecar
 from roadscene2vec.sources.original.trim import trim_clip
 from roadscene2vec.types import CLIP_ID_PATTERN, DEFAULT_RISKY_THRESHOLD, Clip, Labels
@@ -63,8 +74,86 @@ def _frame_files(scene: Path, suffix: str) -> list[Path]:
     )
 
 
-def load_raw_frames(folder: Path) -> tuple[RawFrames, str]:
-    """Frame number -> (frame dictionary, file) from ``scene_raw/``, and the layout name."""
+_DECODER = json.JSONDecoder(object_pairs_hook=_json.JsonObject)  # as _json.loads decodes
+_JSON_SPACE = " \t\n\r"
+
+
+class _JsonFrames(Mapping[int, tuple[Any, Path]]):
+    """Frame number -> (frame dictionary, file) of one JSON file, each frame decoded when asked for.
+
+    Built by :meth:`scan`; ``spans`` maps each frame number to the start of its value in ``text``.
+    """
+
+    def __init__(self, path: Path, text: str, spans: dict[int, int]) -> None:
+        self.path, self.text, self.spans = path, text, spans
+
+    def __getitem__(self, number: int) -> tuple[Any, Path]:
+        return _DECODER.raw_decode(self.text, self.spans[number])[0], self.path
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self.spans)
+
+    def __len__(self) -> int:
+        return len(self.spans)
+
+    @staticmethod
+    def scan(path: Path) -> _JsonFrames | None:
+        """Check ``path`` frame by frame; ``None`` when the whole-file decoder must decide (see the module docstring)."""
+        text = _json.read_text(path)
+        try:
+            return _JsonFrames(path, text, _frame_spans(text))
+        except (ValueError, RecursionError):  # JSONDecodeError, a huge integer, or any irregularity
+            return None
+
+
+def _frame_spans(text: str) -> dict[int, int]:
+    """Start of each frame's value in ``text``, a JSON object ``{"<frame>": value, ...}``.
+
+    Raises:
+        ValueError: Anything the whole-file decoder would refuse, or an empty object (left to it).
+    """
+    def space(at: int) -> int:
+        while at < len(text) and text[at] in _JSON_SPACE:
+            at += 1
+        return at
+
+    spans: dict[int, int] = {}
+    keys: set[str] = set()
+    at = space(0)
+    if text[at:at + 1] != "{":
+        raise ValueError("not an object")
+    at = space(at + 1)
+    while True:
+        if text[at:at + 1] != '"':
+            raise ValueError("expected a key")
+        key, at = json.decoder.scanstring(text, at + 1, True)
+        at = space(at)
+        if text[at:at + 1] != ":":
+            raise ValueError("expected ':'")
+        start = space(at + 1)
+        _, at = _DECODER.raw_decode(text, start)  # parsed to find its end, then dropped
+        number = frame_number(key)
+        if key in keys or number is None or number in spans:
+            raise ValueError("repeated or non-canonical frame key")
+        keys.add(key)
+        spans[number] = start
+        at = space(at)
+        if text[at:at + 1] == "}":
+            break
+        if text[at:at + 1] != ",":
+            raise ValueError("expected ',' or '}'")
+        at = space(at + 1)
+    if space(at + 1) != len(text):
+        raise ValueError("extra data")
+    return spans
+
+
+def load_raw_frames(folder: Path) -> tuple[Mapping[int, tuple[Any, Path]], str]:
+    """Frame number -> (frame dictionary, file) from ``scene_raw/``, and the layout name.
+
+    A single ``.json`` file's frames are decoded when looked up (one at a time, see the module
+    docstring); ``*.txt`` files are merged whole.
+    """
     scene = folder / SCENE_RAW
     if not scene.is_dir():
         raise SourceFormatError(
@@ -84,8 +173,10 @@ def load_raw_frames(folder: Path) -> tuple[RawFrames, str]:
         raise SourceFormatError(
             f"expected one <first>-<last>.json, found {len(json_files)}: {names}", path=scene
         )
+    frames: Mapping[int, tuple[Any, Path]]
     if json_files:
-        frames, layout, where = frames_of_file(json_files[0]), "json", json_files[0]
+        lazy = _JsonFrames.scan(json_files[0])
+        frames, layout, where = lazy if lazy is not None else frames_of_file(json_files[0]), "json", json_files[0]
     elif txt_files:
         frames, layout, where = merge_frame_files(txt_files), "txt", scene
     else:
@@ -137,7 +228,7 @@ def read_clip_with_info(folder: Path, *, risky_threshold: float | None = None) -
     first = min(raw)
     frames = []
     for number in sorted(raw):
-        value, source = raw[number]
+        value, source = raw[number]  # decoded here, one frame at a time, for a single .json
         if record is not None and record.timestamps_s is not None:
             if number not in record.timestamps_s:
                 raise SourceFormatError(
@@ -152,11 +243,13 @@ def read_clip_with_info(folder: Path, *, risky_threshold: float | None = None) -
     if threshold is None:
         threshold = record.risky_threshold if record is not None else DEFAULT_RISKY_THRESHOLD
     labels = _labels(folder, record, threshold, notes)
+    numbers = set(raw)
+    del raw  # the JSON text of a lazily decoded file
     images = list_images(folder / RAW_IMAGES)
-    stray = sorted(set(images) - set(raw))
+    stray = sorted(set(images) - numbers)
     if stray:
         notes.append(f"{len(stray)} image(s) in raw_images/ have no frame in scene_raw/ (first: {stray[0]})")
-        images = {k: v for k, v in images.items() if k in raw}
+        images = {k: v for k, v in images.items() if k in numbers}
     try:
         clip = Clip(
             clip_id=folder.name,
