@@ -249,11 +249,8 @@ def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | Non
     pending = []
     for request in requests:
         if existing_clip(config.out_dir, request):
-            outcome = ClipOutcome(request.clip_number, clip_folder_name(request), request.scenario, "existing",
-                                  int(request.options.get("severity", 0)))
-            outcomes[request.clip_number] = outcome
-            if progress is not None:
-                progress(outcome)
+            _record(ClipOutcome(request.clip_number, clip_folder_name(request), request.scenario, "existing",
+                                int(request.options.get("severity", 0))), outcomes, progress)
         else:
             pending.append(request)
     if pending and (scheduler or client is not None):
@@ -261,14 +258,18 @@ def generate_dataset(config: GenerateConfig, *, progress: ProgressCallback | Non
     elif pending and config.workers == 1:
         producer = ClipProducer(config, simulator)
         for request in pending:
-            outcome = _safe_produce(producer, request)
-            outcomes[request.clip_number] = outcome
-            if progress is not None:
-                progress(outcome)
+            _record(_safe_produce(producer, request), outcomes, progress)
     elif pending:
         _run_pool(config, pending, outcomes, progress)
     ordered = tuple(outcomes[r.clip_number] for r in requests)
     return GenerateReport(out_dir=config.out_dir, outcomes=ordered, elapsed_s=time.perf_counter() - started)
+
+
+def _record(outcome: ClipOutcome, outcomes: dict[int, ClipOutcome], progress: ProgressCallback | None) -> None:
+    """Keep a finished (or already existing) clip's outcome, by clip number, and report it."""
+    outcomes[outcome.number] = outcome
+    if progress is not None:
+        progress(outcome)
 
 
 def _run_pool(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict[int, ClipOutcome],
@@ -286,10 +287,7 @@ def _run_pool(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict
                 running.add(executor.submit(_run_one, queue.pop()))
             done, running = wait(running, return_when=FIRST_COMPLETED)
             for future in done:
-                outcome = future.result()
-                outcomes[outcome.number] = outcome
-                if progress is not None:
-                    progress(outcome)
+                _record(future.result(), outcomes, progress)
     except BrokenProcessPool as exc:  # a worker died (killed, out of memory, simulator crash)
         executor.shutdown(wait=False, cancel_futures=True)
         raise SimulationError(
@@ -340,10 +338,7 @@ def _run_dask(config: GenerateConfig, pending: list[ClipRequest], outcomes: dict
             done, rest = distributed.wait(running, return_when="FIRST_COMPLETED")
             running = list(rest)
             for future in done:
-                outcome = future.result()
-                outcomes[outcome.number] = outcome
-                if progress is not None:
-                    progress(outcome)
+                _record(future.result(), outcomes, progress)
     except BaseException:
         for future in running:
             future.cancel()
