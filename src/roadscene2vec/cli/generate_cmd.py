@@ -107,12 +107,12 @@ def generate(
         console.print("[yellow]interrupted[/yellow]: finished clips are kept; rerun the same command to resume")
         raise typer.Exit(code=130) from None
     warnings = injection_warnings(report, config.duration_s)
-    for warning in warnings:
-        console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
     if as_json:
         typer.echo(json.dumps({**report.to_json(), "warnings": warnings}, indent=2))
     else:
         _print_summary(console, report)
+    for warning in warnings:  # after the label-balance table it explains
+        console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
     if report.failed:
         raise typer.Exit(code=1)
 
