@@ -29,6 +29,12 @@ def chunk_positions(positions: Sequence[int], actors_per_frame: np.ndarray, pair
         pair_budget: Padded pairs allowed per chunk (a single frame above it is its own chunk).
     """
     kept = np.asarray(positions, dtype=np.int64)
+    if kept.shape[0] == 0:
+        return
+    widest_all = int(np.asarray(actors_per_frame)[kept].max()) + 1
+    if kept.shape[0] * widest_all * widest_all <= pair_budget:
+        yield kept  # the usual case: everything fits one chunk (no loop over frames)
+        return
     start, widest = 0, 0
     for i, position in enumerate(kept):
         wide = max(widest, int(actors_per_frame[position]) + 1)  # + 1: lanes/road nodes pad too

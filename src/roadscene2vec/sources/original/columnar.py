@@ -54,7 +54,7 @@ from roadscene2vec.sources.original.lanes import (
 from roadscene2vec.sources.original.names import DEFAULT_SIZE_M, actor_kind_from_name, sign_kind_from_name
 from roadscene2vec.sources.original.reader import SCENE_RAW, _frame_files, _labels, read_clip
 from roadscene2vec.sources.original.sidecar import ClipSidecar, read_clip_sidecar
-from roadscene2vec.sources.original.trim import is_trimmed
+from roadscene2vec.sources.original.trim import trim_range
 from roadscene2vec.types import (
     CLIP_ID_PATTERN,
     DEFAULT_RISKY_THRESHOLD,
@@ -103,7 +103,10 @@ def read_clip_columns(folder: Path, *, risky_threshold: float | None = None) -> 
 
 
 def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
-    if not folder.is_dir() or CLIP_ID_PATTERN.match(folder.name) is None or is_trimmed(folder):
+    if not folder.is_dir() or CLIP_ID_PATTERN.match(folder.name) is None:
+        raise _Refused
+    metadata = label_files.read_metadata(folder)  # read once: is_trimmed would read it again
+    if trim_range(metadata, path=folder / label_files.METADATA_FILE) is not None:
         raise _Refused  # a trimmed clip goes to the object reader, which applies the trim
     record = read_clip_sidecar(folder)
     scene = folder / SCENE_RAW
@@ -124,8 +127,7 @@ def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
         raise _Refused
     if not (isinstance(period, float) and math.isfinite(period) and period > 0):
         raise _Refused
-    return ColumnarClip(folder.name, columns, period, labels, label_files.read_metadata(folder),
-                        label_files.read_ignore(folder))  # fmt: skip
+    return ColumnarClip(folder.name, columns, period, labels, metadata, label_files.read_ignore(folder))
 
 
 def _stamps(numbers: list[int], record: ClipSidecar | None, period: float) -> list[float]:
