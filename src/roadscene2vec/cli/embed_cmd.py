@@ -30,8 +30,8 @@ def register(app: typer.Typer) -> None:
 
 def embed(
     checkpoint: Annotated[Path, typer.Option("--checkpoint", help=CHECKPOINT_HELP)],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Parquet file to write.")],
     source: Annotated[Path, typer.Option("--input", "-i", help=INPUT_HELP)],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Parquet file to write.")],
     level: Annotated[Level, typer.Option("--level", help="clip: one vector per clip; frame: one per frame graph.")] = "clip",
     clips: Annotated[list[str] | None, typer.Option("--clip", help=CLIP_HELP, show_default="every clip")] = None,
 ) -> None:

@@ -38,8 +38,8 @@ def clip_list(clips: list[str] | None) -> list[str] | None:
 
 def explain(
     checkpoint: Annotated[Path, typer.Option("--checkpoint", help=CHECKPOINT_HELP)],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (index.html, per-clip CSVs and pictures).")],
     source: Annotated[Path, typer.Option("--input", "-i", help=INPUT_HELP)],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (index.html, per-clip CSVs and pictures).")],
     clips: Annotated[list[str] | None, typer.Option("--clip", help=CLIP_HELP, show_default="every clip")] = None,
     top_k: Annotated[int, typer.Option("--top-frames", min=1, help="Most attended frames drawn per clip.")] = 3,
     device: Annotated[str, typer.Option("--device", help="Inference device: " + DEVICE_HELP)] = "cpu",
