@@ -239,6 +239,11 @@ class AdjacentLaneInjection(Injection):
         """
         return LC_MODE_AVOID_IMMEDIATE if self.severity == 1 else LC_MODE_BLIND
 
+    def both_inattentive(self, api, ego: EgoState, target_speed_mps: float) -> None:
+        """Severity 3: neither driver looks; the key vehicle and the ego hold their speeds [m/s]."""
+        hold(api, self.target, target_speed_mps, SPEED_MODE_INATTENTIVE)
+        hold(api, EGO_ID, ego.speed_mps, SPEED_MODE_INATTENTIVE)
+
     def beside(self, api, ego: EgoState, vehicle_id: str | None) -> bool:
         """True when ``vehicle_id`` is in the simulation, on the ego's edge, one lane off the ego's."""
         return (vehicle_id is not None and vehicle_id in api.vehicle.getIDList()

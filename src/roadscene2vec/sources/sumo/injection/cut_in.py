@@ -7,9 +7,7 @@ from dataclasses import dataclass
 from roadscene2vec.sources.sumo.injection.base import (
     LC_MODE_EGO,
     SPEED_MODE_DEFAULT,
-    SPEED_MODE_INATTENTIVE,
     AdjacentLaneInjection,
-    hold,
     release,
     x_offset_m,
 )
@@ -65,9 +63,8 @@ class CutIn(AdjacentLaneInjection):
         api.vehicle.setLaneChangeMode(self.target, self.act_lane_change_mode())
         api.vehicle.setSpeed(EGO_ID, -1.0)
         self.v_ref_mps = api.vehicle.getSpeed(self.target)
-        if self.severity == 3:  # neither driver looks: the cutter swerves into the ego
-            hold(api, self.target, self.v_ref_mps, SPEED_MODE_INATTENTIVE)
-            hold(api, EGO_ID, ego.speed_mps, SPEED_MODE_INATTENTIVE)
+        if self.severity == 3:  # the cutter swerves into the ego
+            self.both_inattentive(api, ego, self.v_ref_mps)
         else:
             api.vehicle.setSpeedMode(self.target, SPEED_MODE_DEFAULT)
         api.vehicle.changeLane(self.target, ego.lane_index, 5.0)

@@ -6,9 +6,7 @@ from dataclasses import dataclass
 
 from roadscene2vec.sources.sumo.injection.base import (
     LC_MODE_EGO,
-    SPEED_MODE_INATTENTIVE,
     AdjacentLaneInjection,
-    hold,
     release,
     x_offset_m,
 )
@@ -44,9 +42,8 @@ class UnsafeLaneChange(AdjacentLaneInjection):
             return False
         self.target_lane = api.vehicle.getLaneIndex(self.target)
         api.vehicle.setLaneChangeMode(EGO_ID, self.act_lane_change_mode())
-        if self.severity == 3:
-            hold(api, EGO_ID, ego.speed_mps, SPEED_MODE_INATTENTIVE)
-            hold(api, self.target, api.vehicle.getSpeed(self.target), SPEED_MODE_INATTENTIVE)
+        if self.severity == 3:  # the ego changes into the follower alongside
+            self.both_inattentive(api, ego, api.vehicle.getSpeed(self.target))
         else:
             # the ego keeps its speed through the change; the follower keeps its own (SUMO brakes it)
             api.vehicle.setSpeed(self.target, api.vehicle.getSpeed(self.target))
