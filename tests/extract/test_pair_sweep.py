@@ -14,7 +14,7 @@ from roadscene2vec.extract import GraphExtractor
 from roadscene2vec.extract.relations.pairs import dense_close_pairs, sparse_close_pairs
 from roadscene2vec.types import Actor, ActorKind, Frame
 
-from .scenes import random_frames
+from .scenes import carla_frames, random_frames
 
 SETTINGS = settings(max_examples=60, deadline=None)
 BUDGETS = st.sampled_from([1, 2, 3, 7, 64, 10**9])
@@ -110,7 +110,7 @@ def test_extractor_edges_do_not_depend_on_the_pair_budget(frames, budget, defaul
 def crowded_frame(index: int, actors: int, spacing_m: float) -> Frame:
     """A grid of cars, 40 lanes wide, at ``spacing_m`` along the road (many pairs at the gate)."""
     ego = Actor("ego", ActorKind.CAR, (0.0, 0.0, 0.0), 0.0, (20.0, 0.0, 0.0), lane_index=0)
-    cars = tuple(Actor(f"car_{i}", ActorKind.CAR, (spacing_m * (i // 40) - 60.0, 3.5 * (i % 40) - 70.0, 0.0),
+    cars = tuple(Actor(f"car_{i}", ActorKind.CAR, (spacing_m * (i // 40) - 60.0, 3.5 * (i % 40) - 68.25, 0.0),
                        0.1 * (i % 7), (19.0 + i % 3, 0.0, 0.0), lane_index=i % 40) for i in range(actors))  # fmt: skip
     return Frame(index, 0.1 * index, ego, cars)
 
@@ -140,3 +140,52 @@ def test_reach_window_is_wide_enough_far_from_the_ego():
     kind, valid = np.zeros(3, np.int64), np.ones(3, bool)
     assert math.isfinite(float(x.max()))
     assert_same(sparse_close_pairs(x, y, kind, valid, gate2, 1, 1), dense_frame(x, y, kind, valid, gate2, 1))
+
+
+@pytest.mark.parametrize("M", [*range(0, 12), 57, 1000])
+def test_triangle_rows_invert_the_row_major_pair_index(M):
+    from roadscene2vec.extract.compat import _triangle_rows
+
+    ii, jj = np.triu_indices(M, 1)
+    i, j = _triangle_rows(M, np.arange(ii.size))
+    np.testing.assert_array_equal(i, ii)
+    np.testing.assert_array_equal(j, jj)
+
+
+@pytest.fixture(scope="module")
+def compat_all_pairs_config(tmp_path_factory):
+    """Compat rules relating every vehicle pair within 25 m, not only the ego's (memory grows with M^2)."""
+    from roadscene2vec.extract import load_extraction_config
+
+    path = tmp_path_factory.mktemp("cfg") / "compat_all.yaml"
+    path.write_text("rules: compat\npairs:\n"
+                    "  - {kinds: [ego_car, car], relations: [proximity, directional], max_distance: 25}\n"
+                    "  - {kinds: [car, car], relations: [proximity, directional], max_distance: 12}\n"
+                    "  - {kinds: [car, road], relations: [proximity, directional], max_distance: 25}\n")
+    return load_extraction_config(path)
+
+
+@settings(max_examples=30, deadline=None)
+@given(frames=st.lists(carla_frames(max_actors=9), min_size=1, max_size=3), budget=BUDGETS)
+def test_compat_edges_do_not_depend_on_the_pair_budget(frames, budget, compat_config):
+    from roadscene2vec.errors import SceneGraphError
+
+    frames = [Frame(k, 0.1 * k, f.ego, f.actors, f.lights, f.signs, f.lanes, f.ego_orig_lane_index,
+                    f.ego_invading_lane) for k, f in enumerate(frames)]  # fmt: skip
+    try:
+        dense = GraphExtractor(compat_config, pair_budget=HUGE).extract_frames(frames)
+    except SceneGraphError as exc:
+        with pytest.raises(SceneGraphError) as info:
+            GraphExtractor(compat_config, pair_budget=budget).extract_frames(frames)
+        assert str(info.value) == str(exc)
+        return
+    assert_same_graphs(GraphExtractor(compat_config, pair_budget=budget).extract_frames(frames), dense)
+
+
+@pytest.mark.parametrize("spacing_m", [12.0, 6.0])
+def test_compat_crowded_frames_in_pair_blocks_give_the_dense_graphs(spacing_m, compat_all_pairs_config):
+    frames = [crowded_frame(k, 300, spacing_m) for k in range(2)]
+    dense = GraphExtractor(compat_all_pairs_config, pair_budget=HUGE).extract_frames(frames)
+    assert dense.edge_type.size > 1000
+    for budget in (997, 300 * 301 // 2 - 1, 2 * 300 * 301 // 2):
+        assert_same_graphs(GraphExtractor(compat_all_pairs_config, pair_budget=budget).extract_frames(frames), dense)

@@ -9,6 +9,9 @@ and directional edges (every inclusive range containing the original's CARLA ang
 ``toLeftOf``/``toRightOf`` by lane index) twice, ``dir(a, b)`` then ``dir(b, a)``. Edges come out
 in the order networkx's ``MultiDiGraph.edges`` lists them (by source node, then by the first edge
 to each target, then by insertion), as the original's tensors.
+
+The pair matrix is taken at most ``pair_budget`` pairs at a time (see :meth:`CompatRules._related_pairs`),
+so a crowded frame's memory does not grow as actors²; the edges do not depend on the budget.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from roadscene2vec.extract.relations import (
     compat_proximity_relation,
     lateral_relation,
 )
+from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import GraphBatch
 
@@ -35,9 +39,10 @@ _FIXED = 5  # rows before the first actor: road, ego, three lanes
 class CompatRules:
     """The compat rule set compiled for one config."""
 
-    def __init__(self, config: ExtractionConfig, tables: RuleTables) -> None:
+    def __init__(self, config: ExtractionConfig, tables: RuleTables, *, pair_budget: int = DEFAULT_PAIR_BUDGET) -> None:
         self.config = config
         self.tables = tables
+        self.pair_budget = pair_budget
         self.bounds = np.asarray([b for _, lo, hi in tables.ranges for b in (lo, hi)], dtype=np.float64)
 
     def extract(self, batch: FrameBatch) -> GraphBatch:
@@ -67,14 +72,11 @@ class CompatRules:
         M = batch.valid.shape[1]
         carla = batch.carla
         assert carla is not None, "compat needs FrameBatch.from_frames with a compat config"
-        ii, jj = np.triu_indices(M, 1)
         kind = np.maximum(batch.kind, 0)
-        prox_max, dir_max = self.tables.pair_max_m["proximity"], self.tables.pair_max_m["directional"]
-        listed = np.isfinite(prox_max) | np.isfinite(dir_max)
-        # Only pairs whose ordered kind pair is listed can relate: compact them first.
-        f, p = np.nonzero(batch.valid[:, ii] & batch.valid[:, jj] & listed[kind[:, ii], kind[:, jj]])
-        i, j = ii[p], jj[p]
+        f, p = self._related_pairs(batch, kind)
+        i, j = _triangle_rows(M, p)
         ti, tj = kind[f, i], kind[f, j]
+        prox_max, dir_max = self.tables.pair_max_m["proximity"], self.tables.pair_max_m["directional"]
         delta = carla.xyz_m[f, j] - carla.xyz_m[f, i]
         dx, dy, dz = delta[:, 0], delta[:, 1], delta[:, 2]
         d3 = np.sqrt(dx * dx + dy * dy + dz * dz)
@@ -109,6 +111,51 @@ class CompatRules:
         fe, s, t, relation, seq = (np.concatenate(parts) for parts in zip(*out, strict=True))
         return Edges(fe, s, t, relation), seq
 
+    def _related_pairs(self, batch: FrameBatch, kind: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Frame rows and triangle indices ``p`` of the pairs ``i < j`` that can get any edge, by ``(f, p)``.
+
+        A pair relates only when its ordered kind pair is listed and its 3-D distance is within
+        the proximity or directional maximum (every emission in :meth:`_pairs` needs one of the
+        two). The pair matrix is taken at most ``pair_budget`` pairs at a time: in blocks of
+        frames, keeping the listed pairs (as the original compaction), or, for a frame with more
+        than ``pair_budget`` pairs, in blocks of its triangle, keeping only the listed pairs
+        within reach, so that the pairs kept do not grow as ``M^2`` either.
+        """
+        F, M = batch.valid.shape
+        carla = batch.carla
+        assert carla is not None
+        prox_max, dir_max = self.tables.pair_max_m["proximity"], self.tables.pair_max_m["directional"]
+        listed_kinds = np.isfinite(prox_max) | np.isfinite(dir_max)
+        P = M * (M - 1) // 2
+        found: list[tuple[np.ndarray, np.ndarray]] = []
+
+        def keep(frames: slice, p: np.ndarray, i: np.ndarray, j: np.ndarray, by_distance: bool) -> None:
+            k, v = kind[frames], batch.valid[frames]
+            f, q = np.nonzero(v[:, i] & v[:, j] & listed_kinds[k[:, i], k[:, j]])
+            if by_distance:  # a block of one crowded frame: keep what _pairs must see, no more
+                ti, tj = k[f, i[q]], k[f, j[q]]
+                delta = carla.xyz_m[frames][f, j[q]] - carla.xyz_m[frames][f, i[q]]
+                dx, dy, dz = delta[:, 0], delta[:, 1], delta[:, 2]
+                d3 = np.sqrt(dx * dx + dy * dy + dz * dz)  # as in _pairs, so the same pairs pass its tests
+                near = (d3 <= prox_max[ti, tj]) | (d3 <= dir_max[ti, tj])
+                f, q = f[near], q[near]
+            found.append((f + (frames.start or 0), p[q]))
+
+        if P <= self.pair_budget:  # blocks of frames: at most pair_budget listed pairs each
+            step = max(1, self.pair_budget // max(P, 1))
+            ii, jj = np.triu_indices(M, 1)
+            everything = np.arange(P, dtype=np.int64)
+            for start in range(0, F, step):
+                keep(slice(start, min(start + step, F)), everything, ii, jj, False)
+        else:
+            for frame in range(F):
+                for first in range(0, P, self.pair_budget):
+                    block = np.arange(first, min(first + self.pair_budget, P), dtype=np.int64)
+                    keep(slice(frame, frame + 1), block, *_triangle_rows(M, block), True)
+        if not found:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.concatenate([a for a, _ in found]), np.concatenate([b for _, b in found])
+
     def _raise_same_position(self, batch: FrameBatch, f: int, i: int, j: int) -> None:
         clip = f"clip {batch.clip_id!r}, " if batch.clip_id else ""
         a, b = batch.node_id[f, i], batch.node_id[f, j]
@@ -140,6 +187,27 @@ class CompatRules:
             padded[:, 5:] = column[:, 1:]
             values[name] = padded
         return assemble(batch.frame_index, ids, kinds, mask, values, edges, sorted_by_frame=True)
+
+
+def _triangle_rows(M: int, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Slots ``(i, j)`` of the row-major triangle indices ``p`` of the pairs ``i < j`` of ``M`` slots.
+
+    Row ``i`` starts at ``i M - i (i + 1) / 2``; the row is found in float64, then corrected by
+    one where round-off put it across a row start (exact for any ``M`` that fits in memory).
+    """
+    p = np.asarray(p, dtype=np.int64)
+    if p.size == 0 or M < 2:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    b = 2 * M - 1
+    i = np.floor((b - np.sqrt(b * b - 8.0 * p)) / 2).astype(np.int64)
+    i = np.clip(i, 0, M - 2)
+
+    def start(r: np.ndarray) -> np.ndarray:
+        return r * M - r * (r + 1) // 2
+
+    i = np.where(start(i) > p, i - 1, i)
+    i = np.where(start(i + 1) <= p, i + 1, i)
+    return i, i + 1 + p - start(i)
 
 
 def _networkx_order(edges: Edges, seq: np.ndarray) -> Edges:

@@ -21,8 +21,9 @@ class GraphExtractor:
 
     Args:
         config: Extraction config (``rules`` selects the default or compat rule set).
-        pair_budget: Most actor pairs the default rules gate at once (frames with more pairs are
-            swept sparsely, with identical results): bounds the memory of crowded frames.
+        pair_budget: Most actor pairs the rules take at once (default rules: frames with more
+            pairs are swept sparsely; compat: their pairs are taken in blocks; the results are
+            identical): bounds the memory of crowded frames.
 
     Example:
         >>> from roadscene2vec.extract import GraphExtractor, load_extraction_config
@@ -39,7 +40,7 @@ class GraphExtractor:
         self.tables = RuleTables.build(config)
         self._rules: CompatRules | DefaultRules
         if config.rules == "compat":
-            self._rules = CompatRules(config, self.tables)
+            self._rules = CompatRules(config, self.tables, pair_budget=pair_budget)
         else:
             self._rules = DefaultRules(config, self.tables, pair_budget=pair_budget)
         self._sha = config.sha256
