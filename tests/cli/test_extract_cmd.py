@@ -120,21 +120,22 @@ def test_limit_then_resume(generated, tmp_path):
 
 
 def test_interrupt_and_rerun(generated, tmp_path, monkeypatch):
-    real = pipeline.process_folder
+    real = pipeline.process_folders
     calls = []
 
-    def flaky(folder, *args, **kwargs):
-        calls.append(folder)
+    def flaky(folders, *args, **kwargs):
+        calls.append(folders)
         if len(calls) == 3:
             raise KeyboardInterrupt
-        return real(folder, *args, **kwargs)
+        return real(folders, *args, **kwargs)
 
-    monkeypatch.setattr(pipeline, "process_folder", flaky)
-    result = _run("--input", generated, "--output", tmp_path / "s")
+    monkeypatch.setattr(pipeline, "process_folders", flaky)
+    # --chunk-clips 1: one folder per work item, so the third item is the third clip
+    result = _run("--input", generated, "--output", tmp_path / "s", "--chunk-clips", "1")
     assert result.exit_code == 130
     assert "interrupted" in result.output and "2 clips are committed" in result.output
     monkeypatch.undo()
-    assert _run("--input", generated, "--output", tmp_path / "s").exit_code == 0
+    assert _run("--input", generated, "--output", tmp_path / "s", "--chunk-clips", "1").exit_code == 0
     store = SceneGraphStore(tmp_path / "s")
     assert len(store) == 5 and store.verify() == []
 
