@@ -14,6 +14,9 @@ from roadscene2vec import __version__
 app = typer.Typer(
     name="rs2v",
     help="roadscene2vec: generate driving clips, extract road scene-graphs, learn and show them.",
+    epilog="Options mean the same in every command (cli/vocabulary.py): --input/-i what it reads, --out/-o what "
+           "it writes, --config/-c a YAML config, --json print JSON to stdout. Each command's --help ends with "
+           "examples.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
