@@ -243,3 +243,25 @@ def test_generate_shows_the_defaults_of_its_config():
         assert shown[option] == str(fields[field]), option
     assert shown["--scenario"] == ",".join(fields["scenarios"])
     assert shown["--image-size"] == "x".join(str(v) for v in fields["image_size"])
+
+
+def test_cli_choices_are_the_library_values():
+    from roadscene2vec.cli import vocabulary as v
+    from roadscene2vec.explain.embed import METHODS
+    from roadscene2vec.explain.embed import Level as LibraryLevel
+    from roadscene2vec.extract.loader import PRESETS, RuleSet
+    from roadscene2vec.images.preprocess import COLORS
+    from roadscene2vec.images.to_frames import ToFramesConfig
+    from roadscene2vec.sources.dataset import OnError
+    from roadscene2vec.train.evaluate import Part
+    from roadscene2vec.viz.graph_draw import Layout
+
+    def values(literal) -> set:
+        return set(typing.get_args(literal))
+
+    assert values(v.OnError) == values(OnError) and values(v.Rules) == values(RuleSet)
+    assert values(v.Preset) == set(PRESETS) and values(v.Layout) == values(Layout)
+    assert values(v.Part) == values(Part) and values(v.Level) == values(LibraryLevel)
+    assert values(v.Method) == set(METHODS) and values(v.Color) == set(COLORS)
+    for lanes in values(v.Lanes):
+        ToFramesConfig(lanes=lanes)  # each accepted

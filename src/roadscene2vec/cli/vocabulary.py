@@ -8,9 +8,10 @@ The rule every command follows:
   ``rs2v train``'s dotted overrides.
 * ``--json`` is always a flag: print JSON to stdout (``fidelity --json-out PATH`` writes a file).
 * ``--on-error`` is ``skip`` by default everywhere (:data:`ON_ERROR_HELP` says why).
-* choices are ``Literal`` types, so the help lists the allowed values; defaults are shown by
-  Typer as ``[default: ...]``, with ``show_default="(text)"`` where the default is worked out
-  at run time.
+* choices are ``Literal`` types (the same values as the library's, checked by
+  ``tests/cli/test_vocabulary.py``), so the help lists the allowed values; defaults are shown by
+  Typer as ``[default: ...]``, with a ``show_default`` text (shown in parentheses) where the
+  default is worked out at run time.
 * every help ends with examples (:func:`add_command`).
 
 The spellings of the previous release (``extract --output``, ``--store``, positional inputs,
