@@ -62,6 +62,13 @@ def _rows(ptr: np.ndarray, groups: np.ndarray) -> np.ndarray:
     return (starts + np.arange(int(counts.sum()))).astype(np.int64)
 
 
+def _codes(values: np.ndarray) -> tuple[np.ndarray, int]:
+    """int64 code of each value of an object array (equal values, equal codes) and the number of codes."""
+    items = values.tolist()
+    index = {value: code for code, value in enumerate(dict.fromkeys(items))}  # C-level loops only
+    return np.array(list(map(index.__getitem__, items)), dtype=np.int64).reshape(-1), len(index)
+
+
 def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str | None) -> np.ndarray:
     """int64 ``[A]`` node-kind index of every non-ego row (-1: not a node; egos -2)."""
     typer = ActorTyper(config)
@@ -69,15 +76,17 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     is_ego = np.zeros(columns.actor_id.shape[0], dtype=bool)
     is_ego[columns.ego_rows] = True
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
-    # One code per distinct (kind, name) pair, in order of first appearance. C-level loops only
-    # (dict.fromkeys, map): a Python loop per row was half of this function's time.
-    pairs = list(zip(columns.kind.tolist(), columns.name.tolist(), strict=True))
-    uniques = {pair: code for code, pair in enumerate(dict.fromkeys(pairs))}
-    codes = np.array(list(map(uniques.__getitem__, pairs)), dtype=np.int64).reshape(-1)
+    # One code per distinct (kind, name) pair: each column coded alone, then the pairs of codes.
+    # No Python loop per row (or tuple per row): that was half of this function's time.
+    kind_codes, _ = _codes(columns.kind)
+    name_codes, num_names = _codes(columns.name)
+    _, codes = np.unique(kind_codes * num_names + name_codes, return_inverse=True)
+    codes = codes.reshape(-1)
+    num_codes = int(codes.max()) + 1 if codes.size else 0
     rows = np.flatnonzero(~is_ego)
     seen, first_at = np.unique(codes[rows], return_index=True)
     first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))
-    table = np.full(len(uniques) + 1, -1, dtype=np.int64)
+    table = np.full(num_codes + 1, -1, dtype=np.int64)
     for code, row in sorted(first.items(), key=lambda item: item[1]):  # in file order: the first failure raises
         # Actor converts the kind's value string (and refuses a bad one) in __post_init__.
         actor = Actor(str(columns.actor_id[row]), cast(ActorKind, str(columns.kind[row])), (0.0, 0.0, 0.0), 0.0,
