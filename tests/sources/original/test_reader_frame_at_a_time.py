@@ -22,6 +22,7 @@ SCENE = "scene_raw/1000-1002.json"
 def outcome(folder: Path, *, whole: bool, monkeypatch: pytest.MonkeyPatch):
     """``read_clip``'s clip, or its error's type, message, file, frame and key."""
     with monkeypatch.context() as patch:
+        patch.setattr(reader_module, "STREAM_MIN_BYTES", 0)  # the fixture clips are small
         if whole:
             patch.setattr(_JsonFrames, "scan", staticmethod(lambda path: None))
         try:
@@ -53,6 +54,7 @@ def test_frames_are_decoded_one_at_a_time(tmp_path, monkeypatch):
         return original(where, number, value, stamp)
 
     monkeypatch.setattr(reader_module, "decode_frame", counting)
+    monkeypatch.setattr(reader_module, "STREAM_MIN_BYTES", 0)
     calls = []
     getitem = _JsonFrames.__getitem__
     monkeypatch.setattr(_JsonFrames, "__getitem__", lambda self, n: calls.append(n) or getitem(self, n))
@@ -113,3 +115,9 @@ def test_a_frame_dict_is_not_kept_between_frames(tmp_path):
     first, second = lazy[1000][0], lazy[1000][0]
     assert first == second and first is not second  # decoded afresh on each lookup, never cached
     assert json.loads(_text(folder))["1000"] == _json.plain(first)
+
+
+def test_small_files_are_decoded_whole(tmp_path, monkeypatch):
+    folder = builders.write_newer_clip(tmp_path)
+    monkeypatch.setattr(_JsonFrames, "scan", staticmethod(lambda path: pytest.fail("scanned a small file")))
+    read_clip(folder)

@@ -13,13 +13,14 @@ Frame timing: ``timestamp_s = (frame - first frame) * frame_period_s`` where the
 ``rs2v/clip.json``'s ``frame_period_s`` or, for original data, the recorder's 0.05 s (CARLA
 synchronous mode at 20 Hz); stored timestamps win when ``clip.json`` has them.
 
-Memory: a ``<first>-<last>.json`` is decoded one frame object at a time. A first pass checks the
-file's syntax and top-level keys frame by frame, keeping only where each frame's text lies; frames
-are then decoded again, one at a time, as they are converted, so the clip is never held as
-parsed JSON objects all at once (a 4,000-actor frame's dicts are freed before the next is
-decoded). Anything unusual in that first pass (a syntax error, a repeated or non-canonical
-frame key, an empty file...) hands the file to the whole-file decoder, which raises its precise
-error, so errors are exactly those of decoding the file whole.
+Memory: a large ``<first>-<last>.json`` (from :data:`STREAM_MIN_BYTES`) is decoded one frame
+object at a time. A first pass checks the file's syntax and top-level keys frame by frame,
+keeping only where each frame's text starts; frames are then parsed again, one at a time, as
+they are converted, so the clip is never held as parsed JSON objects all at once (a 4,000-actor
+frame's dicts are freed before the next is parsed). Anything unusual in that first pass (a
+syntax error, a repeated or non-canonical frame key, an empty file...) hands the file to the
+whole-file decoder, which raises its precise error, so errors are exactly those of decoding the
+file whole.
 
 Labels: ``label.txt`` is the authority (the original annotator updates only that file). When
 ``rs2v/clip.json`` holds the same rating count and a mean equal within 1e-9, its full-precision
@@ -74,6 +75,9 @@ def _frame_files(scene: Path, suffix: str) -> list[Path]:
     )
 
 
+#: Scene files from this size [bytes] are decoded a frame at a time; smaller ones whole (the
+#: first pass parses the text twice, about 8 % of a small clip's read time, for no memory gain).
+STREAM_MIN_BYTES = 16 * 2**20
 _DECODER = json.JSONDecoder(object_pairs_hook=_json.JsonObject)  # as _json.loads decodes
 _JSON_SPACE = " \t\n\r"
 
@@ -175,7 +179,11 @@ def load_raw_frames(folder: Path) -> tuple[Mapping[int, tuple[Any, Path]], str]:
         )
     frames: Mapping[int, tuple[Any, Path]]
     if json_files:
-        lazy = _JsonFrames.scan(json_files[0])
+        try:
+            large = json_files[0].stat().st_size >= STREAM_MIN_BYTES
+        except OSError:
+            large = False  # the whole-file reader reports it
+        lazy = _JsonFrames.scan(json_files[0]) if large else None
         frames, layout, where = lazy if lazy is not None else frames_of_file(json_files[0]), "json", json_files[0]
     elif txt_files:
         frames, layout, where = merge_frame_files(txt_files), "txt", scene
