@@ -20,6 +20,7 @@ from typing import Any
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.experiment.config import FramesSpec
 from roadscene2vec.experiment.loader import ExperimentFile
+from roadscene2vec.types.task import Task
 
 IMAGE_INPUT = "image-tensors"
 
@@ -117,8 +118,8 @@ def train_config(file: ExperimentFile, model: str, task: str):
     config = loaded.config
     wanted = file.config.task_kind(task)
     if config.task != wanted:
-        hint = "task=collision_prediction model.temporal=lstm_seq data.frame_labels=horizon" \
-            if wanted == "collision_prediction" else f"task={wanted}"
+        hint = f"task={Task.COLLISION_PREDICTION.value} model.temporal=lstm_seq data.frame_labels=horizon" \
+            if wanted == Task.COLLISION_PREDICTION else f"task={wanted}"
         raise ConfigError(
             f"{file.path}: field 'tasks.{task}': expected training task {wanted!r} for model {model!r}, found "
             f"{config.task!r} (from {path or 'the defaults'} with overrides {overrides}); give the model a "

@@ -19,6 +19,7 @@ import numpy as np
 
 from roadscene2vec.experiment.config import IMAGE_VARIANT
 from roadscene2vec.experiment.loader import ExperimentFile
+from roadscene2vec.types.task import Task
 from roadscene2vec.util.atomic import write_json, write_text
 
 #: (metric key, table label) per task kind; dotted keys read nested values.
@@ -111,7 +112,7 @@ def task_tables(file: ExperimentFile, results: list[dict[str, Any]]) -> dict[str
         variants = {r["cell"]["variant"] for r in mine if r["cell"]["variant"] != IMAGE_VARIANT}
         multi = len(variants) > 1
         columns = list(dict.fromkeys(column_name(r["cell"], multi) for r in mine))
-        names = FRAME_METRICS if config.task_kind(task) != "sequence_classification" else CLIP_METRICS
+        names = FRAME_METRICS if config.task_kind(task) != Task.SEQUENCE_CLASSIFICATION else CLIP_METRICS
         rows: dict[str, Any] = {}
         for key, _label in (*names, ("durations_s.total", "Run time [s]")):
             per_dataset: dict[str, Any] = {}

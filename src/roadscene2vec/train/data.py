@@ -18,6 +18,7 @@ from torch.utils.data import DataLoader
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train.config import TrainConfig
+from roadscene2vec.types.task import Task
 
 
 @dataclass
@@ -111,9 +112,9 @@ class _Single:
         self.clip_id, self.y_clip, self.y_frame = batch.clip_ids[0], int(batch.y_clip[0]), batch.y_frame
 
 
-def dataset_task(config: TrainConfig) -> str:
+def dataset_task(config: TrainConfig) -> Task:
     """The ``SceneGraphDataset`` label task of a training task (per-frame tasks use frame labels)."""
-    return "collision" if config.per_frame else "risk"
+    return Task.COLLISION_PREDICTION if config.per_frame else Task.SEQUENCE_CLASSIFICATION
 
 
 def frame_transform(config: TrainConfig):

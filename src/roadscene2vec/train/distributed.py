@@ -49,6 +49,7 @@ from roadscene2vec.train.predictions import Predictions, score_predictions
 from roadscene2vec.train.result import FitResult, pool_predictions
 from roadscene2vec.train.step import EvalOutput, logits_and_targets
 from roadscene2vec.train.step import forward as model_forward
+from roadscene2vec.types.task import Task
 
 SPEC_FORMAT = "roadscene2vec-ddp-spec"
 _LAUNCH_VARS = ("LOCAL_RANK", "TORCHELASTIC_RUN_ID")
@@ -196,7 +197,7 @@ def gather_predictions(outputs: list[EvalOutput], clip_ids: list[str], task: str
             continue
         tw = gathered.get("temporal_weights")
         parts.append(Predictions(
-            task=task, per_frame=outputs[0].per_frame if outputs else task != "sequence_classification",
+            task=task, per_frame=outputs[0].per_frame if outputs else task != Task.SEQUENCE_CLASSIFICATION,
             clip_ids=[clip_ids[i] for i in clips], prob=gathered["prob"][r].numpy(),
             target=gathered["target"][r].numpy(), frame_clip=gathered["frame_clip"][r].numpy(),
             frame_index=gathered["frame_index"][r].numpy(), collision_frame=gathered["collision_frame"][r].numpy(),

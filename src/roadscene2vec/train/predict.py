@@ -265,9 +265,9 @@ def predict_clip_data(checkpoint: str | Path, data: Any, *, name: str | None = N
 
 def _run(model, store, config, batch_size: int, thr: float) -> list[ClipPrediction]:
     from roadscene2vec.tensorize import SceneGraphDataset, collate_clips
-    from roadscene2vec.train.data import frame_transform
+    from roadscene2vec.train.data import dataset_task, frame_transform
 
-    task = "collision" if config.per_frame else "risk"
+    task = dataset_task(config)
     dataset = SceneGraphDataset(store, store.feature_spec, task, unrated="safe", frame_label_mode="clip",
                                 transform=frame_transform(config)).preload()
     batches = (collate_clips([dataset[i] for i in range(start, min(start + batch_size, len(dataset)))])

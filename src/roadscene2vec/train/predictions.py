@@ -13,6 +13,7 @@ from torch import nn
 from roadscene2vec.errors import ValidationError
 from roadscene2vec.train.metrics import binary_metrics, lead_times
 from roadscene2vec.train.step import EvalOutput, eval_step
+from roadscene2vec.types.task import Task
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,7 @@ def score_predictions(pred: Predictions, *, threshold: float = 0.5,
     out = binary_metrics(pred.prob, pred.target, threshold=threshold, loss=pred.loss).to_json()
     out["level"] = "frame" if pred.per_frame else "clip"
     out["num_clips"] = len(pred.clip_ids)
-    if pred.task == "collision_prediction":
+    if pred.task == Task.COLLISION_PREDICTION:
         if isinstance(frame_period_s, Mapping):
             period = np.array([frame_period_s[c] for c in pred.clip_ids], dtype=np.float64)
         else:

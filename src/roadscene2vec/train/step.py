@@ -22,8 +22,10 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from roadscene2vec.errors import ValidationError
+from roadscene2vec.types.task import Task
 
-PER_FRAME_TASKS = ("collision_prediction", "graph_classification")
+#: Long names of the tasks trained on frame labels (plain strings: ``task`` arrives as a name).
+PER_FRAME_TASKS: tuple[str, ...] = tuple(task.value for task in Task if task.per_frame)
 
 
 @dataclass(frozen=True)
