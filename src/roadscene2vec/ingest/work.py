@@ -178,13 +178,15 @@ def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfi
         graphs = extract_in_chunks(range(columns.num_frames), np.diff(columns.actor_ptr), pair_budget, extract)
         if graphs.num_frames != columns.num_frames:
             return None
+        # One check of all frames (each clip's graphs are a slice of valid frames); a failure
+        # sends the clips to the one-by-one path, whose check names the clip.
+        check_graphs("(a group of clips)", graphs, len(config.node_kinds), len(config.relations))
         outcomes = []
         for clip, part, path in zip(clips, split_graphs(graphs, [k.num_frames for k in kept]), source_paths, strict=True):
             if part.num_frames == 0:
                 reason = f"no frames: the extractor kept none of the clip's {clip.columns.num_frames} frames"
                 outcomes.append(ExtractionOutcome(path, skip=SkipRecord(clip.clip_id, path, reason)))
                 continue
-            check_graphs(clip.clip_id, part, len(config.node_kinds), len(config.relations))
             outcomes.append(ExtractionOutcome(path, clip=ExtractedClip.from_columns(clip, part, source_path=path)))
         return outcomes
     except Exception:  # any failure: the caller extracts clip by clip (see Returns)
