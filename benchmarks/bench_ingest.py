@@ -11,7 +11,8 @@ process pinned to one core with one thread:
   repository, run with ``PYTHONPATH=PATH`` and ``--original-python``): ``CarlaExtractor.load()``
   with its default config on the same folders, counting the clips it extracts whole.
 
-Prints seconds, frames/s and the ratios measured in this one run, plus the load average. Run:
+Prints seconds, frames/s and the ratios measured in this one run (by wall time, and by CPU time,
+which other processes on a busy machine disturb less), plus the load average. Run:
 ``python benchmarks/bench_ingest.py --original /tmp/rs2v-original --original-python /tmp/venv/bin/python``.
 """
 
@@ -33,14 +34,14 @@ from roadscene2vec.extract import load_extraction_config
 from roadscene2vec.ingest import ExtractOptions, extract_dataset
 from roadscene2vec.ingest.reextract import reextract_store
 data, store, again, other = map(Path, sys.argv[1:5])
-t = time.perf_counter()
+t, c = time.perf_counter(), time.process_time()
 report = extract_dataset(data, store, load_extraction_config(), ExtractOptions(overwrite=True))
-first = time.perf_counter() - t
-t = time.perf_counter()
+first, first_cpu = time.perf_counter() - t, time.process_time() - c
+t, c = time.perf_counter(), time.process_time()
 re = reextract_store(store, again, load_extraction_config(other), ExtractOptions(overwrite=True))
-second = time.perf_counter() - t
-print(json.dumps({"first_s": first, "frames": report.frames, "clips": report.written,
-                  "re_s": second, "re_frames": re.frames}))
+second, second_cpu = time.perf_counter() - t, time.process_time() - c
+print(json.dumps({"first_s": first, "frames": report.frames, "clips": report.written, "first_cpu_s": first_cpu,
+                  "re_s": second, "re_frames": re.frames, "re_cpu_s": second_cpu}))
 """
 
 ORIGINAL = """
@@ -53,17 +54,17 @@ conf.dataset_type = "carla"
 conf.location_data["input_path"] = data
 extractor = CarlaExtractor(conf)
 out = io.StringIO()
-t = time.perf_counter()
+t, c = time.perf_counter(), time.process_time()
 with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
     extractor.load()
-seconds = time.perf_counter() - t
+seconds, cpu = time.perf_counter() - t, time.process_time() - c
 graphs = extractor.dataset.scene_graphs
 whole = 0
 for folder in sorted(glob.glob(data + "/*_*/scene_raw/*.json")):
     seq = int(folder.split("/")[-3].split("_")[0])
     whole += len(graphs.get(seq, {})) == len(json.load(open(folder)))
 import roadscene2vec
-print(json.dumps({"s": seconds, "graphs": sum(map(len, graphs.values())), "clips": len(graphs),
+print(json.dumps({"s": seconds, "cpu_s": cpu, "graphs": sum(map(len, graphs.values())), "clips": len(graphs),
                   "whole": whole, "problems": out.getvalue().count("We have problem"),
                   "module": roadscene2vec.__file__}))
 """
@@ -115,6 +116,11 @@ def main() -> None:
         print(f"ratio first ingest / original (per frame): {per_frame * frames / ours['first_s']:.1f}x "
               f"(command incl. start-up: {per_frame * frames / cli_s:.1f}x)")
         print(f"ratio re-extraction / original (per frame): {per_frame * ours['re_frames'] / ours['re_s']:.1f}x")
+        # CPU time: the same ratios, less disturbed by other processes on a busy machine.
+        cpu = orig["cpu_s"] / max(orig["graphs"], 1)
+        print(f"by CPU time: first ingest {cpu * frames / ours['first_cpu_s']:.1f}x, "
+              f"re-extraction {cpu * ours['re_frames'] / ours['re_cpu_s']:.1f}x "
+              f"(ours {ours['first_cpu_s']:.2f} / {ours['re_cpu_s']:.2f} s, original {orig['cpu_s']:.2f} s)")
     print(f"load average after the run {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
 
 
