@@ -53,7 +53,7 @@ def extract(
     from_store: Annotated[Path | None, typer.Option("--from-store", help="Instead of --input: re-extract a store's raw-frames tables (no clip JSON read) with --config/--rules.")] = None,
     config: Annotated[Path | None, typer.Option("--config", "-c", help="Extraction config YAML (ours or the original's).")] = None,
     rules: Annotated[Rules | None, typer.Option("--rules", help="Rule set: default (corrected) or compat (original).", show_default="the config's, else default")] = None,
-    preset: Annotated[Preset | None, typer.Option("--preset", help="Extraction preset: default (corrected rules), compat (the original's), metres (the default rules, in metres) or risk (metres plus time-to-collision and headway relations; for risk and collision work). With --config: the preset the file's keys override.", show_default="default")] = None,
+    preset: Annotated[Preset | None, typer.Option("--preset", help="Extraction preset: default (corrected rules), compat (the original's), metres (the default rules, in metres) , risk (metres plus time-to-collision and headway relations) or risk-path (risk with TTC and headway measured as the risk labeller does; for risk and collision work). With --config: the preset the file's keys override.", show_default="default")] = None,
     workers: Annotated[int, typer.Option("--workers", min=1, help="Local worker processes (1: in this process).")] = 1,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address, tcp://host:port.")] = None,
     on_error: Annotated[OnError, typer.Option("--on-error", help=ON_ERROR_HELP)] = ON_ERROR_DEFAULT,

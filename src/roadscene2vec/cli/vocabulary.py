@@ -36,7 +36,7 @@ ON_ERROR_HELP = (
     "silently: skipped clips are listed (and a store records them in manifest.json)."
 )
 Rules = Literal["default", "compat"]
-Preset = Literal["default", "compat", "metres", "risk"]
+Preset = Literal["default", "compat", "metres", "risk", "risk-path"]
 Lanes = Literal["auto", "offsets", "markings"]
 FrameSource = Literal["scenes", "images"]
 Layout = Literal["dot", "neato"]

@@ -66,6 +66,7 @@ class FrameBatch:
         lane_width_m: float32 ``[F, L]`` lane widths [m].
         ego_lane: int64 ``[F]`` ego lane index (layout's, else the ego actor's), -1 unknown.
         ego_invading_lane: int64 ``[F]`` lane the ego is changing into, -1 none.
+        blinker: int8 ``[F, M]`` +1 signalling left (only), -1 right (only), 0 otherwise.
         carla: Compat coordinates (``None`` for default rules).
     """
 
@@ -90,6 +91,7 @@ class FrameBatch:
     carla: CarlaArrays | None = None
     length_m: np.ndarray | None = None
     speed_mps: np.ndarray | None = None
+    blinker: np.ndarray | None = None
 
     @property
     def num_frames(self) -> int:
@@ -123,14 +125,14 @@ class FrameBatch:
         # Flat columns: one Python list per kind of value keeps the conversion to numpy cheap.
         ids: list[str] = []
         kinds: list[int] = []
-        numbers: list[float] = []  # x, y, z, heading, vx, vy, width, lane, length per entity
+        numbers: list[float] = []  # x, y, z, heading, vx, vy, width, lane, length, blinker per entity
         counts, lanes_per_frame = [], []
         for frame in frames:
             e = frame.ego
             ids.append("ego")
             kinds.append(ego_kind)
             numbers += (*e.position_m, e.heading_rad, *e.velocity_mps[:2], e.size_m[1],
-                        -1 if e.lane_index is None else e.lane_index, e.size_m[0])
+                        -1 if e.lane_index is None else e.lane_index, e.size_m[0], _blinker(e.signals))
             n = 1
             for a in frame.actors:
                 kind = cache.get((a.kind._value_, a.name), missing)
@@ -141,19 +143,19 @@ class FrameBatch:
                 ids.append(f"{names[kind]}_{a.actor_id}")
                 kinds.append(kind)
                 numbers += (*a.position_m, a.heading_rad, *a.velocity_mps[:2], a.size_m[1],
-                            -1 if a.lane_index is None else a.lane_index, a.size_m[0])
+                            -1 if a.lane_index is None else a.lane_index, a.size_m[0], _blinker(a.signals))
                 n += 1
             if light is not None:
                 for item in frame.lights:
                     ids.append(f"{names[light]}_{item.light_id}")
                     kinds.append(light)
-                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
+                    numbers += (*item.position_m, item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5, 0)
                 n += len(frame.lights)
             if sign is not None:
                 for sign_item in frame.signs:
                     ids.append(f"{names[sign]}_{sign_item.sign_id}")
                     kinds.append(sign)
-                    numbers += (*sign_item.position_m, sign_item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5)
+                    numbers += (*sign_item.position_m, sign_item.heading_rad, 0.0, 0.0, 0.5, -1, 0.5, 0)
                 n += len(frame.signs)
             counts.append(n)
             lanes_per_frame.append(frame.lanes.lanes if frame.lanes is not None else ())
@@ -193,7 +195,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     M = int(counts_a.max()) if F else 1
     frame_of = np.repeat(np.arange(F), counts_a)
     slot_of = np.arange(len(ids)) - np.repeat(np.cumsum(counts_a) - counts_a, counts_a)
-    num = np.asarray(numbers, dtype=np.float64).reshape(-1, 9).T
+    num = np.asarray(numbers, dtype=np.float64).reshape(-1, 10).T
 
     def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
         out: np.ndarray = np.full((F, M), fill, dtype=dtype)
@@ -207,6 +209,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
+    blinker = padded(num[9].astype(np.int8), 0, np.int8)
     xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading)
     L = max([len(lanes) for lanes in lanes_per_frame], default=0)
     centre = np.full((F, L), np.nan)
@@ -230,8 +233,14 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
         lane_count=np.asarray([len(lanes) for lanes in lanes_per_frame], dtype=np.int64).reshape(F),
         lane_center_y_m=centre.astype(np.float32), lane_width_m=lane_width.astype(np.float32),
         ego_lane=ego_lane, ego_invading_lane=invading, carla=carla,
-        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32),
+        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32), blinker=blinker,
     )
+
+
+def _blinker(signals) -> int:
+    """+1 signalling left only, -1 right only, 0 otherwise (both, neither or unknown)."""
+    left, right = bool(signals.left_blinker), bool(signals.right_blinker)
+    return int(left) - int(right) if left != right else 0
 
 
 def _snap(values: np.ndarray) -> np.ndarray:

@@ -98,6 +98,12 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     return out
 
 
+def _blinker(signals: np.ndarray) -> np.ndarray:
+    """``[A, 3]`` int8 signals (-1 unknown, 0 off, 1 on) -> float64 ``[A]``: +1 left only, -1 right only, else 0."""
+    left, right = signals[:, 0] == 1, signals[:, 1] == 1
+    return np.where(left != right, left.astype(np.float64) - right, 0.0)
+
+
 def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_id: str | None = None) -> FrameBatch:
     """The :class:`FrameBatch` of all frames of ``columns`` (select them first: :func:`select_frames`).
 
@@ -120,7 +126,8 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     parts = [(actor_frame, 0, keep, kinds[keep],
               np.where(ego_mask[keep], "ego", names[kinds[keep]] + "_" + columns.actor_id[keep]),
               np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
-                               np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0]]))]  # fmt: skip
+                               np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
+                               _blinker(columns.signals[keep])]))]  # fmt: skip
     for kind, ptr, ids, position, heading, group in (
         (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad, 1),
         (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad, 2),
@@ -128,7 +135,7 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
         if kind is None or ids.shape[0] == 0:
             continue
         n = ids.shape[0]
-        fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M], (n, 1))
+        fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M, 0.0], (n, 1))
         parts.append((np.repeat(np.arange(F), np.diff(ptr)), group, np.arange(n), np.full(n, kind, np.int64),
                       names[kind] + "_" + ids, np.column_stack([position, heading, fixed])))  # fmt: skip
     frame = np.concatenate([p[0] for p in parts])
@@ -161,6 +168,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
+    blinker = padded(num[9].astype(np.int8), 0, np.int8)
     xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading)
     lane_count = np.diff(columns.lane_ptr)
     L = int(lane_count.max()) if F and lane_count.size else 0
@@ -185,7 +193,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
         lane_count=lane_count.astype(np.int64), lane_center_y_m=centre.astype(np.float32),
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
         ego_invading_lane=invading.astype(np.int64), carla=carla,
-        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32),
+        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32), blinker=blinker,
     )  # fmt: skip
 
 

@@ -122,6 +122,12 @@ class TimingConfig(_Frozen):
         min_follow_speed_mps: Headway only while the follower drives faster than this [m/s].
         max_opening_speed_mps: ... and the gap does not open faster than this [m/s].
         max_heading_diff_deg: Headway only between road users heading within this angle [deg].
+        ttc_model: ``contact``: TTC of every pair is the constant-velocity contact time of the two
+            boxes. ``path``: the risk labeller's definitions (``safety/risk.py``): for vehicles
+            heading within ``max_heading_diff_deg`` of each other, TTC (bumper gap over closing
+            speed) and headway only while one is in the other's path (overlapping laterally, or
+            one of them changing into the other's lane), none for a car merely beside; the
+            contact time for every other pair (crossing traffic, pedestrians).
     """
 
     ttc: tuple[TimingBin, ...] = ()
@@ -129,6 +135,7 @@ class TimingConfig(_Frozen):
     min_follow_speed_mps: float = Field(default=5.0, ge=0)
     max_opening_speed_mps: float = Field(default=1.0, ge=0)
     max_heading_diff_deg: float = Field(default=45.0, gt=0, le=180)
+    ttc_model: Literal["contact", "path"] = "contact"
 
 
 class PairRule(_Frozen):

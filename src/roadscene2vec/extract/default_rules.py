@@ -164,13 +164,38 @@ class DefaultRules:
         in_lanes = self.tables.lane_kinds[np.take(kind, at_i)] & self.tables.lane_kinds[np.take(kind, at_j)]
         primary = lanes.primary.ravel()
         li, lj = np.take(primary, at_i), np.take(primary, at_j)
-        same_lane = ((li >= 0) & (li == lj)) | (np.abs(dy) < reach_y)
         timing = self.config.timing
         aligned = np.cos(hj - hi) >= np.cos(np.radians(timing.max_heading_diff_deg))
+        path = None
+        if timing.ttc_model == "path":
+            # The risk labeller's in-path test (safety/risk.py): lateral overlap of the bodies, or
+            # one changing into the other's lane (its second lane, the ego's being its recorded
+            # lane-change target, or its blinker towards it from the next lane) unless the two are
+            # level (a side conflict).
+            car_following = in_lanes & aligned
+            wi, wj = np.take(take["width_m"], at_i), np.take(take["width_m"], at_j)
+            overlap = np.abs(dy) < 0.5 * (wi + wj)
+            second = lanes.second.ravel()
+            si, sj = np.take(second, at_i), np.take(second, at_j)
+            merging = ((si >= 0) & (si == lj)) | ((sj >= 0) & (sj == li))
+            if batch.blinker is not None:  # a neighbour signalling a change into the other's lane
+                # The ego's own blinker does not count (the labeller uses its recorded lane change).
+                blink = np.where(np.arange(batch.valid.size) % batch.valid.shape[1] == 0, 0, batch.blinker.ravel())
+                bi, bj = np.take(blink, at_i), np.take(blink, at_j)
+                # Lane 0 is the leftmost: lane li + 1 is to the right of li.
+                merging |= (li >= 0) & (((lj == li + 1) & (bj == 1)) | ((lj == li - 1) & (bj == -1)))
+                merging |= (lj >= 0) & (((li == lj + 1) & (bi == 1)) | ((li == lj - 1) & (bi == -1)))
+            gap = np.abs(dx) - 0.5 * (np.take(take["length_m"], at_i) + np.take(take["length_m"], at_j))
+            in_path = overlap | (merging & (gap > 0.05))
+            path = (car_following, gap, in_path)
+            following = car_following & in_path
+        else:
+            same_lane = ((li >= 0) & (li == lj)) | (np.abs(dy) < reach_y)
+            following = in_lanes & same_lane & aligned
         return timing_relations(
             self.tables, allowed, dx, dy, dv[:, 0], dv[:, 1], reach_x, reach_y,
-            np.take(take["speed_mps"], at_i), np.take(take["speed_mps"], at_j), in_lanes & same_lane & aligned,
-            min_speed_mps=timing.min_follow_speed_mps, max_opening_mps=timing.max_opening_speed_mps,
+            np.take(take["speed_mps"], at_i), np.take(take["speed_mps"], at_j), following,
+            min_speed_mps=timing.min_follow_speed_mps, max_opening_mps=timing.max_opening_speed_mps, path=path,
         )
 
     def _triangle(self, M: int) -> tuple[np.ndarray, np.ndarray]:

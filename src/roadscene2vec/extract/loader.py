@@ -25,7 +25,7 @@ RuleSet = Literal["default", "compat"]
 RULE_SETS: tuple[str, ...] = ("default", "compat")
 #: Named presets: the two rule sets, and variants of the default rules (each preset file names
 #: its ``base`` and overrides only what differs).
-PRESETS: tuple[str, ...] = (*RULE_SETS, "metres", "risk")
+PRESETS: tuple[str, ...] = (*RULE_SETS, "metres", "risk", "risk-path")
 
 
 @functools.cache

@@ -14,6 +14,15 @@ width ``w`` and relative heading ``h`` covers ``l |cos h| + w |sin h|`` along ``
   ``min_follow_speed_mps`` and the gap does not open faster than ``max_opening_speed_mps``
   (the risk labeller's car-following conditions, ``generate/risk.py``).
 
+With ``timing.ttc_model: path`` both follow the risk labeller instead (``safety/risk.py``), so
+the graph carries the measures the risk labels are made of: between vehicles heading the same
+way, TTC is the bumper-to-bumper gap over the closing speed and headway is measured only while
+one is *in the other's path* (the boxes overlap laterally, or one of them is changing into the
+other's lane: its second lane, e.g. the ego's recorded lane-change target, is the other's lane;
+a car level with it in that lane is a side conflict, not a following one). A car merely driving
+beside in the next lane gets no TTC, however it drifts. Every other pair (crossing traffic,
+pedestrians) keeps the contact time.
+
 Both relations are symmetric (the same relation in both directions), like proximity.
 """
 
@@ -65,6 +74,26 @@ def time_to_collision(dx_m: np.ndarray, dy_m: np.ndarray, dvx_mps: np.ndarray, d
     return np.where(enter <= leave, enter, np.inf)
 
 
+def path_time_to_collision(dx_m: np.ndarray, dvx_mps: np.ndarray, gap_m: np.ndarray, in_path: np.ndarray,
+                           *, min_gap_m: float = 0.05) -> np.ndarray:
+    """Car-following time to collision [s] of in-path pairs (the risk labeller's TTC); ``inf`` elsewhere.
+
+    Args:
+        dx_m: Longitudinal position of ``j`` relative to ``i`` (ego frame) [m], ``[P]``.
+        dvx_mps: Longitudinal velocity of ``j`` relative to ``i`` [m/s].
+        gap_m: Bumper-to-bumper gap ``|dx| - (l_i + l_j) / 2`` [m].
+        in_path: bool ``[P]``: one of the two is in the other's path.
+        min_gap_m: Gaps up to this count as touching (TTC 0).
+
+    Returns:
+        float64 ``[P]``: 0 for touching pairs, ``gap / closing speed`` while closing, ``inf`` otherwise.
+    """
+    closing = np.where(dx_m > 0, -dvx_mps, dvx_mps).astype(np.float64)  # rear minus front speed
+    ttc = np.where(closing > 0, gap_m / np.where(closing > 0, closing, 1.0), np.inf)
+    ttc = np.where(gap_m <= min_gap_m, 0.0, ttc)
+    return np.where(in_path, ttc, np.inf)
+
+
 def time_headway(dx_m: np.ndarray, dvx_mps: np.ndarray, speed_i_mps: np.ndarray, speed_j_mps: np.ndarray,
                  reach_x_m: np.ndarray, following: np.ndarray, *, min_speed_mps: float,
                  max_opening_mps: float) -> np.ndarray:
@@ -106,12 +135,21 @@ def timing_bins(time_s: np.ndarray, allowed: np.ndarray, bounds_s: np.ndarray, r
 def timing_relations(tables: RuleTables, allowed: np.ndarray, dx_m: np.ndarray, dy_m: np.ndarray,
                      dvx_mps: np.ndarray, dvy_mps: np.ndarray, reach_x_m: np.ndarray, reach_y_m: np.ndarray,
                      speed_i_mps: np.ndarray, speed_j_mps: np.ndarray, following: np.ndarray, *,
-                     min_speed_mps: float, max_opening_mps: float) -> tuple[np.ndarray, np.ndarray]:
-    """TTC and headway relation indices of the pairs (``-1`` for none), each ``[P]``."""
+                     min_speed_mps: float, max_opening_mps: float,
+                     path: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """TTC and headway relation indices of the pairs (``-1`` for none), each ``[P]``.
+
+    ``path``, for ``ttc_model: path``: ``(car_following, gap_m, in_path)`` bool/float/bool ``[P]``;
+    car-following pairs (aligned vehicles) take :func:`path_time_to_collision`, the others the
+    contact time. ``following`` is then expected to be ``car_following & in_path``.
+    """
     ttc_rel = np.full(dx_m.shape, -1, dtype=np.int64)
     headway_rel = np.full(dx_m.shape, -1, dtype=np.int64)
     if tables.ttc_max_s.size:
         ttc = time_to_collision(dx_m, dy_m, dvx_mps, dvy_mps, reach_x_m, reach_y_m)
+        if path is not None:
+            car_following, gap_m, in_path = path
+            ttc = np.where(car_following, path_time_to_collision(dx_m, dvx_mps, gap_m, in_path), ttc)
         ttc_rel = timing_bins(ttc, allowed, tables.ttc_max_s, tables.ttc_rel)
     if tables.headway_max_s.size:
         headway = time_headway(dx_m, dvx_mps, speed_i_mps, speed_j_mps, reach_x_m, following & allowed,
