@@ -91,7 +91,7 @@ def split_output(output, batch) -> list[ClipOutputs]:
         g0, g1 = int(clip_ptr[c]), int(clip_ptr[c + 1])
         n0, n1 = int(node_ptr[g0]), int(node_ptr[g1])
         rows = frame_prob = attention = node_frame = scores = None
-        if kept is not None:
+        if kept is not None and graph_of_kept is not None:  # both or neither
             mine = (graph_of_kept >= g0) & (graph_of_kept < g1)
             rows, node_frame = kept[mine] - n0, graph_of_kept[mine] - g0
             scores = _np(output.node_scores)[mine].astype(np.float64)

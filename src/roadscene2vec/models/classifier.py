@@ -11,7 +11,7 @@ from __future__ import annotations
 from torch import nn
 
 from roadscene2vec.models._checks import ACTIVATIONS, check_choice, check_int
-from roadscene2vec.models.temporal import TEMPORAL_HEADS, build_temporal_head
+from roadscene2vec.models.temporal import TEMPORAL_HEADS, TemporalHead, build_temporal_head
 
 
 class TemporalClassifier(nn.Module):
@@ -22,7 +22,7 @@ class TemporalClassifier(nn.Module):
     """
 
     frame_proj: nn.Module
-    temporal: nn.Module
+    temporal: TemporalHead
     classifier: nn.Linear
 
     def build_head(
@@ -72,5 +72,6 @@ class TemporalClassifier(nn.Module):
     def reset_parameters(self) -> None:
         """Re-initialise every sub-module that has ``reset_parameters``."""
         for module in self.modules():
-            if module is not self and hasattr(module, "reset_parameters"):
-                module.reset_parameters()
+            reset = getattr(module, "reset_parameters", None)
+            if module is not self and callable(reset):
+                reset()

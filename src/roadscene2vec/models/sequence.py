@@ -54,8 +54,7 @@ class ClipLayout:
                 f"frame_clip: expected a non-empty int64 tensor [G], found {frame_clip.dtype} "
                 f"{list(frame_clip.shape)}"
             )
-        lo, hi = torch.aminmax(frame_clip)
-        lo, hi = int(lo), int(hi)
+        lo, hi = (int(bound) for bound in torch.aminmax(frame_clip))
         if lo < 0 or hi >= num_clips:
             raise ValidationError(f"frame_clip: expected clip ids in 0..{num_clips - 1}, found {lo}..{hi}")
         num_frames = frame_clip.numel()

@@ -80,8 +80,9 @@ class TemporalHead(nn.Module):
     def reset_parameters(self) -> None:
         """Re-initialise every sub-module that can."""
         for module in self.children():
-            if hasattr(module, "reset_parameters"):
-                module.reset_parameters()
+            reset = getattr(module, "reset_parameters", None)
+            if callable(reset):
+                reset()
 
     def forward(self, frames: Tensor, layout: ClipLayout) -> TemporalOutput:  # pragma: no cover
         raise NotImplementedError

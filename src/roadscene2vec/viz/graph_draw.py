@@ -258,11 +258,11 @@ def draw_frame(
     if fmt not in IMAGE_FORMATS + EXPORT_FORMATS:
         allowed = ", ".join(f".{f}" for f in IMAGE_FORMATS + EXPORT_FORMATS)
         raise ValidationError(f"{out}: expected a file name ending in one of {allowed}; found {out.suffix or 'no suffix'!r}")
-    style = {"node_kinds": node_kinds, "relations": relations, "relation_colors": relation_colors, "ego_kind": ego_kind}
     if fmt in ("graphml", "json"):
         _export(graph, out, fmt, node_kinds, relations, metadata or {})
         return out
-    source = to_dot(graph, layout=layout, title=title, **style)
+    source = to_dot(graph, layout=layout, title=title, node_kinds=node_kinds, relations=relations,
+                    relation_colors=relation_colors, ego_kind=ego_kind)
     if fmt == "dot":
         atomic.write_text(out, source)
         return out
@@ -271,7 +271,8 @@ def draw_frame(
     try:
         data = graphviz.Source(source, engine=layout).pipe(format=fmt)
     except graphviz.ExecutableNotFound:
-        data = _matplotlib(graph, fmt, title=title, **style)
+        data = _matplotlib(graph, fmt, title=title, node_kinds=node_kinds, relations=relations,
+                           relation_colors=relation_colors, ego_kind=ego_kind)
     atomic.write_bytes(out, data)
     return out
 
@@ -293,6 +294,7 @@ def _export(graph: FrameGraph, out: Path, fmt: str, node_kinds, relations, metad
 def _matplotlib(graph: FrameGraph, fmt: str, *, node_kinds, relations, relation_colors, ego_kind, title) -> bytes:
     """Fallback drawing without Graphviz: networkx layout, curved parallel edges, legend."""
     import networkx as nx
+    from matplotlib.artist import Artist
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -322,7 +324,7 @@ def _matplotlib(graph: FrameGraph, fmt: str, *, node_kinds, relations, relation_
         lx, ly = (x1 + x2) / 2 + 0.5 * rad * (y2 - y1), (y1 + y2) / 2 - 0.5 * rad * (x2 - x1)
         ax.text(lx, ly, relations[r], color=_readable(color), fontsize=7, ha="center", va="center",
                 bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.7))  # fmt: skip
-    handles = [Patch(facecolor=kind_color(k, node_kinds.index(k)), edgecolor="#424242", label=k) for k in dict.fromkeys(kinds)]
+    handles: list[Artist] = [Patch(facecolor=kind_color(k, node_kinds.index(k)), edgecolor="#424242", label=k) for k in dict.fromkeys(kinds)]
     handles += [Line2D([0], [0], color=c, lw=2, label=r) for r, c in used.items()]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="kinds / relations")
     ax.set_title(title or f"frame {graph.frame_index}")

@@ -83,7 +83,7 @@ class VectorizedRGCNConv(RGCNConv):
             )
         return weight
 
-    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:  # type: ignore[override]
+    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:
         """Convolve (see the class docstring); ``x`` must be a float tensor."""
         if (
             isinstance(x, tuple)
