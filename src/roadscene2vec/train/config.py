@@ -31,6 +31,12 @@ from roadscene2vec.types.task import Task, task_value
 from roadscene2vec.util.atomic import write_text
 from roadscene2vec.util.safe_load import load_yaml
 
+#: Lightning precisions the trainer accepts. Mixed precision only: the "-true" kinds (64-true,
+#: bf16-true) make Lightning convert every batch field by field, which the frozen ClipBatch
+#: refuses. 16-mixed needs a CUDA GPU.
+Precision = Literal["32-true", "16-mixed", "bf16-mixed"]
+#: What happens to the frames after a clip's collision frame (see ``tensorize.LabelPolicy``).
+AfterCollision = Literal["keep", "drop"]
 #: A class weight: finite and within twelve orders of magnitude (1e-300 vs 1e300 makes NaN losses).
 ClassWeight = Annotated[float, Field(ge=1e-6, le=1e6, allow_inf_nan=False)]
 #: A layer width: positive and buildable on a workstation.
@@ -101,7 +107,7 @@ class DataSection(_Section):
     horizon_s: float = Field(2.0, gt=0.0, allow_inf_nan=False)
     # Frames after the collision frame: "drop" (default for collision prediction: predicting a
     # crash that already happened is trivial) or "keep" (default for risk: raters saw the crash).
-    after_collision: Literal["keep", "drop"] | None = None
+    after_collision: AfterCollision | None = None
     # Keep every k-th frame of each clip (from its first), for training and for every later use
     # of the model (evaluate, predict, explain read it from the checkpoint). Generated clips are
     # 10 Hz; risk and collision cues change over seconds, so 2.5-5 Hz keeps them at 2-4x less work.
@@ -139,9 +145,7 @@ class TrainingSection(_Section):
     devices: PositiveInt = 1  # devices per node; more than 1 needs strategy ddp
     strategy: Literal["auto", "ddp"] = "auto"  # auto: one process; ddp: one process per device
     num_nodes: PositiveInt = 1  # > 1: multi-node DDP started by torchrun/srun (docs/cluster.md)
-    # Mixed precision only: the "-true" kinds (64-true, bf16-true) make Lightning convert every
-    # batch field by field, which the frozen ClipBatch refuses. 16-mixed needs a CUDA GPU.
-    precision: Literal["32-true", "16-mixed", "bf16-mixed"] = "32-true"
+    precision: Precision = "32-true"  # see Precision
 
     @model_validator(mode="after")
     def _placement(self) -> TrainingSection:
@@ -212,7 +216,7 @@ class TrainConfig(_Section):
         return self.model.temporal or DEFAULT_HEAD[self.task_kind]
 
     @property
-    def after_collision(self) -> str:
+    def after_collision(self) -> AfterCollision:
         """``data.after_collision``, or the task's default (drop for collision prediction)."""
         if self.data.after_collision is not None:
             return self.data.after_collision

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import torch
@@ -19,6 +19,11 @@ from torch.utils.data import DataLoader
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train.config import TrainConfig
 from roadscene2vec.types.task import Task
+
+if TYPE_CHECKING:
+    from torch.utils.data import Dataset
+
+    from roadscene2vec.tensorize.labels import UnratedPolicy
 
 
 @dataclass
@@ -101,7 +106,9 @@ class ClipData:
     def loader(self, indices: np.ndarray, *, batch_size: int, shuffle: bool, seed: int = 0) -> DataLoader:
         """A ``DataLoader`` of ``ClipBatch`` es over the clips at ``indices`` (single process)."""
         generator = torch.Generator().manual_seed(int(seed)) if shuffle else None
-        return DataLoader(self.subset(indices), batch_size=batch_size, shuffle=shuffle, generator=generator,
+        # A list is a map-style dataset (``__len__`` and ``__getitem__``), which is all DataLoader reads.
+        items = cast("Dataset[Any]", self.subset(indices))
+        return DataLoader(items, batch_size=batch_size, shuffle=shuffle, generator=generator,
                           collate_fn=self.collate, num_workers=0)
 
 
@@ -124,7 +131,7 @@ def frame_transform(config: TrainConfig):
     return FrameStride(config.data.frame_stride) if config.data.frame_stride > 1 else None
 
 
-def open_dataset(store: Any, config: TrainConfig, *, feature_spec: Any = None, unrated: str = "exclude"):
+def open_dataset(store: Any, config: TrainConfig, *, feature_spec: Any = None, unrated: UnratedPolicy = "exclude"):
     """A ``SceneGraphDataset`` labelled for ``config``'s task (frame-label mode and horizon) and
     thinned to its ``data.frame_stride``."""
     from roadscene2vec.store import SceneGraphStore

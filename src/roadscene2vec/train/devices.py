@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import torch
 
 from roadscene2vec.errors import ConfigError
+from roadscene2vec.train.config import Precision
 
 
 def cuda_available() -> bool:
@@ -39,7 +40,7 @@ class Placement:
     accelerator: str
     devices: int
     num_nodes: int
-    precision: str
+    precision: Precision
     ddp: bool
 
     @property

@@ -36,12 +36,12 @@ import time
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
 import torch.nn.functional as F
-from torch.utils.data import DataLoader, Sampler
+from torch.utils.data import DataLoader, Dataset, Sampler
 
 from roadscene2vec.errors import ConfigError, RoadScene2VecError
 from roadscene2vec.train.module import ClipTaskModule, logged_metrics
@@ -106,8 +106,11 @@ class GlobalBatchSampler(Sampler[list[int]]):
         if n < world:
             raise ConfigError(f"training.devices: {world} processes need at least {world} training clips, found {n}")
         self.n, self.batch_size, self.rank, self.world = n, batch_size, rank, world
-        self._positions = DataLoader(range(n), batch_size=batch_size, shuffle=True,
-                                     generator=torch.Generator().manual_seed(int(seed)), collate_fn=list)
+        # A range is a map-style dataset of positions (``__len__`` and ``__getitem__``).
+        positions = cast("Dataset[int]", range(n))
+        self._positions: DataLoader[int] = DataLoader(positions, batch_size=batch_size, shuffle=True,
+                                                      generator=torch.Generator().manual_seed(int(seed)),
+                                                      collate_fn=list)
 
     def _merge_short_tail(self, batches: list[list[int]]) -> list[list[int]]:
         if len(batches) > 1 and len(batches[-1]) < self.world:
@@ -272,7 +275,7 @@ def predictions_from_json(tree: dict | None) -> Predictions | None:
         return None
     arrays = {"prob": np.float64, "target": np.int64, "frame_clip": np.int64, "frame_index": np.int64,
               "collision_frame": np.int64, "temporal_weights": np.float64}
-    values = {k: (np.asarray(v, dtype=arrays[k]) if k in arrays and v is not None else v) for k, v in tree.items()}
+    values: dict[str, Any] = {k: (np.asarray(v, dtype=arrays[k]) if k in arrays and v is not None else v) for k, v in tree.items()}
     return Predictions(**values)
 
 
@@ -355,13 +358,16 @@ def launch_fit(config, store: Any, placement, *, output_dir: Path, data, split, 
         raise TrainingProcessError(f"DDP worker rank {rank} exited with code {code}; its log ({log}) ends with:\n{tail}")
     tree = json.loads(result_path.read_text(encoding="utf-8"))
     split = Split(*(np.asarray(tree["split"][k], dtype=np.int64) for k in ("train", "val", "test")))
+    val_predictions = predictions_from_json(tree["val_predictions"])
+    if val_predictions is None:  # rank 0 always writes them (every rank has a validation clip)
+        raise TrainingProcessError(f"{result_path}: the DDP result holds no validation predictions")
     return FitResult(
         output_dir=output_dir, best_checkpoint=output_dir / "best", last_checkpoint=output_dir / "last",
         monitor=tree["monitor"], best_epoch=tree["best_epoch"],
         best_score=float("nan") if tree["best_score"] is None else tree["best_score"],
         epochs_run=tree["epochs_run"], stopped_early=tree["stopped_early"], history=tree["history"],
         val_metrics=tree["val_metrics"], test_metrics=tree["test_metrics"],
-        val_predictions=predictions_from_json(tree["val_predictions"]),
+        val_predictions=val_predictions,
         test_predictions=predictions_from_json(tree["test_predictions"]), split=split,
         class_weights=tree["class_weights"], notes=[*tree["notes"], f"trained by {placement.world_size} DDP processes "
                                                     f"({placement.accelerator}, {placement.process_group_backend})"],

@@ -190,7 +190,7 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
         state = _resume_state(config, out / "last", notes) if resume else {}
         if state:
             ckpt.load_weights_into(model, out / "last")
-        module_kwargs = dict(
+        module_kwargs: dict[str, Any] = dict(
             task=config.task, learning_rate=config.training.learning_rate,
             weight_decay=config.training.weight_decay, class_weights=weights, threshold=config.training.threshold,
             frame_period_s=data.frame_period_s, lead_time_rule=config.training.lead_time_rule,
@@ -313,17 +313,24 @@ def cross_validate(config: TrainConfig, store: Any = None, *, output_dir: str | 
                               val_fraction=config.data.val_fraction, seed=config.seed)
     except ValueError as exc:
         raise ConfigError(f"training.n_folds: {exc}") from None
-    folds = [fit(config, output_dir=out / f"fold-{k + 1}", data=data, split=s, run_name=f"fold-{k + 1}",
-                 write_report_files=write_report_files) for k, s in enumerate(splits)]
-    if any(f is None for f in folds):  # a DDP rank other than 0 (under torchrun/srun): rank 0 reports
+    runs = [fit(config, output_dir=out / f"fold-{k + 1}", data=data, split=s, run_name=f"fold-{k + 1}",
+                write_report_files=write_report_files) for k, s in enumerate(splits)]
+    folds = [f for f in runs if f is not None]
+    if len(folds) < len(runs):  # a DDP rank other than 0 (under torchrun/srun): rank 0 reports
         return None
-    pooled_pred = pool_predictions([f.test_predictions for f in folds])
+    tested: list[Predictions] = []
+    per_fold: list[dict[str, Any]] = []
+    for k, f in enumerate(folds):
+        if f.test_predictions is None or f.test_metrics is None:  # a fold is its own test part
+            raise RuntimeError(f"cross-validation fold {k + 1}: no test predictions")
+        tested.append(f.test_predictions)
+        per_fold.append(f.test_metrics)
+    pooled_pred = pool_predictions(tested)
     pooled = score_predictions(pooled_pred, threshold=config.training.threshold, frame_period_s=data.frame_period_s,
                                lead_time_rule=config.training.lead_time_rule)
-    per_fold = [f.test_metrics for f in folds]
     names = [k for k, v in per_fold[0].items() if isinstance(v, int | float) or v is None]
     names = [k for k in names if k not in ("n", "n_pos", "n_neg", "threshold", "num_clips")]
-    stats = {k: np.array([math.nan if m.get(k) is None else m[k] for m in per_fold], dtype=float) for k in names}
+    stats = {k: np.array([math.nan if m.get(k) is None else m[k] for m in per_fold], dtype=np.float64) for k in names}
     mean = {k: float(np.nanmean(v)) if np.isfinite(v).any() else math.nan for k, v in stats.items()}
     std = {k: float(np.nanstd(v)) if np.isfinite(v).any() else math.nan for k, v in stats.items()}
     if write_report_files:

@@ -40,6 +40,9 @@ class ClipTaskModule(L.LightningModule):
         resume_from: ``last/`` checkpoint folder whose optimizer state is restored.
     """
 
+    #: Loss weight per class ``[2]`` or ``None``: a non-persistent buffer, so it follows the device.
+    class_weights: torch.Tensor | None
+
     def __init__(self, model: nn.Module, *, task: str, learning_rate: float, weight_decay: float,
                  class_weights: torch.Tensor | None = None, threshold: float = 0.5,
                  frame_period_s: float | dict[str, float] = 0.1, lead_time_rule: str = "sustained",
@@ -148,7 +151,7 @@ class SelectionCallback(L.Callback):
         self.round_seconds: list[float] = []
         self._round_start: float | None = None
 
-    def on_train_start(self, trainer: L.Trainer, pl_module: ClipTaskModule) -> None:
+    def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._round_start = time.perf_counter()
 
     def score(self, metrics: dict[str, Any]) -> float:
@@ -171,7 +174,9 @@ class SelectionCallback(L.Callback):
                 "best_epoch": self.best_epoch, "bad_rounds": self.bad_rounds, "monitor": self.monitor,
                 "stopped_early": self.stopped_early, "history": self.history}
 
-    def on_validation_end(self, trainer: L.Trainer, pl_module: ClipTaskModule) -> None:
+    def on_validation_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        if not isinstance(pl_module, ClipTaskModule):
+            raise TypeError(f"SelectionCallback: expected a ClipTaskModule, found {type(pl_module).__name__}")
         metrics = pl_module.last_val_metrics
         if trainer.sanity_checking or metrics is None:
             return

@@ -50,7 +50,7 @@ class Predictions:
         if not outputs:
             raise ValueError("no evaluation batches to pool")
         offsets = np.cumsum([0] + [len(o.clip_ids) for o in outputs])[:-1]
-        weights = [o.temporal_weights for o in outputs]
+        weights = [o.temporal_weights for o in outputs if o.temporal_weights is not None]
         weight_sum = sum(o.weight_sum for o in outputs)
         return cls(
             task=task,
@@ -62,7 +62,7 @@ class Predictions:
             frame_index=torch.cat([o.frame_index for o in outputs]).numpy(),
             collision_frame=torch.cat([o.collision_frame for o in outputs]).numpy(),
             loss=sum(o.loss_sum for o in outputs) / weight_sum if weight_sum > 0 else float("nan"),
-            temporal_weights=None if any(w is None for w in weights) else torch.cat(weights).numpy(),
+            temporal_weights=torch.cat(weights).numpy() if len(weights) == len(outputs) else None,
         )
 
     def clip_prob(self) -> np.ndarray:
@@ -125,6 +125,7 @@ def score_predictions(pred: Predictions, *, threshold: float = 0.5,
     out["level"] = "frame" if pred.per_frame else "clip"
     out["num_clips"] = len(pred.clip_ids)
     if pred.task == Task.COLLISION_PREDICTION:
+        period: np.ndarray | float  # [s], per clip or one for all
         if isinstance(frame_period_s, Mapping):
             period = np.array([frame_period_s[c] for c in pred.clip_ids], dtype=np.float64)
         else:

@@ -61,7 +61,9 @@ class EpochProgress(L.Callback):
 
     @staticmethod
     def _selection(trainer: L.Trainer) -> Any:
-        return next((c for c in trainer.callbacks if hasattr(c, "monitor") and hasattr(c, "best_score")), None)
+        # Lightning's callback connector assigns Trainer.callbacks, so the class declares no such attribute.
+        callbacks = trainer.callbacks  # type: ignore[attr-defined]
+        return next((c for c in callbacks if hasattr(c, "monitor") and hasattr(c, "best_score")), None)
 
     def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -71,7 +73,8 @@ class EpochProgress(L.Callback):
         self.progress = Progress(TextColumn("epoch"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                                  TextColumn("{task.fields[metrics]}"), console=self.console, transient=False)
         self.progress.start()
-        self.task = self.progress.add_task("fit", total=offset + trainer.max_epochs, completed=offset, metrics="")
+        total = None if trainer.max_epochs is None else offset + trainer.max_epochs  # None: no epoch limit
+        self.task = self.progress.add_task("fit", total=total, completed=offset, metrics="")
 
     def on_train_epoch_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if self.progress is None:

@@ -42,7 +42,7 @@ class FitResult:
 def pool_predictions(parts: list[Predictions]) -> Predictions:
     """Join the test predictions of several folds (each clip appears once)."""
     offsets = np.cumsum([0] + [len(p.clip_ids) for p in parts])[:-1]
-    weights = [p.temporal_weights for p in parts]
+    weights = [p.temporal_weights for p in parts if p.temporal_weights is not None]
     n = [len(p.target) for p in parts]
     return Predictions(
         task=parts[0].task, per_frame=parts[0].per_frame, clip_ids=[c for p in parts for c in p.clip_ids],
@@ -51,5 +51,5 @@ def pool_predictions(parts: list[Predictions]) -> Predictions:
         frame_index=np.concatenate([p.frame_index for p in parts]),
         collision_frame=np.concatenate([p.collision_frame for p in parts]),
         loss=float(np.average([p.loss for p in parts], weights=n)),
-        temporal_weights=None if any(w is None for w in weights) else np.concatenate(weights),
+        temporal_weights=np.concatenate(weights) if len(weights) == len(parts) else None,
     )

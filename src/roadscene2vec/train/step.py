@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from roadscene2vec.errors import ValidationError
+from roadscene2vec.models.output import ModelOutput
 from roadscene2vec.types.task import Task
 
 #: Long names of the tasks trained on frame labels (plain strings: ``task`` arrives as a name).
@@ -71,7 +72,7 @@ def model_device(model: nn.Module) -> torch.device:
     return torch.device("cpu") if param is None else param.device
 
 
-def forward(model: nn.Module, batch):
+def forward(model: nn.Module, batch) -> ModelOutput:
     """Run ``model`` on a ``ClipBatch`` (moved to the model's device first); returns its ``ModelOutput``."""
     device = model_device(model)
     if batch.x.device != device:  # Lightning has moved training batches already; inference has not
@@ -79,7 +80,7 @@ def forward(model: nn.Module, batch):
     return model(batch.x, batch.edge_index, batch.edge_type, batch.batch, batch.frame_clip, batch.num_clips)
 
 
-def logits_and_targets(output, batch, task: str) -> tuple[Tensor, Tensor]:
+def logits_and_targets(output: ModelOutput, batch, task: str) -> tuple[Tensor, Tensor]:
     """Pick the logits and the labels a task is trained on.
 
     Returns:
@@ -99,7 +100,7 @@ def logits_and_targets(output, batch, task: str) -> tuple[Tensor, Tensor]:
     return output.logits, target.long().to(output.logits.device)
 
 
-def batch_loss(model: nn.Module, batch, task: str, class_weights: Tensor | None = None) -> tuple[Tensor, object]:
+def batch_loss(model: nn.Module, batch, task: str, class_weights: Tensor | None = None) -> tuple[Tensor, ModelOutput]:
     """Forward pass plus weighted cross-entropy (mean); returns ``(loss, model output)``."""
     output = forward(model, batch)
     logits, target = logits_and_targets(output, batch, task)
