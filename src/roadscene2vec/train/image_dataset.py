@@ -115,10 +115,12 @@ def _labels(meta: dict, index: np.ndarray, stamps: np.ndarray, task: Task, mode:
     if mode == "clip" or not task.per_frame:
         return y_clip, np.full(len(index), max(y_clip, 0), dtype=np.int64)
     collision, frame = meta.get("collision"), meta.get("collision_frame")
-    if collision is None or (collision and frame is None):
+    if collision is None:
         return None
     if not collision:
         return y_clip, np.zeros(len(index), dtype=np.int64)
+    if frame is None:  # colliding, but when is unknown: no horizon labels
+        return None
     hit = np.flatnonzero(index == frame)
     period = float(meta.get("frame_period_s", 0.1))
     t_hit = float(stamps[hit[0]]) if hit.size else float(stamps[0]) + (frame - int(index[0])) * period

@@ -97,8 +97,9 @@ class ResNet50Baseline(ImageSequenceModel):
             if name == "backbone" and self.freeze_backbone:
                 continue
             for sub in module.modules():
-                if hasattr(sub, "reset_parameters"):
-                    sub.reset_parameters()
+                reset = getattr(sub, "reset_parameters", None)
+                if callable(reset):
+                    reset()
 
     def embed_images(self, images: Tensor) -> Tensor:
         """``[G, ch, H, W]`` -> ``[G, 2048]``."""
