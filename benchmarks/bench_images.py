@@ -28,7 +28,7 @@ import numpy as np
 
 def rendered_frames(count: int, seed: int) -> list[np.ndarray]:
     """``count`` BGR images of simulated highway traffic (JPEG-like, 640x360)."""
-    from roadscene2vec.images.detector_data import simulated_samples
+    from roadscene2vec.detect.data import simulated_samples
 
     clips = max(1, count // 10)
     images = [s.image for s in simulated_samples(clips, seed=seed, every=max(1, 100 // (count // clips + 1)))]
@@ -65,16 +65,16 @@ def main() -> None:
 
     import torch
 
-    from roadscene2vec.extract import GraphExtractor, load_extraction_config
-    from roadscene2vec.images.bev_camera import CameraBev
-    from roadscene2vec.images.detections import DETECTION_KINDS
-    from roadscene2vec.images.detectors import (
+    from roadscene2vec.detect.detections import DETECTION_KINDS
+    from roadscene2vec.detect.detectors import (
         InferenceOptions,
         ModelSpec,
         TorchvisionDetector,
         build_model,
         load_detector,
     )
+    from roadscene2vec.extract import GraphExtractor, load_extraction_config
+    from roadscene2vec.images.bev_camera import CameraBev
     from roadscene2vec.images.lane_markings import find_lane_lines
     from roadscene2vec.images.to_frames import detections_to_frames
     from roadscene2vec.render import CameraModel

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from roadscene2vec.images.coco import (
+from roadscene2vec.detect.coco import (
     COCO_CATEGORIES,
     COCO_NAMES,
     TORCHVISION_COCO_NAMES,
     kind_from_name,
     kinds_for_names,
 )
-from roadscene2vec.images.detections import DETECTION_KINDS
+from roadscene2vec.detect.detections import DETECTION_KINDS
 
 KEPT = {
     "car": "car", "truck": "truck", "bus": "bus", "motorcycle": "motorcycle", "bicycle": "bicycle",

@@ -9,15 +9,15 @@ import types
 import numpy as np
 import pytest
 
-from roadscene2vec.errors import ConfigError, MissingExtraError, SourceFormatError, ValidationError
-from roadscene2vec.images.boxes_sidecar import parse_boxes, read_boxes
-from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_filter
-from roadscene2vec.images.detectors import (
+from roadscene2vec.detect.boxes_sidecar import parse_boxes, read_boxes
+from roadscene2vec.detect.detections import Detections, ImageFrame, sort_and_filter
+from roadscene2vec.detect.detectors import (
     DetectorOptions,
     OracleDetector,
     PrecomputedDetector,
     build_detector,
 )
+from roadscene2vec.errors import ConfigError, MissingExtraError, SourceFormatError, ValidationError
 
 
 def test_detections_validate_shapes_and_labels():

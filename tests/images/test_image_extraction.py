@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from fixtures.images_synthetic import render, traffic_frames, write_generated_clip
+from roadscene2vec.detect.boxes_sidecar import parse_boxes
+from roadscene2vec.detect.detections import ImageFrame
+from roadscene2vec.detect.detectors import OracleDetector
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import load_bev
-from roadscene2vec.images.boxes_sidecar import parse_boxes
-from roadscene2vec.images.detections import ImageFrame
-from roadscene2vec.images.detectors import OracleDetector
 from roadscene2vec.images.fidelity import FidelityFrame, FidelityReport, evaluate_frames
 from roadscene2vec.images.pipeline import ImageSource, read_image_clip, run_image_clip
 from roadscene2vec.render import CameraModel
@@ -52,7 +52,7 @@ def test_fidelity_counts_a_wrong_kind_and_a_false_positive(extractor):
     labels = list(d.labels)
     labels[0] = "bus" if labels[0] != "bus" else "car"
     boxes = np.vstack([d.boxes_xyxy_px, [[5, 300, 40, 340]]])
-    from roadscene2vec.images.detections import Detections
+    from roadscene2vec.detect.detections import Detections
 
     wrong = Detections(boxes, (*labels, "car"), np.ones(len(labels) + 1), d.image_size_px)
     report = evaluate_frames([type(items[0])(items[0].truth, items[0].boxes, wrong)],

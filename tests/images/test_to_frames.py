@@ -9,9 +9,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from roadscene2vec.detect.detections import Detections
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_original import OriginalBev
-from roadscene2vec.images.detections import Detections
 from roadscene2vec.images.to_frames import (
     ToFramesConfig,
     detections_to_frame,

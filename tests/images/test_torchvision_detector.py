@@ -7,11 +7,9 @@ import pytest
 import torch
 
 from fixtures.images_synthetic import render, traffic_frames
-from roadscene2vec.errors import ConfigError, SourceFormatError
-from roadscene2vec.images.detections import DETECTION_KINDS, ImageFrame
-from roadscene2vec.images.detector_data import DetectorSample, _sample
-from roadscene2vec.images.detector_training import DetectorTrainConfig, learning_rate_at, train_detector
-from roadscene2vec.images.detectors import (
+from roadscene2vec.detect.data import DetectorSample, _sample
+from roadscene2vec.detect.detections import DETECTION_KINDS, ImageFrame
+from roadscene2vec.detect.detectors import (
     DetectorOptions,
     InferenceOptions,
     ModelSpec,
@@ -20,7 +18,9 @@ from roadscene2vec.images.detectors import (
     load_detector,
     save_detector,
 )
-from roadscene2vec.images.detectors.torchvision_detector import guess_arch
+from roadscene2vec.detect.detectors.torchvision_detector import guess_arch
+from roadscene2vec.detect.training import DetectorTrainConfig, learning_rate_at, train_detector
+from roadscene2vec.errors import ConfigError, SourceFormatError
 from roadscene2vec.render import CameraModel
 
 pytestmark = pytest.mark.torch
@@ -125,8 +125,8 @@ def test_config_checks_and_schedule():
 def test_threshold_recommendation_is_used_unless_overridden(tmp_path):
     import json
 
-    from roadscene2vec.images.detections import Detections
-    from roadscene2vec.images.detector_eval import best_threshold
+    from roadscene2vec.detect.detections import Detections
+    from roadscene2vec.detect.evaluation import best_threshold
 
     truth = [DetectorSample(np.zeros((20, 20, 3), np.uint8), np.array([[2, 2, 10, 10]], np.float32), ("car",))]
     found = [Detections(np.array([[2, 2, 10, 10], [12, 12, 18, 18]], np.float32), ("car", "car"), [0.95, 0.6],
@@ -155,7 +155,7 @@ class _FixedOutput(torch.nn.Module):
 
 
 def test_one_vehicle_detected_as_two_kinds_is_kept_once():
-    from roadscene2vec.images.detectors.torchvision_detector import TorchvisionDetector
+    from roadscene2vec.detect.detectors.torchvision_detector import TorchvisionDetector
 
     car, truck, bicycle, pedestrian = (NAMES.index(k) for k in ("car", "truck", "bicycle", "pedestrian"))
     boxes = [[10, 10, 60, 50], [12, 11, 61, 52],  # one vehicle: car 0.9 and truck 0.7

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from roadscene2vec.detect.detections import Detections
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.box_fit import fit_boxes, project_boxes
-from roadscene2vec.images.detections import Detections
 from roadscene2vec.images.tracking import smooth_tracks, track_detections
 from roadscene2vec.render import CameraModel
 

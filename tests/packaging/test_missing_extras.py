@@ -80,7 +80,7 @@ GUARDED_CALLS = [
     ("dask", "from roadscene2vec.util.dask_client import connect_scheduler\nconnect_scheduler('tcp://127.0.0.1:9')"),
     ("web", "from roadscene2vec.app.server import create_app\ncreate_app(None)"),
     ("web", "from roadscene2vec.errors import require_module\nrequire_module('uvicorn', 'web')"),
-    ("yolo", "import tempfile, pathlib\nfrom roadscene2vec.images.detectors.yolo import YoloDetector\n"
+    ("yolo", "import tempfile, pathlib\nfrom roadscene2vec.detect.detectors.yolo import YoloDetector\n"
              "p = pathlib.Path(tempfile.mkdtemp()) / 'm.onnx'; p.write_bytes(b'x')\nYoloDetector(p)"),
     ("dev", "import tempfile\nfrom fixtures.train_synthetic import write_store\n"
             "from roadscene2vec.store import SceneGraphStore\n"

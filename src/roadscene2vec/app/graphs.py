@@ -83,7 +83,7 @@ class GraphSource:
 
 def boxes_json(folder: Path) -> dict[str, list[dict[str, Any]]]:
     """``rs2v/boxes.json`` of a clip as ``{frame: [{kind, actor_id, xyxy_px, occlusion}]}`` (``{}`` if none)."""
-    from roadscene2vec.images.boxes_sidecar import read_boxes
+    from roadscene2vec.detect.boxes_sidecar import read_boxes
 
     boxes = read_boxes(folder) or {}
     return {str(frame): [{"kind": b.kind, "actor_id": b.actor_id, "xyxy_px": [round(v, 1) for v in b.xyxy_px],

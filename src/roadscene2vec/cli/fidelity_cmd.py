@@ -121,9 +121,9 @@ def fidelity(
     reports = []
     try:
         from roadscene2vec.cli.train_detector_cmd import clip_folders
+        from roadscene2vec.detect.detectors import DetectorOptions, build_detector
         from roadscene2vec.extract import GraphExtractor, load_extraction_config
         from roadscene2vec.images.bev_loader import load_bev
-        from roadscene2vec.images.detectors import DetectorOptions, build_detector
         from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
         from roadscene2vec.images.to_frames import ToFramesConfig
         from roadscene2vec.util.atomic import write_json

@@ -31,7 +31,7 @@ def clip_folders(root: Path) -> list[Path]:
 
 def _samples(input_root, simulate, scenario, examples, every, val_fraction, seed):
     """(train, validation) samples; validation = the last clips (whole clips, no leakage)."""
-    from roadscene2vec.images.detector_data import example_samples, samples_from_clips, simulated_samples
+    from roadscene2vec.detect.data import example_samples, samples_from_clips, simulated_samples
 
     train, val = [], []
     if input_root is not None:
@@ -99,11 +99,11 @@ def train_detector(
     try:
         import torch
 
-        from roadscene2vec.images.detector_eval import best_threshold, detection_scores
-        from roadscene2vec.images.detector_training import DetectorTrainConfig, smoothed
-        from roadscene2vec.images.detector_training import train_detector as fit
-        from roadscene2vec.images.detectors import InferenceOptions, save_detector
-        from roadscene2vec.images.detectors.torchvision_detector import TorchvisionDetector
+        from roadscene2vec.detect.detectors import InferenceOptions, save_detector
+        from roadscene2vec.detect.detectors.torchvision_detector import TorchvisionDetector
+        from roadscene2vec.detect.evaluation import best_threshold, detection_scores
+        from roadscene2vec.detect.training import DetectorTrainConfig, smoothed
+        from roadscene2vec.detect.training import train_detector as fit
 
         if threads:
             torch.set_num_threads(threads)
@@ -117,7 +117,7 @@ def train_detector(
         target = out / "detector.json" if out.suffix != ".json" else out
         init_state = None
         if init is not None:
-            from roadscene2vec.images.detectors import load_detector
+            from roadscene2vec.detect.detectors import load_detector
 
             start = load_detector(init)
             if start.spec != config.model_spec():

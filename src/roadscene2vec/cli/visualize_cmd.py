@@ -52,9 +52,9 @@ def visualize(
     try:
         import cv2
 
+        from roadscene2vec.detect.detectors import DetectorOptions, build_detector
         from roadscene2vec.extract import GraphExtractor, load_extraction_config
         from roadscene2vec.images.bev_loader import load_bev
-        from roadscene2vec.images.detectors import DetectorOptions, build_detector
         from roadscene2vec.images.pipeline import run_image_clip
         from roadscene2vec.images.to_frames import ToFramesConfig
         from roadscene2vec.images.visualize import frame_picture, write_animation

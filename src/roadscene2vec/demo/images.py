@@ -37,8 +37,8 @@ def image_fidelity(data_dir: Path, clip_ids: Sequence[str], out_dir: Path, *, ev
         ``median_position_error_m`` by distance band, ``picture`` (path or ``None``); empty when no
         clip has camera images.
     """
+    from roadscene2vec.detect.detectors import build_detector
     from roadscene2vec.extract import GraphExtractor, load_extraction_config
-    from roadscene2vec.images.detectors import build_detector
     from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
 
     folders = _with_images([Path(data_dir) / c for c in clip_ids])[:max_clips]
@@ -68,7 +68,7 @@ def image_fidelity(data_dir: Path, clip_ids: Sequence[str], out_dir: Path, *, ev
 
 def _busiest_frame(folders: Sequence[Path], frames_limit: int | None) -> tuple[str, int | None]:
     """The ``(clip_id, frame)`` with the most clearly visible road users within 40 m."""
-    from roadscene2vec.images.boxes_sidecar import read_boxes
+    from roadscene2vec.detect.boxes_sidecar import read_boxes
     from roadscene2vec.images.pipeline import list_image_frames
 
     best, where = -1, (folders[0].name, None)

@@ -1,14 +1,13 @@
-"""Image pipeline: detectors, bird's-eye-view projection, calibration, image extraction, fidelity,
+"""Image source: camera images -> scene frames. Bird's-eye-view projection and its calibration,
+lane markings, box fitting and tracking, the image pipeline (detect, project, extract), fidelity,
 pictures and the CNN baselines' preprocessing (their torch dataset is
-:mod:`roadscene2vec.train.image_dataset`). Torch loads only when a learned detector is used."""
+:mod:`roadscene2vec.train.image_dataset`). Detection is :mod:`roadscene2vec.detect`. Torch loads
+only when a learned detector is used."""
 
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import GroundProjection, load_bev
 from roadscene2vec.images.bev_original import OriginalBev
 from roadscene2vec.images.calibrate import CalibrationResult, calibrate
-from roadscene2vec.images.coco import COCO_TO_KIND, kind_from_name
-from roadscene2vec.images.detections import DETECTION_KINDS, Detections, Detector, ImageFrame
-from roadscene2vec.images.detectors import DetectorOptions, build_detector
 from roadscene2vec.images.fidelity import FidelityReport
 from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
 from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
@@ -23,31 +22,23 @@ from roadscene2vec.images.preprocess import PreprocessConfig, preprocess_dataset
 from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame, detections_to_frames
 
 __all__ = [
-    "COCO_TO_KIND",
-    "DETECTION_KINDS",
     "CalibrationResult",
     "CameraBev",
-    "Detections",
-    "Detector",
-    "DetectorOptions",
     "FidelityOptions",
     "FidelityReport",
     "GroundProjection",
     "ImageClipResult",
-    "ImageFrame",
     "ImageSource",
     "LaneLines",
     "OriginalBev",
     "PreprocessConfig",
     "ToFramesConfig",
-    "build_detector",
     "calibrate",
     "detections_to_frame",
     "detections_to_frames",
     "extract_image_clip",
     "fidelity_of_clips",
     "find_lane_lines",
-    "kind_from_name",
     "load_bev",
     "preprocess_dataset",
     "read_image_clip",

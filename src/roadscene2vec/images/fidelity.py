@@ -29,10 +29,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from roadscene2vec.images.box_matching import match_boxes
-from roadscene2vec.images.boxes_sidecar import BoxRecord
-from roadscene2vec.images.detections import Detections
-from roadscene2vec.images.detector_data import keep_box
+from roadscene2vec.detect.box_matching import match_boxes
+from roadscene2vec.detect.boxes_sidecar import BoxRecord
+from roadscene2vec.detect.data import keep_box
+from roadscene2vec.detect.detections import Detections
 from roadscene2vec.types import Frame
 from roadscene2vec.types.graph import FrameGraph
 
@@ -244,7 +244,7 @@ def evaluate_frames(items: Sequence[FidelityFrame], bev, extractor, report: Fide
                     to_frames_config=None, max_occlusion: float = 0.5, max_truncation: float = 0.8,
                     min_box_px: float = 4.0, iou_threshold: float = 0.5) -> FidelityReport:
     """Add the comparison of ``items`` (one clip, usually) to ``report``."""
-    from roadscene2vec.images.detections import DETECTION_KINDS
+    from roadscene2vec.detect.detections import DETECTION_KINDS
     from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frames
 
     to_frames_config = to_frames_config or ToFramesConfig()

@@ -12,8 +12,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from roadscene2vec.detect.detections import Detector
 from roadscene2vec.errors import SourceFormatError
-from roadscene2vec.images.detections import Detector
 from roadscene2vec.images.fidelity import FidelityFrame, FidelityReport, evaluate_frames
 from roadscene2vec.images.pipeline import detect_frames, lanes_bev_for, list_image_frames
 
@@ -53,7 +53,7 @@ def clip_items(folder: Path, detector: Detector, every: int = 1, *, lanes_bev=No
     Raises:
         SourceFormatError: The folder lacks ground truth, images or boxes.
     """
-    from roadscene2vec.images.boxes_sidecar import read_boxes
+    from roadscene2vec.detect.boxes_sidecar import read_boxes
     from roadscene2vec.sources.original import read_clip
 
     folder = Path(folder)

@@ -16,9 +16,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from roadscene2vec.detect.detections import Detections, Detector, ImageFrame
 from roadscene2vec.errors import ConfigError, SourceFormatError
 from roadscene2vec.images.bev_camera import CameraBev
-from roadscene2vec.images.detections import Detections, Detector, ImageFrame
 from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
 from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frames
 from roadscene2vec.types import Clip, Frame
@@ -166,7 +166,7 @@ class ImageSource:
     """Picklable description of image extraction, for worker processes.
 
     Attributes:
-        detector: Detector name or path (:func:`~roadscene2vec.images.detectors.build_detector`).
+        detector: Detector name or path (:func:`~roadscene2vec.detect.detectors.build_detector`).
         bev: BEV file or clip-relative camera sidecar; ``None`` reads each clip's own
             ``rs2v/camera.json``.
         score_threshold: Minimum detection confidence (``None``: the detector's recommended one).
@@ -272,7 +272,7 @@ def detector_for(source: ImageSource) -> Detector:
         SourceFormatError: Unreadable detector files.
         MissingExtraError: A detector whose optional dependency is missing.
     """
-    from roadscene2vec.images.detectors import DetectorOptions, build_detector
+    from roadscene2vec.detect.detectors import DetectorOptions, build_detector
 
     if source not in _DETECTORS:  # one model per process
         _DETECTORS.clear()

@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roadscene2vec.detect.detections import ACTOR_KINDS, Detections
 from roadscene2vec.errors import ConfigError, ValidationError
 from roadscene2vec.images.bev_camera import CameraBev
-from roadscene2vec.images.detections import ACTOR_KINDS, Detections
 from roadscene2vec.types import Actor, ActorKind, Frame, LightState, Sign, SignKind, TrafficLight
 from roadscene2vec.types.actor import EGO_ID
 

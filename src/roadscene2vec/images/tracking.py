@@ -15,8 +15,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from roadscene2vec.images.box_matching import iou_matrix
-from roadscene2vec.images.detections import Detections
+from roadscene2vec.detect.box_matching import iou_matrix
+from roadscene2vec.detect.detections import Detections
 
 
 def track_detections(detections: Sequence[Detections], min_iou: float = 0.3) -> list[np.ndarray]:

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from roadscene2vec.detect.detections import Detections
 from roadscene2vec.images.bev_camera import CameraBev
-from roadscene2vec.images.detections import Detections
 from roadscene2vec.types import Frame
 from roadscene2vec.types.graph import FrameGraph
 

@@ -1,4 +1,4 @@
-"""Torchvision Faster/Mask R-CNN behind the :class:`~roadscene2vec.images.detections.Detector` interface.
+"""Torchvision Faster/Mask R-CNN behind the :class:`~roadscene2vec.detect.detections.Detector` interface.
 
 Weights come from one of three places (nothing is ever downloaded):
 
@@ -10,7 +10,7 @@ Weights come from one of three places (nothing is ever downloaded):
 * ``torchvision:<arch>``: the file torchvision's own cache would hold for that architecture's
   default weights (``$TORCH_HOME/hub/checkpoints``), if someone put it there.
 
-COCO-trained models are mapped to our kinds with :mod:`roadscene2vec.images.coco`.
+COCO-trained models are mapped to our kinds with :mod:`roadscene2vec.detect.coco`.
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from roadscene2vec.detect.coco import TORCHVISION_COCO_NAMES, kinds_for_names
+from roadscene2vec.detect.detections import Detections, ImageFrame, sort_and_filter
+from roadscene2vec.detect.detectors.model_spec import TORCHVISION_ARCHS, ModelSpec, build_model
 from roadscene2vec.errors import ConfigError, SourceFormatError, ValidationError
-from roadscene2vec.images.coco import TORCHVISION_COCO_NAMES, kinds_for_names
-from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_filter
-from roadscene2vec.images.detectors.model_spec import TORCHVISION_ARCHS, ModelSpec, build_model
 from roadscene2vec.util.atomic import atomic_path, write_json
 from roadscene2vec.util.safe_load import load_json, source_error
 

@@ -7,9 +7,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from roadscene2vec.images.box_matching import iou_matrix
-from roadscene2vec.images.detections import Detections
-from roadscene2vec.images.detector_data import DetectorSample
+from roadscene2vec.detect.box_matching import iou_matrix
+from roadscene2vec.detect.data import DetectorSample
+from roadscene2vec.detect.detections import Detections
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:

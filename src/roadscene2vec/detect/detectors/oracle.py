@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from roadscene2vec.detect.boxes_sidecar import BoxRecord, read_boxes
+from roadscene2vec.detect.data import keep_box
+from roadscene2vec.detect.detections import DETECTION_KINDS, Detections, ImageFrame
 from roadscene2vec.errors import SourceFormatError
-from roadscene2vec.images.boxes_sidecar import BoxRecord, read_boxes
-from roadscene2vec.images.detections import DETECTION_KINDS, Detections, ImageFrame
-from roadscene2vec.images.detector_data import keep_box
 
 
 def image_size_of(folder: Path | None, frame: ImageFrame) -> tuple[int, int]:

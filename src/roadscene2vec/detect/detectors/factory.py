@@ -15,8 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from roadscene2vec.detect.detections import Detector
 from roadscene2vec.errors import ConfigError
-from roadscene2vec.images.detections import Detector
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,19 +49,19 @@ def build_detector(spec: str, options: DetectorOptions | None = None) -> Detecto
     if not isinstance(spec, str) or not spec:
         raise ConfigError(f"detector: expected a detector name or path, found {spec!r}")
     if spec == "oracle":
-        from roadscene2vec.images.detectors.oracle import OracleDetector
+        from roadscene2vec.detect.detectors.oracle import OracleDetector
 
         return OracleDetector()
     if spec.startswith("precomputed:"):
-        from roadscene2vec.images.detectors.precomputed import PrecomputedDetector
+        from roadscene2vec.detect.detectors.precomputed import PrecomputedDetector
 
         return PrecomputedDetector(spec.split(":", 1)[1], score_threshold=options.score_threshold or 0.0)
     if spec.startswith("yolo:"):
-        from roadscene2vec.images.detectors.yolo import YoloDetector
+        from roadscene2vec.detect.detectors.yolo import YoloDetector
 
         return YoloDetector(spec.split(":", 1)[1], score_threshold=_or_default(options.score_threshold), device=options.device,
                             batch_size=options.batch_size)
-    from roadscene2vec.images.detectors.torchvision_detector import InferenceOptions, load_detector
+    from roadscene2vec.detect.detectors.torchvision_detector import InferenceOptions, load_detector
 
     if spec.startswith("torchvision:"):
         return load_detector(spec, options=InferenceOptions(_or_default(options.score_threshold), options.device,

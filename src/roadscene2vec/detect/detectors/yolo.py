@@ -4,7 +4,7 @@
 pulls the GUI build of OpenCV, which clashes with the headless one roadscene2vec uses. Install it
 in its own environment, or accept the clash, with ``pip install 'roadscene2vec[yolo]'``.
 Class names come from the model (``result.names``) and are mapped with
-:mod:`roadscene2vec.images.coco`, so COCO-trained YOLO models keep all road users.
+:mod:`roadscene2vec.detect.coco`, so COCO-trained YOLO models keep all road users.
 
 Only ONNX model files are read (run by onnxruntime): ultralytics' ``.pt`` files are Python
 pickles, and loading one can run arbitrary code, which roadscene2vec never does. Export a
@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from roadscene2vec.detect.coco import kind_from_name
+from roadscene2vec.detect.detections import Detections, ImageFrame, sort_and_filter
 from roadscene2vec.errors import SourceFormatError, require_module
-from roadscene2vec.images.coco import kind_from_name
-from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_filter
 
 
 def _array(value) -> np.ndarray:

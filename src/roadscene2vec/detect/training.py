@@ -18,10 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from roadscene2vec.detect.data import DetectorSample
+from roadscene2vec.detect.detections import DETECTION_KINDS
+from roadscene2vec.detect.detectors.model_spec import ModelSpec, build_model
 from roadscene2vec.errors import ConfigError
-from roadscene2vec.images.detections import DETECTION_KINDS
-from roadscene2vec.images.detector_data import DetectorSample
-from roadscene2vec.images.detectors.model_spec import ModelSpec, build_model
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,7 +94,7 @@ class TrainedDetector:
 def _targets(sample: DetectorSample, names: Sequence[str], flip: bool, gain: float, bias: float, device):
     import torch
 
-    from roadscene2vec.images.detectors.torchvision_detector import images_to_tensors
+    from roadscene2vec.detect.detectors.torchvision_detector import images_to_tensors
 
     image = sample.image[:, ::-1] if flip else sample.image
     tensor = images_to_tensors([image], device)[0]
@@ -142,7 +142,7 @@ def train_detector(samples: Sequence[DetectorSample], config: DetectorTrainConfi
     """
     import torch
 
-    from roadscene2vec.images.detectors.torchvision_detector import resolve_device
+    from roadscene2vec.detect.detectors.torchvision_detector import resolve_device
 
     if not samples:
         raise ConfigError("train-detector: no training images")

@@ -1,16 +1,16 @@
 """Detectors behind one interface: torchvision R-CNNs, YOLO (extra), precomputed JSON, the oracle."""
 
-from roadscene2vec.images.detectors.factory import DetectorOptions, build_detector
-from roadscene2vec.images.detectors.model_spec import TORCHVISION_ARCHS, ModelSpec, build_model
-from roadscene2vec.images.detectors.oracle import OracleDetector
-from roadscene2vec.images.detectors.precomputed import PrecomputedDetector
-from roadscene2vec.images.detectors.torchvision_detector import (
+from roadscene2vec.detect.detectors.factory import DetectorOptions, build_detector
+from roadscene2vec.detect.detectors.model_spec import TORCHVISION_ARCHS, ModelSpec, build_model
+from roadscene2vec.detect.detectors.oracle import OracleDetector
+from roadscene2vec.detect.detectors.precomputed import PrecomputedDetector
+from roadscene2vec.detect.detectors.torchvision_detector import (
     InferenceOptions,
     TorchvisionDetector,
     load_detector,
     save_detector,
 )
-from roadscene2vec.images.detectors.yolo import YoloDetector
+from roadscene2vec.detect.detectors.yolo import YoloDetector
 
 __all__ = [
     "TORCHVISION_ARCHS",

@@ -5,7 +5,7 @@ one :class:`Detections` per frame. Labels are roadscene2vec's detection kinds
 (:data:`DETECTION_KINDS`: the :class:`~roadscene2vec.types.ActorKind` values plus
 ``"traffic_light"`` and ``"sign"``, the vocabulary of the renderer's ground-truth boxes), so every
 detector - COCO-trained, YOLO, our own trained one, a JSON file, the oracle - speaks the same
-language; each backend maps its own class names with :mod:`roadscene2vec.images.coco` or its
+language; each backend maps its own class names with :mod:`roadscene2vec.detect.coco` or its
 metadata.
 """
 

@@ -1,7 +1,8 @@
 """Box matching: intersection over union of image boxes, and greedy detection-to-truth matching.
 
-Its own module because tracking (:mod:`.tracking`), detector evaluation (:mod:`.detector_eval`)
-and the fidelity report (:mod:`.fidelity`) all need it, and fidelity itself runs the tracking.
+Its own module because tracking (:mod:`roadscene2vec.images.tracking`), detector evaluation
+(:mod:`.evaluation`) and the fidelity report (:mod:`roadscene2vec.images.fidelity`) all need it,
+and fidelity itself runs the tracking.
 """
 
 from __future__ import annotations
@@ -10,8 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from roadscene2vec.images.boxes_sidecar import BoxRecord
-from roadscene2vec.images.detections import Detections
+from roadscene2vec.detect.boxes_sidecar import BoxRecord
+from roadscene2vec.detect.detections import Detections
 
 __all__ = ["iou_matrix", "match_boxes"]
 

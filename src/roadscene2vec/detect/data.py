@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from roadscene2vec.detect.detections import DETECTION_KINDS
 from roadscene2vec.errors import SourceFormatError
-from roadscene2vec.images.detections import DETECTION_KINDS
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -71,7 +71,7 @@ def samples_from_clips(folders: Sequence[Path], *, kinds: Sequence[str] = DETECT
     Raises:
         SourceFormatError: A folder has images but no ``rs2v/boxes.json``.
     """
-    from roadscene2vec.images.boxes_sidecar import read_boxes
+    from roadscene2vec.detect.boxes_sidecar import read_boxes
     from roadscene2vec.sources.original import decode_image, list_images
     from roadscene2vec.sources.original.images import RAW_IMAGES
 

@@ -7,7 +7,7 @@ Format (COCO's, with an optional ``score`` per annotation)::
      "categories": [{"id": 3, "name": "car"}]}
 
 ``bbox`` is COCO's ``[x_min, y_min, width, height]`` [px]. Category names may be COCO names or
-our detection kinds; they are mapped with :func:`roadscene2vec.images.coco.kind_from_name` and
+our detection kinds; they are mapped with :func:`roadscene2vec.detect.coco.kind_from_name` and
 unmapped categories are dropped. A frame is matched to the image entry whose ``file_name`` is
 the longest trailing part of the frame's path (so ``00000012.jpg`` works for a single clip and
 ``3_highway/raw_images/00000012.jpg`` for a whole dataset); a frame with no entry, or two
@@ -22,9 +22,9 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
+from roadscene2vec.detect.coco import kind_from_name
+from roadscene2vec.detect.detections import Detections, ImageFrame, sort_and_filter
 from roadscene2vec.errors import SourceFormatError
-from roadscene2vec.images.coco import kind_from_name
-from roadscene2vec.images.detections import Detections, ImageFrame, sort_and_filter
 
 
 def _number(value, where: str, path: Path) -> float:

@@ -81,7 +81,7 @@ def kind_from_name(name: str, mapping: Mapping[str, str] | None = None) -> str |
         name: A class name as a detector reports it (COCO, VOC or our own kinds).
         mapping: Normalised name -> kind; default :data:`COCO_TO_KIND` plus our own kinds.
     """
-    from roadscene2vec.images.detections import DETECTION_KINDS
+    from roadscene2vec.detect.detections import DETECTION_KINDS
 
     key = normalise_name(name)
     table = COCO_TO_KIND if mapping is None else mapping
