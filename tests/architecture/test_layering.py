@@ -35,6 +35,7 @@ ALLOWED: dict[str, set[str]] = {
     "viz": set(),
     "detect": {"render", "sources"},
     "images": {"detect", "render", "extract", "sources", "viz"},
+    "fidelity": {"images", "detect", "extract", "sources"},
     "train": {"models", "tensorize", "store", "extract", "ingest", "images", "pretrained"},
     "explain": {"store", "tensorize", "train", "viz"},
     "app": {"store", "sources", "explain", "images", "detect"},

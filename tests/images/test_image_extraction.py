@@ -10,9 +10,9 @@ from roadscene2vec.detect.boxes_sidecar import parse_boxes
 from roadscene2vec.detect.detections import ImageFrame
 from roadscene2vec.detect.detectors import OracleDetector
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
+from roadscene2vec.fidelity.report import FidelityFrame, FidelityReport, evaluate_frames
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import load_bev
-from roadscene2vec.images.fidelity import FidelityFrame, FidelityReport, evaluate_frames
 from roadscene2vec.images.pipeline import ImageSource, read_image_clip, run_image_clip
 from roadscene2vec.render import CameraModel
 
@@ -98,7 +98,7 @@ def test_store_pipeline_extracts_image_clips(tmp_path):
 
 
 def test_edge_scores_split_the_ego_edges_from_the_others():
-    from roadscene2vec.images.fidelity import PAIR_GROUPS, FidelityReport
+    from roadscene2vec.fidelity.report import PAIR_GROUPS, FidelityReport
 
     report = FidelityReport("d")
     truth = {("car_1", "Near", "ego"), ("ego", "Visible", "car_2"), ("ego", "isIn", "lane+0"),
@@ -115,7 +115,7 @@ def test_edge_scores_split_the_ego_edges_from_the_others():
 
 
 def test_lane_accuracy_counts_the_absolute_ego_lane_and_the_lane_count():
-    from roadscene2vec.images.fidelity import FidelityReport
+    from roadscene2vec.fidelity.report import FidelityReport
 
     report = FidelityReport("d", frames=4)
     report.add_lanes(1, 1, 3, 3)  # right

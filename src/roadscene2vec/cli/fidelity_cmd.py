@@ -46,7 +46,7 @@ def print_reports(console, reports: list[dict]) -> None:
     """Rich tables of :meth:`FidelityReport.to_json` summaries, one column group per detector."""
     from rich.table import Table
 
-    from roadscene2vec.images.fidelity import PAIR_GROUPS
+    from roadscene2vec.fidelity.report import PAIR_GROUPS
 
     names = [r["detector"] for r in reports]
     sections = (
@@ -123,8 +123,8 @@ def fidelity(
         from roadscene2vec.cli.train_detector_cmd import clip_folders
         from roadscene2vec.detect.detectors import DetectorOptions, build_detector
         from roadscene2vec.extract import GraphExtractor, load_extraction_config
+        from roadscene2vec.fidelity.run import FidelityOptions, fidelity_of_clips
         from roadscene2vec.images.bev_loader import load_bev
-        from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
         from roadscene2vec.images.to_frames import ToFramesConfig
         from roadscene2vec.util.atomic import write_json
 

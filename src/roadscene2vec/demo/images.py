@@ -39,7 +39,7 @@ def image_fidelity(data_dir: Path, clip_ids: Sequence[str], out_dir: Path, *, ev
     """
     from roadscene2vec.detect.detectors import build_detector
     from roadscene2vec.extract import GraphExtractor, load_extraction_config
-    from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
+    from roadscene2vec.fidelity.run import FidelityOptions, fidelity_of_clips
 
     folders = _with_images([Path(data_dir) / c for c in clip_ids])[:max_clips]
     if not folders:

@@ -1,7 +1,7 @@
 """Box matching: intersection over union of image boxes, and greedy detection-to-truth matching.
 
 Its own module because tracking (:mod:`roadscene2vec.images.tracking`), detector evaluation
-(:mod:`.evaluation`) and the fidelity report (:mod:`roadscene2vec.images.fidelity`) all need it,
+(:mod:`.evaluation`) and the fidelity report (:mod:`roadscene2vec.fidelity.report`) all need it,
 and fidelity itself runs the tracking.
 """
 

@@ -1,15 +1,13 @@
 """Image source: camera images -> scene frames. Bird's-eye-view projection and its calibration,
-lane markings, box fitting and tracking, the image pipeline (detect, project, extract), fidelity,
-pictures and the CNN baselines' preprocessing (their torch dataset is
-:mod:`roadscene2vec.train.image_dataset`). Detection is :mod:`roadscene2vec.detect`. Torch loads
-only when a learned detector is used."""
+lane markings, box fitting and tracking, the image pipeline (detect, project, extract), pictures,
+and the CNN baselines' preprocessing (their torch dataset is
+:mod:`roadscene2vec.train.image_dataset`). Detection is :mod:`roadscene2vec.detect`, fidelity
+:mod:`roadscene2vec.fidelity`. Torch loads only when a learned detector is used."""
 
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.images.bev_loader import GroundProjection, load_bev
 from roadscene2vec.images.bev_original import OriginalBev
 from roadscene2vec.images.calibrate import CalibrationResult, calibrate
-from roadscene2vec.images.fidelity import FidelityReport
-from roadscene2vec.images.fidelity_run import FidelityOptions, fidelity_of_clips
 from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
 from roadscene2vec.images.pipeline import (
     ImageClipResult,
@@ -24,8 +22,6 @@ from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frame, 
 __all__ = [
     "CalibrationResult",
     "CameraBev",
-    "FidelityOptions",
-    "FidelityReport",
     "GroundProjection",
     "ImageClipResult",
     "ImageSource",
@@ -37,7 +33,6 @@ __all__ = [
     "detections_to_frame",
     "detections_to_frames",
     "extract_image_clip",
-    "fidelity_of_clips",
     "find_lane_lines",
     "load_bev",
     "preprocess_dataset",

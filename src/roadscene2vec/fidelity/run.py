@@ -14,7 +14,7 @@ from pathlib import Path
 
 from roadscene2vec.detect.detections import Detector
 from roadscene2vec.errors import SourceFormatError
-from roadscene2vec.images.fidelity import FidelityFrame, FidelityReport, evaluate_frames
+from roadscene2vec.fidelity.report import FidelityFrame, FidelityReport, evaluate_frames
 from roadscene2vec.images.pipeline import detect_frames, lanes_bev_for, list_image_frames
 
 
