@@ -53,9 +53,9 @@ fidelity: setup
 # selected checkpoint. Deterministic from the configs' seeds; about 1 h on 2 cores.
 PRETRAINED_DIR ?= runs/pretrained
 pretrained: setup
-	$(VENV)/bin/rs2v experiment configs/experiments/paper-risk.yaml --out $(PRETRAINED_DIR)/risk --workers 2 --cells 'risk/syn-1043/risk/mrgcn'
-	$(VENV)/bin/rs2v experiment configs/experiments/paper-collision.yaml --out $(PRETRAINED_DIR)/collision --workers 2 --cells 'collision/syn-1043/risk/mrgcn'
-	$(PY) scripts/make_pretrained.py risk-mrgcn=$(PRETRAINED_DIR)/risk:risk/syn-1043/risk/mrgcn collision-mrgcn=$(PRETRAINED_DIR)/collision:collision/syn-1043/risk/mrgcn
+	$(VENV)/bin/rs2v experiment -c configs/experiments/paper-risk.yaml -o $(PRETRAINED_DIR)/risk --workers 2 --cells 'risk/syn-1043/risk-path/mrgcn'
+	$(VENV)/bin/rs2v experiment -c configs/experiments/paper-collision.yaml -o $(PRETRAINED_DIR)/collision --workers 2 --cells 'collision/syn-1043/risk/mrgcn'
+	$(PY) scripts/make_pretrained.py risk-mrgcn=$(PRETRAINED_DIR)/risk:risk/syn-1043/risk-path/mrgcn collision-mrgcn=$(PRETRAINED_DIR)/collision:collision/syn-1043/risk/mrgcn
 
 lock:
 	$(PY) -m pip freeze --exclude-editable | grep -v '^roadscene2vec' > requirements.lock.new

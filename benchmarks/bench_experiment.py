@@ -1,6 +1,6 @@
 """Experiment runtime: the graph models' part of ``paper-risk`` on the 1043-clip set, command to tables.
 
-Runs ``rs2v experiment configs/experiments/paper-risk.yaml --cells 'risk/syn-1043/risk/mrg*'`` (MRGCN
+Runs ``rs2v experiment configs/experiments/paper-risk.yaml --cells 'risk/syn-1043/risk-path/mrg*'`` (MRGCN
 and MRGIN, 5 splits each = 10 training runs, preceded by generating the 1043 clips without images
 and extracting their graphs) with ``--workers 2`` in a fresh folder, and prints the wall time of
 each phase, the training time per run, and the total against the issue's 15-minute target on
@@ -44,13 +44,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=None, help="Output folder (default: a temporary one).")
     parser.add_argument("--cells", action="append", default=None,
-                        help="Cell pattern (default: risk/syn-1043/risk/mrg*).")
+                        help="Cell pattern (default: risk/syn-1043/risk-path/mrg*).")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    cells = args.cells or ["risk/syn-1043/risk/mrg*"]
+    cells = args.cells or ["risk/syn-1043/risk-path/mrg*"]
     with tempfile.TemporaryDirectory(prefix="rs2v-bench-exp-") as tmp:
         out = args.out or Path(tmp) / "out"
-        command = [str(Path(sys.executable).with_name("rs2v")), "experiment", str(CONFIG), "--out", str(out),
+        command = [str(Path(sys.executable).with_name("rs2v")), "experiment", "--config", str(CONFIG), "--out", str(out),
                    "--workers", str(args.workers), *[f"--cells={c}" for c in cells]]
         load_before = os.getloadavg()
         start = time.perf_counter()

@@ -99,7 +99,7 @@ def main() -> None:
     other.write_text("units: metres\n")
     ours = _last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"), str(other)]).stdout)
     started = time.perf_counter()
-    _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--output", str(work / "s3")])
+    _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / "s3")])
     cli_s = time.perf_counter() - started
     frames = ours["frames"]
     print(f"clips {ours['clips']}, frames {frames}; load average before the run {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")

@@ -3,8 +3,8 @@
 # readout (is a dangerous relation present in the frame?) and the mean of the frame vectors over
 # the clip (how long it lasts). The paper's LSTM-attention head overfits the small generated sets
 # (test ROC-AUC ~0.75 vs ~0.95 on 271 clips); configs/train-risk-paper.yaml keeps it. Extract the
-# store with `--preset risk`. Run:
-#   rs2v train --store STORE --config configs/train-risk.yaml --out runs/risk [training.epochs=5 ...]
+# store with `--preset risk-path`. Run:
+#   rs2v train -i STORE -c configs/train-risk.yaml -o runs/risk [training.epochs=5 ...]
 task: sequence_classification
 seed: 0
 model:

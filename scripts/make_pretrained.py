@@ -7,7 +7,7 @@ extraction config hash. Training is deterministic for a seed, so rerunning the e
 script reproduces the files. Usage:
 
     python scripts/make_pretrained.py \
-        risk-mrgcn=runs/paper-risk:risk/syn-1043/risk/mrgcn \
+        risk-mrgcn=runs/paper-risk:risk/syn-1043/risk-path/mrgcn \
         collision-mrgcn=runs/paper-collision:collision/syn-1043/risk/mrgcn
 """
 
@@ -110,7 +110,7 @@ def _card(name: str, cell_id: str, experiment: dict[str, Any], meta: dict[str, A
         "",
         "- Research on scene-graph risk assessment / collision prediction, as a starting point for",
         "  fine-tuning or as a baseline; input: graphs extracted with the same extraction config",
-        "  (`rs2v extract --preset risk`), checked by the loader.",
+        f"  (`rs2v extract --preset {extraction.get('rules', 'default')}`), checked by the loader.",
         "- Trained on simulated SUMO highway lane changes only (generated, not real driving). It has",
         "  not seen urban scenes, real sensors, or detector noise: expect lower accuracy there",
         "  (see the README's transfer table). The labels are the generator's surrogate-safety risk",

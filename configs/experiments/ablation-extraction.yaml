@@ -22,6 +22,7 @@ extraction:
   metres: {rules: metres}
   compat: {rules: compat}
   risk: {rules: risk}
+  risk-path: {rules: risk-path}   # TTC/headway as the risk labeller measures them
   risk-kin: {rules: risk, kinematic_features: true}
   timing-only:
     rules: risk
@@ -40,6 +41,7 @@ grid:
     - {task: risk, dataset: syn-271, extraction: metres, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: compat, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk, model: mrgcn}
+    - {task: risk, dataset: syn-271, extraction: risk-path, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk-kin, model: mrgcn}
     - {task: risk, dataset: syn-271, extraction: risk, model: mrgcn-paper}
 protocol: {kind: paper, splits: 3, test_fraction: 0.3, val_fraction: 0.15, seed: 0}  # 3 of the 5 paper splits (compute budget)

@@ -3,12 +3,13 @@
 # (the paper's 271-syn and 1043-syn were CARLA lane changes), MRGCN and MRGIN on scene graphs,
 # CNN+LSTM and ResNet-50 on the dash-cam frames; 5 stratified 7:3 splits, model selection on a
 # validation part carved from each training part only.
-# Graphs: preset "risk" (configs/experiments/ablation-extraction.yaml chose it), one-hot node kinds
+# Graphs: preset "risk-path" (the ablation in configs/experiments/ablation-extraction.yaml chose
+# "risk"; "risk-path" measures its TTC and headway as the risk labeller does), one-hot node kinds
 # as in the paper; MRGCN/MRGIN with configs/train-risk.yaml's head. The image baselines run on the
 # 271-clip set (the 1043-clip set is generated without camera images: rendering and training the
 # CNNs on it takes hours on 2 cores; to run them there, set its `images: true` and drop the
 # grid.exclude entries).
-#   rs2v experiment configs/experiments/paper-risk.yaml --out runs/paper-risk --workers 2
+#   rs2v experiment -c configs/experiments/paper-risk.yaml -o runs/paper-risk --workers 2
 name: paper-risk
 description: Risk assessment (sequence classification), paper protocol, generated highway lane changes.
 datasets:
@@ -19,7 +20,7 @@ datasets:
     generate: {simulator: sumo, scenarios: [highway-lanechange], clips: 1043, seed: 1043, duration_s: 10,
                fps_hz: 10, images: false, topdown: false, risky_share: 0.5}
 extraction:
-  risk: {rules: risk}
+  risk-path: {rules: risk-path}
 models:
   mrgcn: {train_config: ../train-risk.yaml}
   mrgin: {train_config: ../train-risk.yaml, overrides: [model.name=mrgin]}

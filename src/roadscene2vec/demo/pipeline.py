@@ -77,10 +77,10 @@ def _extract(settings: DemoSettings, data_dir: Path, store_dir: Path, progress) 
     from roadscene2vec.extract import load_extraction_config
     from roadscene2vec.ingest import ExtractOptions, extract_dataset
 
-    # Preset "risk": the default rules in metres plus time-to-collision and headway relations, the
-    # graphs the README's ablation found to carry the risk (one-hot node kinds, as the shipped
-    # pretrained models expect).
-    config = load_extraction_config(preset="risk")
+    # Preset "risk-path": the default rules in metres plus time-to-collision and headway relations
+    # measured as the risk labeller measures them, the graphs the README's results found to carry
+    # the risk (one-hot node kinds, as the shipped pretrained risk model expects).
+    config = load_extraction_config(preset="risk-path")
     options = ExtractOptions(workers=settings.workers, on_error="skip")
     report = extract_dataset(data_dir, store_dir, config, options, progress=progress)
     return dict(report.store_counts)
