@@ -26,9 +26,30 @@ def ego(x: float = 0.0, y: float = 0.0, heading: float = 0.0, **kw) -> Actor:
     return car("ego", x, y, heading, **kw)
 
 
+#: The timing relations of presets "risk" and "risk-path".
+TIMING = ("TTC_Critical", "TTC_Short", "TTC_Long", "Headway_Critical", "Headway_Short", "Headway_Medium", "Headway_Long")
+
+
+def moving(actor_id: str, x: float, y: float, speed: float, heading: float = 0.0, **kw) -> Actor:
+    """A car at ``(x, y)`` [m] driving ``speed`` [m/s] along ``heading`` [rad]."""
+    v = (speed * math.cos(heading), speed * math.sin(heading), 0.0)
+    return car(actor_id, x, y, heading, velocity_mps=v, **kw)
+
+
+def timing_edges(extractor, frame: Frame) -> dict:
+    """The timing edges of one frame's graph, ``(source, relation, target) -> count``."""
+    graph = extractor.extract_frames([frame]).frame(0)
+    return {k: v for k, v in triples(graph, extractor.config.relations).items() if k[1] in TIMING}
+
+
 def layout(centres_y: list[float], ego_lane: int, width: float = 3.5, x: float = 0.0) -> LaneLayout:
     """Straight lanes along world +x with centres at ``centres_y`` (left to right = decreasing y)."""
     return LaneLayout(tuple(Lane(i, Waypoint((x, y, 0.0), width_m=width)) for i, y in enumerate(centres_y)), ego_lane)
+
+
+def lanes3() -> LaneLayout:
+    """Three 3.5 m lanes along world +x, the ego in the middle one (index 1)."""
+    return layout([3.5, 0.0, -3.5], ego_lane=1)
 
 
 def triples(graph: FrameGraph, relations: tuple[str, ...]) -> Counter:

@@ -6,8 +6,6 @@ bin of the graph is the bin of the labeller's TTC (``safety.risk.frame_safety``)
 
 from __future__ import annotations
 
-import math
-
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -16,9 +14,8 @@ from roadscene2vec.extract import GraphExtractor, load_extraction_config
 from roadscene2vec.safety.risk import frame_safety
 from roadscene2vec.types import Frame, Signals
 
-from .scenes import car, layout, triples
+from .scenes import car, lanes3, moving, timing_edges
 
-TIMING = ("TTC_Critical", "TTC_Short", "TTC_Long", "Headway_Critical", "Headway_Short", "Headway_Medium", "Headway_Long")
 TTC_BINS = ((1.5, "TTC_Critical"), (3.0, "TTC_Short"), (5.0, "TTC_Long"))
 
 
@@ -32,18 +29,7 @@ def contact():
     return GraphExtractor(load_extraction_config(preset="risk"))
 
 
-def timing_edges(extractor, frame):
-    graph = extractor.extract_frames([frame]).frame(0)
-    return {k: v for k, v in triples(graph, extractor.config.relations).items() if k[1] in TIMING}
 
-
-def moving(actor_id, x, y, speed, heading=0.0, **kw):
-    v = (speed * math.cos(heading), speed * math.sin(heading), 0.0)
-    return car(actor_id, x, y, heading, velocity_mps=v, **kw)
-
-
-def lanes3():
-    return layout([3.5, 0.0, -3.5], ego_lane=1)
 
 
 def both_ways(*relations, other="car_1"):

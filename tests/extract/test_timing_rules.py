@@ -15,9 +15,7 @@ from roadscene2vec.extract.loader import preset_data, validate_config
 from roadscene2vec.extract.relations.timing import time_to_collision
 from roadscene2vec.types import Actor, ActorKind, Frame
 
-from .scenes import car, layout, triples
-
-TIMING = ("TTC_Critical", "TTC_Short", "TTC_Long", "Headway_Critical", "Headway_Short", "Headway_Medium", "Headway_Long")
+from .scenes import TIMING, lanes3, moving, timing_edges, triples
 
 
 @pytest.fixture(scope="module")
@@ -25,18 +23,7 @@ def risk():
     return GraphExtractor(load_extraction_config(preset="risk"))
 
 
-def timing_edges(extractor, frame):
-    graph = extractor.extract_frames([frame]).frame(0)
-    return {k: v for k, v in triples(graph, extractor.config.relations).items() if k[1] in TIMING}
 
-
-def moving(actor_id, x, y, speed, heading=0.0, **kw):
-    v = (speed * math.cos(heading), speed * math.sin(heading), 0.0)
-    return car(actor_id, x, y, heading, velocity_mps=v, **kw)
-
-
-def lanes3():
-    return layout([3.5, 0.0, -3.5], ego_lane=1)
 
 
 def test_closing_on_a_slower_leader_in_the_lane():
