@@ -10,11 +10,10 @@ import numpy as np
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.store.records import ClipRecord
-from roadscene2vec.types.task import Task
+from roadscene2vec.types.task import AfterCollision, Task
 
 UnratedPolicy = Literal["exclude", "safe", "risky"]
 FrameLabelMode = Literal["clip", "horizon"]
-AfterCollision = Literal["keep", "drop"]
 
 
 @dataclass(frozen=True, slots=True)

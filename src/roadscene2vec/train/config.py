@@ -27,7 +27,7 @@ from pydantic import ValidationError as PydanticValidationError
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train.overrides import apply_overrides, parse_overrides
-from roadscene2vec.types.task import Task, task_value
+from roadscene2vec.types.task import AfterCollision, Task, task_value
 from roadscene2vec.util.atomic import write_text
 from roadscene2vec.util.safe_load import load_yaml
 
@@ -35,8 +35,6 @@ from roadscene2vec.util.safe_load import load_yaml
 #: bf16-true) make Lightning convert every batch field by field, which the frozen ClipBatch
 #: refuses. 16-mixed needs a CUDA GPU.
 Precision = Literal["32-true", "16-mixed", "bf16-mixed"]
-#: What happens to the frames after a clip's collision frame (see ``tensorize.LabelPolicy``).
-AfterCollision = Literal["keep", "drop"]
 #: A class weight: finite and within twelve orders of magnitude (1e-300 vs 1e300 makes NaN losses).
 ClassWeight = Annotated[float, Field(ge=1e-6, le=1e6, allow_inf_nan=False)]
 #: A layer width: positive and buildable on a workstation.

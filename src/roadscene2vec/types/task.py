@@ -10,6 +10,11 @@ check for config validators, which keep the task as its plain long name).
 from __future__ import annotations
 
 from enum import Enum
+from typing import Literal
+
+#: What happens to a colliding clip's frames after its collision frame: kept, or dropped (the
+#: clip ends at the collision). Used by the training config and the label policy.
+AfterCollision = Literal["keep", "drop"]
 
 
 class Task(str, Enum):  # noqa: UP042 (kept `(str, Enum)` like roadscene2vec.types.kinds)
