@@ -34,9 +34,12 @@ def store_class_counts(task: str, store: Path, data: Any = None) -> dict[str, in
         records = list(SceneGraphStore(store).records().values())
     except (RoadScene2VecError, OSError):
         return None  # training reports an unreadable store with its own message
-    if task == "sequence_classification":
+    from roadscene2vec.types.task import Task
+
+    kind = Task.parse(task)
+    if kind is Task.SEQUENCE_CLASSIFICATION:
         values = [r.labels.risky for r in records if r.labels.risky is not None]
-    elif task == "collision_prediction":
+    elif kind is Task.COLLISION_PREDICTION:
         values = [bool(r.labels.collision) for r in records]
     else:  # graph classification labels frames; its split check below covers it
         return None
