@@ -70,6 +70,15 @@ def test_training_configs_and_tasks_must_agree(tmp_path, stores):
     assert "models.m.frames" in _error(tmp_path, tree)
 
 
+def test_a_seed_override_is_refused_not_ignored(tmp_path, stores):
+    # Every run's seed is the protocol's seed plus its split index; an override would be dropped.
+    tree = store_config(stores, models={"m": {"train_config": str(TRAIN_RISK), "overrides": ["seed=40"]}})
+    message = _error(tmp_path, tree)
+    assert "models.m" in message and "seed=40" in message and "protocol.seed" in message
+    tree = store_config(stores, overrides=["seed = 3"])
+    assert "protocol.seed" in _error(tmp_path, tree)
+
+
 def test_cli_exits_2_with_the_message(tmp_path, stores):
     path = write_yaml(tmp_path / "exp.yaml", store_config(stores, protocol={"kind": "paper", "splits": 0}))
     result = CliRunner().invoke(app, ["experiment", str(path), "--out", str(tmp_path / "out")])

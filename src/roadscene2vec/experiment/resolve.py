@@ -109,6 +109,11 @@ def train_config(file: ExperimentFile, model: str, task: str):
     field = f"models.{model}"
     path = file.resolve_path(spec.train_config, f"{field}.train_config") if spec.train_config else None
     overrides = model_overrides(file, model, task)
+    seeded = [o for o in overrides if o.split("=", 1)[0].strip() == "seed"]
+    if seeded:  # the run would silently train with the split's seed instead
+        raise ConfigError(f"{file.path}: field '{field}' (on task {task}): override {seeded[0]!r}: the seed of "
+                          "every run is set by the protocol (protocol.seed + the split's index); change "
+                          "protocol.seed instead")
     try:
         loaded = load_train_config(path, overrides)
         images = reads_images(loaded.config.model.name)
