@@ -24,7 +24,7 @@ from roadscene2vec.extract.relations import (
 )
 from roadscene2vec.extract.relations.lanes import LaneAssignment
 from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET, dense_close_pairs, sparse_close_pairs
-from roadscene2vec.extract.relations.timing import extent_along_axes, timing_relations
+from roadscene2vec.extract.relations.timing import extent_along_axes, path_pairs, timing_relations
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import GraphBatch
 
@@ -168,25 +168,23 @@ class DefaultRules:
         aligned = np.cos(hj - hi) >= np.cos(np.radians(timing.max_heading_diff_deg))
         path = None
         if timing.ttc_model == "path":
-            # The risk labeller's in-path test (safety/risk.py): lateral overlap of the bodies, or
-            # one changing into the other's lane (its second lane, the ego's being its recorded
-            # lane-change target, or its blinker towards it from the next lane) unless the two are
-            # level (a side conflict).
+            # The risk labeller's in-path test (safety/risk.py; see relations/timing.path_pairs).
             car_following = in_lanes & aligned
-            wi, wj = np.take(take["width_m"], at_i), np.take(take["width_m"], at_j)
-            overlap = np.abs(dy) < 0.5 * (wi + wj)
-            second = lanes.second.ravel()
-            si, sj = np.take(second, at_i), np.take(second, at_j)
-            merging = ((si >= 0) & (si == lj)) | ((sj >= 0) & (sj == li))
-            if batch.blinker is not None:  # a neighbour signalling a change into the other's lane
-                # The ego's own blinker does not count (the labeller uses its recorded lane change).
-                blink = np.where(np.arange(batch.valid.size) % batch.valid.shape[1] == 0, 0, batch.blinker.ravel())
-                bi, bj = np.take(blink, at_i), np.take(blink, at_j)
-                # Lane 0 is the leftmost: lane li + 1 is to the right of li.
-                merging |= (li >= 0) & (((lj == li + 1) & (bj == 1)) | ((lj == li - 1) & (bj == -1)))
-                merging |= (lj >= 0) & (((li == lj + 1) & (bi == 1)) | ((li == lj - 1) & (bi == -1)))
-            gap = np.abs(dx) - 0.5 * (np.take(take["length_m"], at_i) + np.take(take["length_m"], at_j))
-            in_path = overlap | (merging & (gap > 0.05))
+            blink = None
+            if batch.blinker is not None:
+                blink = batch.blinker.copy()
+                blink[:, 0] = 0  # the ego's own blinker does not count (the labeller uses its recorded lane change)
+                blink = blink.ravel()
+            # Only the ego's recorded lane change counts as changing lanes, as for the labeller: a
+            # body straddling a border (the other source of a second lane) is not a merge.
+            target = np.full(lanes.second.shape, -1, dtype=np.int64)
+            target[:, 0] = np.where(batch.ego_invading_lane >= 0, lanes.second[:, 0], -1)
+            second = target.ravel()
+            width, length = take["width_m"], take["length_m"]
+            gap, in_path = path_pairs(
+                dx, dy, np.take(width, at_i), np.take(width, at_j), np.take(length, at_i), np.take(length, at_j),
+                li, lj, np.take(second, at_i), np.take(second, at_j),
+                None if blink is None else np.take(blink, at_i), None if blink is None else np.take(blink, at_j))
             path = (car_following, gap, in_path)
             following = car_following & in_path
         else:

@@ -18,7 +18,7 @@ With ``timing.ttc_model: path`` both follow the risk labeller instead (``safety/
 the graph carries the measures the risk labels are made of: between vehicles heading the same
 way, TTC is the bumper-to-bumper gap over the closing speed and headway is measured only while
 one is *in the other's path* (the boxes overlap laterally, or one of them is changing into the
-other's lane: its second lane, e.g. the ego's recorded lane-change target, is the other's lane;
+other's lane: the ego's recorded lane-change target is the other's lane, or a neighbour signals;
 a car level with it in that lane is a side conflict, not a following one). A car merely driving
 beside in the next lane gets no TTC, however it drifts. Every other pair (crossing traffic,
 pedestrians) keeps the contact time.
@@ -72,6 +72,40 @@ def time_to_collision(dx_m: np.ndarray, dy_m: np.ndarray, dvx_mps: np.ndarray, d
     enter = np.maximum(np.maximum(ex, ey), 0.0)
     leave = np.minimum(lx, ly)
     return np.where(enter <= leave, enter, np.inf)
+
+
+def _signals_into(lane_from: np.ndarray, lane_to: np.ndarray, blink: np.ndarray) -> np.ndarray:
+    """True where a road user in ``lane_from`` signals towards the neighbouring ``lane_to``.
+
+    Lane 0 is the leftmost, so a left blinker (+1) points at ``lane_from - 1``.
+    """
+    known = (lane_from >= 0) & (lane_to >= 0)
+    return known & (((lane_to == lane_from - 1) & (blink == 1)) | ((lane_to == lane_from + 1) & (blink == -1)))
+
+
+def path_pairs(dx_m: np.ndarray, dy_m: np.ndarray, width_i_m: np.ndarray, width_j_m: np.ndarray,
+               length_i_m: np.ndarray, length_j_m: np.ndarray, lane_i: np.ndarray, lane_j: np.ndarray,
+               second_i: np.ndarray, second_j: np.ndarray, blink_i: np.ndarray | None, blink_j: np.ndarray | None,
+               *, min_gap_m: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """Bumper gaps [m] and the risk labeller's in-path test of pairs (``ttc_model: path``), each ``[P]``.
+
+    A pair is in path when the bodies overlap laterally (``|dy| < (w_i + w_j) / 2``), or when one
+    is changing into the other's lane (its lane-change target, ``second``, is the other's lane, or
+    it signals from the next lane towards it) while the gap exceeds ``min_gap_m`` (level with it:
+    a side conflict).
+
+    Args:
+        dx_m, dy_m: Position of ``j`` relative to ``i`` (ego frame) [m].
+        width_i_m, width_j_m, length_i_m, length_j_m: Body sizes [m].
+        lane_i, lane_j: Primary lanes (-1 none); ``second_i``, ``second_j``: lane-change targets (-1 none).
+        blink_i, blink_j: +1 signalling left, -1 right, 0 neither; ``None`` when unknown.
+    """
+    overlap = np.abs(dy_m) < 0.5 * (width_i_m + width_j_m)
+    merging = ((second_i >= 0) & (second_i == lane_j)) | ((second_j >= 0) & (second_j == lane_i))
+    if blink_i is not None and blink_j is not None:
+        merging |= _signals_into(lane_j, lane_i, blink_j) | _signals_into(lane_i, lane_j, blink_i)
+    gap = np.abs(dx_m) - 0.5 * (length_i_m + length_j_m)
+    return gap, overlap | (merging & (gap > min_gap_m))
 
 
 def path_time_to_collision(dx_m: np.ndarray, dvx_mps: np.ndarray, gap_m: np.ndarray, in_path: np.ndarray,
