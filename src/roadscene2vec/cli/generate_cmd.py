@@ -71,7 +71,7 @@ def generate(
     from roadscene2vec.errors import ConfigError, RoadScene2VecError
     from roadscene2vec.generate import GenerateConfig, generate_dataset
     from roadscene2vec.generate.config import parse_image_size
-    from roadscene2vec.generate.runner import check_run
+    from roadscene2vec.generate.runner import check_resumable, check_run
 
     console = Console(stderr=True)
     try:
@@ -92,7 +92,7 @@ def generate(
             settings["topdown"] = False
         config = GenerateConfig.from_mapping(settings)
         check_run(config)  # bad settings fail before the progress bar appears
-        refuse_other_settings(config)  # and so does a rerun with another seed or other settings
+        check_resumable(config)  # before the bar: a rerun with another seed or other settings
         if scheduler and workers not in (None, 1):
             raise ConfigError("--workers: the cluster decides with --scheduler, found --workers "
                               f"{workers}; drop one of them")
@@ -115,33 +115,6 @@ def generate(
         console.print(f"[yellow]warning:[/yellow] {escape(warning)}")
     if report.failed:
         raise typer.Exit(code=1)
-
-
-def refuse_other_settings(config) -> None:
-    """Refuse, before any progress bar, a folder that holds clips generated with other settings.
-
-    ``generate_dataset`` refuses it too (and records the settings); reading its manifest here
-    only moves the refusal ahead of the bar. An unreadable manifest is left for it to report.
-
-    Raises:
-        ConfigError: The folder's manifest records other settings (named with both values).
-    """
-    from roadscene2vec.errors import ConfigError
-    from roadscene2vec.generate.runner import MANIFEST
-
-    path = config.out_dir / MANIFEST
-    if not path.is_file():
-        return
-    try:
-        saved = json.loads(path.read_text(encoding="utf-8")).get("config", {})
-        changed = config.differences(saved)
-    except (OSError, ValueError, AttributeError):
-        return
-    if changed:
-        now = config.to_json()
-        detail = ", ".join(f"{k}: was {saved.get(k)!r}, now {now[k]!r}" for k in changed)
-        raise ConfigError(f"{config.out_dir}: holds clips generated with other settings ({detail}); "
-                          "rerun with the same settings to resume, or choose another --out")
 
 
 def injection_warnings(report, duration_s: float) -> list[str]:

@@ -110,26 +110,37 @@ def plan_requests(config: GenerateConfig) -> list[ClipRequest]:
     return requests
 
 
-def _check_manifest(config: GenerateConfig) -> None:
-    """Refuse to resume a folder generated with different settings; record ours."""
+def check_resumable(config: GenerateConfig) -> dict | None:
+    """Refuse a folder generated with other settings (before any work); its saved settings, if any.
+
+    Raises:
+        ConfigError: An unreadable manifest, or one recording other settings (named with both values).
+    """
     import json
 
     path = config.out_dir / MANIFEST
-    if path.is_file():
-        try:
-            saved = json.loads(path.read_text(encoding="utf-8")).get("config", {})
-        except (OSError, ValueError, AttributeError) as exc:
-            raise ConfigError(f"{path}: unreadable generation manifest ({exc}); remove it or use another --out") from exc
-        changed = config.differences(saved)
-        if changed:
-            detail = ", ".join(f"{k}: was {saved.get(k)!r}, now {config.to_json()[k]!r}" for k in changed)
-            raise ConfigError(
-                f"{config.out_dir}: holds clips generated with other settings ({detail}); "
-                "rerun with the same settings to resume, or choose another --out"
-            )
-        saved_clips = int(saved.get("clips", 0))
-        if saved_clips > config.clips:  # keep the larger request on record
-            return
+    if not path.is_file():
+        return None
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8")).get("config", {})
+    except (OSError, ValueError, AttributeError) as exc:
+        raise ConfigError(f"{path}: unreadable generation manifest ({exc}); remove it or use another --out") from exc
+    changed = config.differences(saved)
+    if changed:
+        detail = ", ".join(f"{k}: was {saved.get(k)!r}, now {config.to_json()[k]!r}" for k in changed)
+        raise ConfigError(
+            f"{config.out_dir}: holds clips generated with other settings ({detail}); "
+            "rerun with the same settings to resume, or choose another --out"
+        )
+    return saved
+
+
+def _check_manifest(config: GenerateConfig) -> None:
+    """Refuse to resume a folder generated with different settings; record ours."""
+    saved = check_resumable(config)
+    if saved is not None and int(saved.get("clips", 0)) > config.clips:  # keep the larger request on record
+        return
+    path = config.out_dir / MANIFEST
     write_json(path, {"format": MANIFEST_FORMAT, "version": __version__, "config": config.to_json()})
 
 
