@@ -92,11 +92,11 @@ def test_ttc_is_when_the_boxes_first_touch(dx, dy, vx, vy, rx, ry):
     """Property: at the TTC the boxes touch (or overlap now), and just before it they did not."""
     ttc = float(time_to_collision(*(np.array([v]) for v in (dx, dy, vx, vy)), np.array([rx]), np.array([ry]))[0])
 
-    def overlap(t):
-        return abs(dx + vx * t) <= rx + 1e-6 and abs(dy + vy * t) <= ry + 1e-6
+    def overlap(t, tol=1e-6):
+        return abs(dx + vx * t) <= rx + tol and abs(dy + vy * t) <= ry + tol
 
-    if math.isinf(ttc):
-        assert not any(overlap(t) for t in np.linspace(0, 100, 2001))
+    if math.isinf(ttc):  # never touching: no time where they overlap by more than rounding (1e-6 m)
+        assert not any(overlap(t, tol=-1e-6) for t in np.linspace(0, 100, 2001))
     else:
         assert ttc >= 0 and overlap(ttc)
         if ttc > 1e-3:
