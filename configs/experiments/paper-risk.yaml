@@ -36,5 +36,12 @@ grid:
   exclude:
     - {dataset: syn-1043, model: cnn_lstm}
     - {dataset: syn-1043, model: resnet50}
+  # 271 clips leave a 28-clip validation part and ~160 training clips: some initialisations never
+  # leave the loss plateau (README: split 4 at AUC 0.68 whatever the settings), and patience 5
+  # stops MRGIN before it starts learning. Three restarts, the best on validation, and the train
+  # configs' patience of 10 (a graph run here takes about a minute).
+  overrides:
+    - {dataset: syn-271, model: mrgcn, overrides: [training.restarts=3, training.patience=10]}
+    - {dataset: syn-271, model: mrgin, overrides: [training.restarts=3, training.patience=10]}
 protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
 overrides: [logging.tensorboard=false, training.patience=5]  # early stopping after 5 epochs without improvement (compute budget; 10 in the train configs)

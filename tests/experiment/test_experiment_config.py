@@ -117,3 +117,19 @@ def test_splits_option_runs_a_prefix_of_the_protocol(tmp_path, stores):
     assert "x 1 split(s)" in one.output
     too_many = CliRunner().invoke(app, ["experiment", str(path), *out, "--splits", "9"])
     assert too_many.exit_code == 2 and "--splits 9" in too_many.output
+
+
+def test_grid_overrides_apply_to_the_matching_cells_only(tmp_path, stores):
+    from roadscene2vec.experiment.plan import cell_info
+
+    tree = store_config(stores, grid={"overrides": [{"dataset": "a", "model": "mrgcn",
+                                                     "overrides": ["training.restarts=3"]}]})
+    file, grid = load_plan(write_yaml(tmp_path / "exp.yaml", tree))
+    restarts = {c.cell_id: cell_info(file, c).config.training.restarts for c in grid.cells}
+    assert restarts == {"risk/a/store/mrgcn": 3, "risk/a/store/mrgin": 1, "risk/b/store/mrgcn": 1,
+                        "risk/b/store/mrgin": 1}
+    bad = store_config(stores, grid={"overrides": [{"dataset": "a", "overrides": ["training.restarts=0"]}]})
+    message = _error(tmp_path, bad)
+    assert "training.restarts" in message and "dataset a" in message
+    unknown = store_config(stores, grid={"overrides": [{"dataset": "zz", "overrides": []}]})
+    assert "grid.overrides[0].dataset" in _error(tmp_path, unknown)

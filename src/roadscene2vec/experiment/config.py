@@ -9,7 +9,8 @@ Layout (see ``configs/experiments/tiny.yaml``)::
     models:     {NAME: {train_config: FILE, overrides: [dotted=value, ...], frames: {size: 64x64}}}
     tasks:      {risk: {kind: sequence_classification, models: [...], overrides: [...],
                         model_overrides: {MODEL: [...]}}}
-    grid:       {cells: [{task, dataset, extraction, model}, ...], exclude: [{model: resnet50}, ...]}
+    grid:       {cells: [{task, dataset, extraction, model}, ...], exclude: [{model: resnet50}, ...],
+                 overrides: [{dataset: syn-271, model: mrgcn, overrides: [training.restarts=3]}, ...]}
     protocol:   {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
                 | {kind: kfold, folds: 5, val_fraction: 0.15, seed: 0}
     transfer:   [{train: DATASET/VARIANT, test: DATASET/VARIANT, tasks: [...], models: [...]}]
@@ -175,6 +176,16 @@ class CellSelector(_Section):
     model: Name | None = None
 
 
+class CellOverrides(CellSelector):
+    """Training overrides for the cells a selector matches (unset selector fields match anything).
+
+    ``{dataset: syn-271, model: mrgcn, overrides: [training.restarts=3]}``: applied after the
+    experiment's, model's and task's overrides, in the order listed.
+    """
+
+    overrides: tuple[str, ...]
+
+
 class GridSpec(_Section):
     """Which (dataset, extraction, model, task) combinations run.
 
@@ -182,10 +193,12 @@ class GridSpec(_Section):
         cells: Explicit cells (instead of the full product); ``extraction`` may be left out for
             image models.
         exclude: Cells matching any of these are dropped.
+        overrides: Training overrides for the cells each selector matches.
     """
 
     cells: tuple[CellSelector, ...] | None = None
     exclude: tuple[CellSelector, ...] = ()
+    overrides: tuple[CellOverrides, ...] = ()
 
 
 class PaperProtocol(_Section):
@@ -251,7 +264,8 @@ class ExperimentConfig(_Section):
                                  f"(only tasks named {sorted(TASK_ALIASES)} have a default), found none")
             _known(f"tasks.{name}.models", task.models or (), self.models)
             _known(f"tasks.{name}.model_overrides", tuple(task.model_overrides), self.models)
-        for where, selectors in (("grid.cells", self.grid.cells or ()), ("grid.exclude", self.grid.exclude)):
+        for where, selectors in (("grid.cells", self.grid.cells or ()), ("grid.exclude", self.grid.exclude),
+                                 ("grid.overrides", self.grid.overrides)):
             for i, cell in enumerate(selectors):
                 for field, known in (("task", self.tasks), ("dataset", self.datasets),
                                      ("extraction", self.extraction), ("model", self.models)):

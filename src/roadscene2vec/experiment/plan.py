@@ -51,7 +51,7 @@ class CellInfo:
 
 def cell_info(file: ExperimentFile, cell: Cell) -> CellInfo:
     """Resolve a cell's training config and what its data is."""
-    config = train_config(file, cell.model, cell.task)
+    config = train_config(file, cell.model, cell.task, {"dataset": cell.dataset, "extraction": cell.variant})
     images = reads_images(config.model.name)
     return CellInfo(config, images, label_kind(config), frames_spec(file, cell.model).key if images else None)
 

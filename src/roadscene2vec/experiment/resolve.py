@@ -14,6 +14,7 @@ Every error names the experiment file and the field.
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -87,16 +88,24 @@ def reads_images(model_name: str) -> bool:
     return _input_kind(model_name) == IMAGE_INPUT
 
 
-def model_overrides(file: ExperimentFile, model: str, task: str) -> list[str]:
-    """The overrides of ``model`` on ``task``: experiment-wide, model, task, model-on-task."""
+def model_overrides(file: ExperimentFile, model: str, task: str, cell: Mapping[str, str] | None = None) -> list[str]:
+    """The overrides of ``model`` on ``task``: experiment-wide, model, task, model-on-task, then
+    the ``grid.overrides`` entries matching ``cell`` (``{"dataset", "extraction"}``; none without it)."""
     config = file.config
     task_spec = config.tasks[task]
+    where = {**(cell or {}), "task": task, "model": model}
+    on_cell = [o for entry in config.grid.overrides if cell is not None
+               and all(getattr(entry, k) in (None, where.get(k)) for k in ("task", "dataset", "extraction", "model"))
+               for o in entry.overrides]
     return [*config.overrides, *config.models[model].overrides, *task_spec.overrides,
-            *task_spec.model_overrides.get(model, ())]
+            *task_spec.model_overrides.get(model, ()), *on_cell]
 
 
-def train_config(file: ExperimentFile, model: str, task: str):
+def train_config(file: ExperimentFile, model: str, task: str, cell: Mapping[str, str] | None = None):
     """The resolved ``TrainConfig`` of ``model`` on ``task`` (before the per-split seed).
+
+    With ``cell`` (``{"dataset": ..., "extraction": ...}``), the ``grid.overrides`` matching it
+    are applied too: the config of that cell's runs.
 
     Raises:
         ConfigError: Unreadable training config, a bad override, an unknown model, a task that
@@ -108,7 +117,7 @@ def train_config(file: ExperimentFile, model: str, task: str):
     spec = file.config.models[model]
     field = f"models.{model}"
     path = file.resolve_path(spec.train_config, f"{field}.train_config") if spec.train_config else None
-    overrides = model_overrides(file, model, task)
+    overrides = model_overrides(file, model, task, cell)
     seeded = [o for o in overrides if o.split("=", 1)[0].strip() == "seed"]
     if seeded:  # the run would silently train with the split's seed instead
         raise ConfigError(f"{file.path}: field '{field}' (on task {task}): override {seeded[0]!r}: the seed of "
@@ -119,7 +128,8 @@ def train_config(file: ExperimentFile, model: str, task: str):
         images = reads_images(loaded.config.model.name)
         model_kwargs(loaded.config, num_node_features=1, num_relations=1)  # the model takes every set field
     except ConfigError as exc:
-        raise _wrap(file, f"{field} (on task {task})", exc) from None
+        on = f"on task {task}" + "".join(f", {k} {v}" for k, v in (cell or {}).items() if v is not None)
+        raise _wrap(file, f"{field} ({on})", exc) from None
     config = loaded.config
     wanted = file.config.task_kind(task)
     if config.task != wanted:
@@ -167,3 +177,6 @@ def validate_experiment(file: ExperimentFile) -> None:
     for task in config.tasks:
         for model in config.task_models(task):
             train_config(file, model, task)
+            for entry in config.grid.overrides:
+                if entry.task in (None, task) and entry.model in (None, model):
+                    train_config(file, model, task, {"dataset": entry.dataset, "extraction": entry.extraction})

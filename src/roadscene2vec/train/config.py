@@ -131,6 +131,10 @@ class TrainingSection(_Section):
     n_folds: PositiveInt = 1
     monitor: Literal["val_loss", "val_auc"] = "val_loss"
     patience: PositiveInt | None = 10
+    # Independent initialisations (seeds seed, seed + RESTART_SEED_STEP, ...) trained on the same
+    # split; the one with the best monitored validation score is kept (fit.py). Small training
+    # sets have initialisations that never leave the loss plateau (README: syn-271's split 4).
+    restarts: PositiveInt = 1
     min_delta: float = Field(0.0, ge=0.0, allow_inf_nan=False)
     eval_every: PositiveInt = 1
     grad_clip_norm: float | None = Field(None, gt=0.0, allow_inf_nan=False)
@@ -158,6 +162,9 @@ class TrainingSection(_Section):
                 f"devices={self.devices}, num_nodes={self.num_nodes} need strategy 'ddp' (one process per device), "
                 f"found strategy {self.strategy!r}"
             )
+        if self.strategy == "ddp" and self.restarts > 1:
+            raise ValueError(f"restarts={self.restarts} is not supported with strategy 'ddp' (one process group per fit); "
+                             "use strategy 'auto' or restarts 1")
         if self.strategy == "ddp" and self.accelerator == "mps":
             raise ValueError("strategy 'ddp' does not run on accelerator 'mps' (one Apple GPU); use 'cpu' or 'gpu'")
         return self

@@ -157,6 +157,9 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
     if placement.ddp and not dist.launched_externally():
         return dist.launch_fit(config, store, placement, output_dir=out, data=data, split=split, resume=resume,
                                run_name=run_name, write_report_files=write_report_files)
+    if config.training.restarts > 1:  # the config refuses restarts with DDP
+        return _fit_restarts(config, store, out=out, data=data, split=split, resume=resume, run_name=run_name,
+                             write_report_files=write_report_files)
     rank, world = dist.env_rank_and_world() if placement.ddp else (0, 1)
     lead = rank == 0  # the one process that writes files
     notes: list[str] = []
@@ -237,6 +240,88 @@ def fit(config: TrainConfig, store: Any = None, *, output_dir: str | Path, data:
             save_best(start + trainer.current_epoch, module.last_val_metrics or {})
         return _finish(config, data, split, model, weights, out, callback, base_meta, config_yaml,
                        notes, write_report_files)
+
+
+#: Seed offset between restarts, far from the protocol's per-split seeds (seed + split index), so
+#: that no restart of one split repeats another split's first initialisation.
+RESTART_SEED_STEP = 100_003
+
+
+def restart_configs(config: TrainConfig) -> list[TrainConfig]:
+    """One single-start config per restart: seeds ``seed + r * RESTART_SEED_STEP``, r = 0 .. restarts-1.
+
+    Restart 0 is the run without restarts (same seed), so ``restarts: 1`` and the first restart agree.
+    """
+    one = config.training.model_copy(update={"restarts": 1})
+    return [config.model_copy(update={"seed": config.seed + r * RESTART_SEED_STEP, "training": one})
+            for r in range(config.training.restarts)]
+
+
+def pick_restart(runs: list[FitResult]) -> int:
+    """Index of the run with the best monitored validation score (lowest loss / highest AUC).
+
+    Undefined (NaN) scores rank last; ties keep the earliest restart. Only validation figures are
+    read: the restarts are trained without their test part.
+    """
+    def key(r: int) -> float:
+        score = runs[r].best_score
+        if not np.isfinite(score):
+            return math.inf
+        return score if runs[r].monitor == "val_loss" else -score
+
+    return min(range(len(runs)), key=lambda r: (key(r), r))
+
+
+def _fit_restarts(config: TrainConfig, store: Any, *, out: Path, data: ClipData | None, split: Split | None,
+                  resume: bool, run_name: str, write_report_files: bool) -> FitResult:
+    """``training.restarts`` fits on one split, the best on validation kept and tested once.
+
+    Every restart trains in ``out/restarts/restart-<r>/`` on the training part, selecting its epoch
+    on the validation part, with the test part withheld; the chosen restart's best weights are
+    then scored on the test part and saved to ``out/best`` with the full config and split.
+    """
+    with run_settings(config):
+        data = data if data is not None else load_clip_data(store, config)
+        split = split or make_split(config, data)
+    withheld = Split(train=split.train, val=split.val, test=split.test[:0])
+    runs: list[FitResult] = []
+    for r, single in enumerate(restart_configs(config)):
+        run = fit(single, output_dir=out / "restarts" / f"restart-{r}", data=data, split=withheld, resume=resume,
+                  run_name=f"{run_name}-restart-{r}", write_report_files=False)
+        assert run is not None  # no DDP with restarts (config check)
+        runs.append(run)
+    k = pick_restart(runs)
+    chosen = runs[k]
+    seeds = [c.seed for c in restart_configs(config)]
+    scores = [None if not np.isfinite(r.best_score) else float(r.best_score) for r in runs]
+    notes = [*chosen.notes, f"restart {k} of {len(runs)} selected on {chosen.monitor} (seed {seeds[k]}; "
+             f"{chosen.monitor} per restart: {', '.join('nan' if v is None else f'{v:.4f}' for v in scores)})"]
+    meta = ckpt.read_meta(chosen.best_checkpoint)
+    weights = torch.tensor(chosen.class_weights, dtype=torch.float32) if chosen.class_weights else None
+    with run_settings(config):
+        model = build_configured_model(config, meta.model_kwargs)
+        ckpt.load_weights_into(model, chosen.best_checkpoint)
+        test_metrics, test_pred = (_score(config, data, model, split.test, weights) if len(split.test)
+                                   else (None, None))
+    sections: dict[str, Any] = {"validation": chosen.val_metrics}
+    if test_metrics is not None:
+        sections["test"] = test_metrics
+    config_yaml = config_to_yaml(config)
+    write_text(out / "config.yaml", config_yaml)
+    write_json(out / "split.json", split.to_json(data.clip_ids))
+    restart_info = {"index": k, "restarts": len(runs), "seeds": seeds, "monitor": chosen.monitor, "scores": scores}
+    full_split = {**(meta.split or {}), **split.to_json(data.clip_ids)}
+    ckpt.save_checkpoint(out / "best", model, replace(meta, training=config.to_dict(), metrics=sections, split=full_split,
+                                                      extra={**meta.extra, "restart": restart_info}),
+                         config_yaml=config_yaml)
+    if write_report_files:
+        write_report(out / "report", sections=sections, predictions=test_pred or chosen.val_predictions,
+                     config_yaml=config_yaml, title=f"{config.task} - {config.model.name}", notes=notes,
+                     extra={"best_epoch": chosen.best_epoch, "monitor": chosen.monitor, "history": chosen.history,
+                            "split": split.sizes(), "restarts": restart_info})
+    return replace(chosen, output_dir=out, best_checkpoint=out / "best", test_metrics=test_metrics,
+                   test_predictions=test_pred, split=split, notes=notes,
+                   round_seconds=[t for r in runs for t in r.round_seconds])
 
 
 def _loaders(config: TrainConfig, data: ClipData, train_idx: np.ndarray, val_idx: np.ndarray, start: int,
