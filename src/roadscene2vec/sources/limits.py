@@ -121,7 +121,13 @@ def _bounded(name: str, values: np.ndarray, frame_of: np.ndarray, bound: float, 
 
 
 def _encodable(name: str, values: np.ndarray, where: Path) -> None:
-    texts = [v for v in values.tolist() if isinstance(v, str) and not v.isascii()]
+    items = values.tolist()
+    try:  # the common case in one C call: every value is text that encodes (a lone surrogate does not)
+        "".join(items).encode("utf-8")
+        return
+    except (TypeError, UnicodeEncodeError):
+        pass  # non-text values, or a bad text: find the culprit one by one
+    texts = [v for v in items if isinstance(v, str) and not v.isascii()]
     for text in texts:
         try:
             text.encode("utf-8")

@@ -181,3 +181,16 @@ def test_sidecar_holds_every_column_in_its_dtype(written):
     tensors = load((written / "rs2v" / sidecar.EXACT_SIDECAR).read_bytes())
     assert set(tensors) == set(sidecar._SCHEMA)
     assert tensors["kind"].dtype == np.int32 and tensors["position_m"].dtype == np.float64
+
+
+def test_sidecar_of_an_earlier_release_with_a_sha256_is_still_bound(written):
+    import hashlib
+
+    scene = _scene(written)
+    digest = hashlib.sha256(scene.read_bytes()).hexdigest()
+    _rewrite(written, lambda t, m: m.update(scene_xxh3_128="", scene_sha256=digest))
+    assert _sidecar_used(written)
+    _rewrite(written, lambda t, m: m.update(scene_sha256="0" * 64))
+    assert not _sidecar_used(written)
+    _rewrite(written, lambda t, m: m.update(scene_sha256=""))  # no digest at all: not bound
+    assert not _sidecar_used(written)

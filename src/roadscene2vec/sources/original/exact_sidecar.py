@@ -6,15 +6,21 @@ and raw little-endian arrays; no code is ever unpickled). Reading it costs a fra
 the 1 MB of JSON; the columnar reader (:mod:`.columnar`) tries it first.
 
 The JSON stays the authority. The file's header records the scene file's relative path, size
-[bytes] and SHA-256, and the sidecar is used only when all three match the JSON as it is now, so a
-hand-edited, replaced or truncated JSON is never shadowed: the reader falls back to the JSON. A
+[bytes] and a digest of its bytes, and the sidecar is used only when all three match the JSON as
+it is now, so a hand-edited, replaced or truncated JSON is never shadowed: the reader falls back
+to the JSON. The digest is XXH3-128 (``scene_xxh3_128``): it detects any edit, and at ~10 GB/s
+it costs nothing beside reading the file, where SHA-256 took 40 % of the sidecar read; it is
+not a defence against a forged pair of files (whoever can write the JSON can also write the
+sidecar, and both are validated the same way). Sidecars written before carry ``scene_sha256``,
+which is still checked. A
 missing, unreadable, newer-format or malformed sidecar is ignored the same way (it is a cache).
 ``timestamp_s`` is not stored; the reader derives it from ``rs2v/clip.json`` as for the JSON.
 
 Layout: one tensor per column of ``FrameColumns`` except ``timestamp_s``, with its dtype; string
 columns as int32 codes into a vocabulary. The safetensors metadata has one entry,
 ``"roadscene2vec"``, a JSON object: ``format`` (``roadscene2vec.frames``), ``schema_version``,
-``scene_file``, ``scene_bytes``, ``scene_sha256`` (hex) and ``strings`` (column -> list of values).
+``scene_file``, ``scene_bytes``, ``scene_xxh3_128`` (hex; older files: ``scene_sha256``) and
+``strings`` (column -> list of values).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from pathlib import Path
 
 import msgspec
 import numpy as np
+import xxhash
 
 from roadscene2vec.types.columns import ROLE_BEHIND, ROLE_CURRENT, FrameColumns
 
@@ -80,7 +87,7 @@ def encode_exact_sidecar(columns: FrameColumns, scene_file: str, scene_bytes: by
             tensors[name] = np.ascontiguousarray(array, dtype=dtype)
     header = {
         "format": EXACT_FORMAT, "schema_version": EXACT_VERSION, "scene_file": scene_file,
-        "scene_bytes": len(scene_bytes), "scene_sha256": hashlib.sha256(scene_bytes).hexdigest(), "strings": vocab,
+        "scene_bytes": len(scene_bytes), "scene_xxh3_128": xxhash.xxh3_128_hexdigest(scene_bytes), "strings": vocab,
     }  # fmt: skip
     # One metadata entry: safetensors writes several in a random order, and files must be reproducible.
     metadata = {_META_KEY: msgspec.json.encode(header).decode("utf-8")}
@@ -112,7 +119,7 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
             return None
         if (meta.scene_file, meta.scene_bytes) != (scene_file, len(scene_bytes)):
             return None
-        if meta.scene_sha256 != hashlib.sha256(scene_bytes).hexdigest():
+        if not _digest_matches(meta, scene_bytes):
             return None  # the JSON was edited after the sidecar was written: the JSON wins
         return _columns(tensors, meta.strings)
     except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
@@ -126,8 +133,18 @@ class _Header(msgspec.Struct):
     schema_version: int
     scene_file: str = ""
     scene_bytes: int = -1
-    scene_sha256: str = ""
+    scene_xxh3_128: str = ""
+    scene_sha256: str = ""  # sidecars written before scene_xxh3_128
     strings: dict[str, list[str]] = {}
+
+
+def _digest_matches(meta: _Header, scene_bytes: bytes) -> bool:
+    """Whether the header's digest of the scene JSON is that of ``scene_bytes`` (no digest: no)."""
+    if meta.scene_xxh3_128:
+        return meta.scene_xxh3_128 == xxhash.xxh3_128_hexdigest(scene_bytes)
+    if meta.scene_sha256:
+        return meta.scene_sha256 == hashlib.sha256(scene_bytes).hexdigest()
+    return False
 
 
 def _load(data: bytes) -> tuple[_Header, dict[str, np.ndarray]]:
