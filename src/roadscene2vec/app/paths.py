@@ -91,4 +91,11 @@ def list_clip_ids(root: Path) -> list[str]:
         except PathRefused:
             continue
         ids.append(entry.name)
-    return sorted(ids, key=lambda name: (int(CLIP_ID_PATTERN.match(name).group("number")), name))
+    return sorted(ids, key=lambda name: (_clip_number(name), name))
+
+
+def _clip_number(name: str) -> int:
+    """The sequence number of a clip id already matched by :data:`CLIP_ID_PATTERN`."""
+    match = CLIP_ID_PATTERN.match(name)
+    assert match is not None  # only matching names are listed
+    return int(match.group("number"))

@@ -16,7 +16,7 @@ from roadscene2vec.app.paths import DATA_SUFFIXES, clip_folder, list_clip_ids, r
 from roadscene2vec.app.votes import VoteStore
 
 Labeller = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[\w][\w .@-]*$")]
-Segment = Annotated[list[float], Field(min_length=4, max_length=4)]
+Segment = tuple[float, float, float, float]  # x1, y1, x2, y2 [px] (a JSON list of 4 numbers)
 
 
 class _Body(BaseModel):
@@ -151,14 +151,13 @@ def api_router(state: AppState) -> APIRouter:
     @router.post("/clips/{clip_id}/trim")
     def trim(clip_id: str, body: TrimBody) -> dict[str, Any]:
         folder = state.folder(clip_id)
-        ends = (body.first_frame, body.last_frame)
-        if ends == (None, None):
+        first, last = body.first_frame, body.last_frame
+        if first is None and last is None:
             state.votes.set_trim(folder, body.labeller, None)
             return {"trim": None}
         frames = catalog.frame_numbers(folder)
-        if None in ends or not frames:
-            raise HTTPException(422, f"first_frame, last_frame: expected both or neither, found {ends}")
-        first, last = ends
+        if first is None or last is None or not frames:
+            raise HTTPException(422, f"first_frame, last_frame: expected both or neither, found {(first, last)}")
         if not (frames[0] <= first <= last <= frames[-1]):
             raise HTTPException(422, f"first_frame..last_frame: expected {frames[0]} <= first <= last <= "
                                      f"{frames[-1]}, found {first}..{last}")
@@ -182,7 +181,7 @@ def api_router(state: AppState) -> APIRouter:
 
         image = _frame_image(state, body.clip_id, body.frame)
         target = state.config.dataset / BEV_FILE if body.save else None
-        return calibrate_points(image, tuple(body.left), tuple(body.right), tuple(body.dash),
+        return calibrate_points(image, body.left, body.right, body.dash,
                                 lane_width_ft=body.lane_width_ft, dash_length_ft=body.dash_length_ft,
                                 save_to=target)
 
@@ -191,7 +190,7 @@ def api_router(state: AppState) -> APIRouter:
         from roadscene2vec.app.calibration import preview_png
 
         image = _frame_image(state, body.clip_id, body.frame)
-        data = preview_png(image, tuple(body.left), tuple(body.right), tuple(body.dash),
+        data = preview_png(image, body.left, body.right, body.dash,
                            lane_width_ft=body.lane_width_ft, dash_length_ft=body.dash_length_ft)
         return Response(data, media_type="image/png")
 

@@ -33,7 +33,7 @@ def parse_segment(name: str, text: str | None) -> tuple[float, float, float, flo
         values = ()
     if len(values) != 4:
         raise typer.BadParameter(f"expected x1,y1,x2,y2 (four numbers in pixels), found {text!r}", param_hint=name)
-    return values  # type: ignore[return-value]
+    return values[0], values[1], values[2], values[3]
 
 
 def calibrate_bev(
@@ -66,13 +66,14 @@ def calibrate_bev(
         from roadscene2vec.util.atomic import atomic_path
 
         pixels = decode_image(image)
-        if all(s is None for s in segments):
-            segments = pick_points(pixels)
-        elif any(s is None for s in segments):
+        given = [s for s in segments if s is not None]
+        if not given:
+            given = pick_points(pixels)
+        elif len(given) < len(segments):
             missing = [n for n, s in zip(("--left", "--right", "--dash"), segments, strict=True) if s is None]
             raise typer.BadParameter(f"give all of --left, --right and --dash (missing {', '.join(missing)})")
         h, w = pixels.shape[:2]
-        result = calibrate(w, h, segments[0], segments[1], segments[2], lane_width_ft=lane_width_ft,
+        result = calibrate(w, h, given[0], given[1], given[2], lane_width_ft=lane_width_ft,
                            dash_length_ft=dash_length_ft)
         result.bev.save(out)
         checked = load_bev(out)  # what we wrote must read back as the same parameters
@@ -81,7 +82,7 @@ def calibrate_bev(
             import cv2
 
             with atomic_path(preview) as tmp:
-                if not cv2.imwrite(str(tmp), preview_image(pixels, result.bev, segments)):
+                if not cv2.imwrite(str(tmp), preview_image(pixels, result.bev, given)):
                     raise OSError(f"{preview}: OpenCV could not write the preview")
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)

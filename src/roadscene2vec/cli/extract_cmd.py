@@ -101,9 +101,9 @@ def extract(
                   highlight=False)  # fmt: skip
         raise typer.Exit(code=2)
     try:
-        cfg = load_extraction_config(config, rules=rules, preset=preset)  # type: ignore[arg-type]
+        cfg = load_extraction_config(config, rules=rules, preset=preset)
         options = ExtractOptions(
-            workers=workers, scheduler=scheduler, on_error=on_error, include_ignored=include_ignored,  # type: ignore[arg-type]
+            workers=workers, scheduler=scheduler, on_error=on_error, include_ignored=include_ignored,
             limit=limit, chunk_clips=chunk_clips, overwrite=overwrite, kinematic_features=kinematic_features,
             limits=ReadLimits(max_actors_per_frame=max_actors_per_frame, max_frames=max_frames),
         )  # fmt: skip
@@ -111,7 +111,7 @@ def extract(
                          "device": None if device == "cpu" else device,  # the default is no image option
                          "batch_size": batch_size, "lanes": lanes}
         work_kwargs, source_info = _source_setup(source, image_options, cfg, 1 if scheduler else workers)
-        folders = [] if from_store is not None else list_clip_folders(input_root, limit)
+        folders = [] if input_root is None else list_clip_folders(input_root, limit)
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None
@@ -122,7 +122,8 @@ def extract(
             bar.update(task, completed=done, total=total, description=f"extracting {clip_id}")
 
         try:
-            if from_store is not None:
+            if input_root is None:  # then from_store is set (checked above)
+                assert from_store is not None
                 from roadscene2vec.ingest.reextract import reextract_store
 
                 report = reextract_store(from_store, output, cfg, options, progress=advance)

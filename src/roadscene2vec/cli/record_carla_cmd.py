@@ -28,6 +28,16 @@ def _split(text: str) -> tuple[str, ...]:
     return tuple(p.strip() for p in text.split(",") if p.strip())
 
 
+def _pair(text: str, option: str) -> tuple[float, float]:
+    """``"MIN,MAX"`` -> two floats."""
+    parts = _split(text)
+    try:
+        low, high = (float(p) for p in parts)
+    except ValueError as exc:
+        raise typer.BadParameter(f"expected MIN,MAX (two numbers), found {text!r}", param_hint=option) from exc
+    return low, high
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
@@ -110,8 +120,8 @@ def record_carla(
             four_wheels_only=not all_vehicles,
             camera=CameraSettings(width_px=width, height_px=height, enabled=not no_images),
             traffic=TrafficSettings(
-                speed_difference_pct=_split(speed_difference),
-                following_distance_m=_split(following_distance),
+                speed_difference_pct=_pair(speed_difference, "--speed-difference"),
+                following_distance_m=_pair(following_distance, "--following-distance"),
                 ignore_lights_pct=ignore_lights,
                 ego_ignore_vehicles_pct=ego_ignore_vehicles,
             ),

@@ -26,7 +26,16 @@ def clip_folders(root: Path) -> list[Path]:
     if not root.is_dir():
         raise FileNotFoundError(f"{root}: no such dataset folder")
     found = [p for p in root.iterdir() if p.is_dir() and CLIP_ID_PATTERN.match(p.name)]
-    return sorted(found, key=lambda p: (int(CLIP_ID_PATTERN.match(p.name).group("number")), p.name))
+    return sorted(found, key=lambda p: (_number(p.name), p.name))
+
+
+def _number(name: str) -> int:
+    """Sequence number of a clip folder name already matched by ``CLIP_ID_PATTERN``."""
+    from roadscene2vec.types import CLIP_ID_PATTERN
+
+    match = CLIP_ID_PATTERN.match(name)
+    assert match is not None
+    return int(match.group("number"))
 
 
 def _samples(input_root, simulate, scenario, examples, every, val_fraction, seed):

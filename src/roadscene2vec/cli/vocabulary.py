@@ -75,7 +75,7 @@ class VocabularyCommand(TyperCommand):
     #: (``fidelity --json PATH`` -> ``--json-out PATH``, while ``--json`` alone is the flag).
     value_aliases: ClassVar[Mapping[str, str]] = {}
 
-    def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:
+    def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:  # type: ignore[override]  # typer's Context is click's
         """Rewrite old spellings, then parse as usual."""
         rewritten, notes = rewrite_arguments(self, list(args))
         for note in notes:

@@ -61,7 +61,8 @@ def jpeg_roundtrip(image: np.ndarray, quality: int = 90) -> np.ndarray:
     import cv2
 
     ok, buffer = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-    return cv2.imdecode(buffer, cv2.IMREAD_COLOR) if ok else image
+    decoded = cv2.imdecode(buffer, cv2.IMREAD_COLOR) if ok else None
+    return image if decoded is None else np.asarray(decoded)
 
 
 def samples_from_clips(folders: Sequence[Path], *, kinds: Sequence[str] = DETECTION_KINDS, min_box_px: float = 4.0,

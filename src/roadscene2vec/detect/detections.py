@@ -134,7 +134,7 @@ class Detections:
         return np.column_stack([(b[:, 0] + b[:, 2]) / 2.0, b[:, 3]])
 
 
-def sort_and_filter(boxes: np.ndarray, labels: Sequence[str], scores: np.ndarray, image_size_px: tuple[int, int],
+def sort_and_filter(boxes: np.ndarray, labels: Sequence[str | None], scores: np.ndarray, image_size_px: tuple[int, int],
                     threshold: float, masks: np.ndarray | None = None) -> Detections:
     """Build :class:`Detections` keeping known labels with ``score >= threshold``, best first.
 
@@ -152,7 +152,7 @@ def sort_and_filter(boxes: np.ndarray, labels: Sequence[str], scores: np.ndarray
     index = index[np.argsort(-scores[index], kind="stable")]
     return Detections(
         boxes_xyxy_px=np.asarray(boxes, dtype=np.float32).reshape(-1, 4)[index],
-        labels=tuple(labels[i] for i in index.tolist()),
+        labels=tuple(str(labels[i]) for i in index.tolist()),  # None entries are not kept
         scores=scores[index],
         image_size_px=image_size_px,
         masks=None if masks is None else np.asarray(masks)[index],

@@ -22,7 +22,9 @@ def detection_scores(samples: Sequence[DetectorSample], detections: Sequence[Det
 
     Matching is greedy by decreasing score, one detection per ground-truth box.
     """
-    tp, gt, pred = Counter(), Counter(), Counter()
+    tp: Counter[str] = Counter()
+    gt: Counter[str] = Counter()
+    pred: Counter[str] = Counter()
     for sample, det in zip(samples, detections, strict=True):
         gt.update(sample.labels)
         pred.update(det.labels)

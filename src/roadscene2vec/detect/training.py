@@ -181,7 +181,7 @@ def train_detector(samples: Sequence[DetectorSample], config: DetectorTrainConfi
         for group in optimiser.param_groups:
             group["lr"] = learning_rate_at(step, config)
         loss_parts = model(images, targets)
-        loss = sum(loss_parts.values())
+        loss = torch.stack(list(loss_parts.values())).sum()
         optimiser.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(params, 10.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from roadscene2vec.errors import ConfigError, require_module
@@ -30,7 +31,8 @@ class Backend:
     """
 
     def __init__(self, options: ExtractOptions, client: Any) -> None:
-        self.options, self.client, self._close = options, client, None
+        self.options, self.client = options, client
+        self._close: Callable[[bool], Any] | None = None
 
     def __enter__(self):
         if self.client is not None or self.options.scheduler:

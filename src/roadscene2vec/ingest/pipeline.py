@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Generator, Mapping, Sequence
 from concurrent.futures import Future
 from contextlib import closing
 from pathlib import Path
@@ -41,7 +41,7 @@ _WORK_KEYS = ("read_clip", "extractor_factory")
 
 def list_clip_folders(root: Path, limit: int | None = None) -> list[Path]:
     """Clip folders of a dataset root, in sequence order (``sources.iter_clip_folders``)."""
-    folders = []
+    folders: list[Path] = []
     for folder in iter_clip_folders(Path(root)):
         if limit is not None and len(folders) >= limit:
             break
@@ -166,7 +166,7 @@ def _groups(folders: Sequence[Path], chunk_clips: int, window: int) -> list[list
 
 
 def _ordered(submit: Any, folders: Sequence[Path], config: ExtractionConfig, kwargs: dict[str, Any],
-             chunk_clips: int) -> Iterator[tuple[Path, ExtractionOutcome]]:  # fmt: skip
+             chunk_clips: int) -> Generator[tuple[Path, ExtractionOutcome], None, None]:  # fmt: skip
     """Results in folder order, with a bounded number of folder groups in flight."""
     window = submit.window
     pending: deque = deque()

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from roadscene2vec.extract import ExtractionConfig
+from roadscene2vec.extract import ExtractionConfig, GraphExtractor
 from roadscene2vec.extract.columnar import batch_from_columns, concat_columns, select_frames
 from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.ingest.reader import (
@@ -74,6 +74,13 @@ def _extractor(factory: ExtractorFactory, config: ExtractionConfig) -> ClipExtra
     extractor = _EXTRACTORS.get(key)
     if extractor is None:
         extractor = _EXTRACTORS[key] = factory(config)  # one per process and config
+    return extractor
+
+
+def _graph_extractor(config: ExtractionConfig) -> GraphExtractor:
+    """The process's default extractor for ``config`` (the columnar paths call its ``extract_batch``)."""
+    extractor = _extractor(default_extractor, config)
+    assert isinstance(extractor, GraphExtractor)  # default_extractor builds one
     return extractor
 
 
@@ -138,7 +145,7 @@ def extract_columnar(clip: ColumnarClip, config: ExtractionConfig, *, source_pat
     """
     columns = clip.columns
     positions = subsample(range(columns.num_frames), config.frames_limit)
-    extractor = _extractor(default_extractor, config)
+    extractor = _graph_extractor(config)
 
     def extract(chunk):
         return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config, clip_id=clip.clip_id))
@@ -167,7 +174,7 @@ def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfi
     if not clips:
         return []
     try:
-        extractor = _extractor(default_extractor, config)
+        extractor = _graph_extractor(config)
         kept = [select_frames(c.columns, np.asarray(subsample(range(c.columns.num_frames), config.frames_limit),
                                                     dtype=np.int64)) for c in clips]  # fmt: skip
         columns = concat_columns(kept)

@@ -74,10 +74,9 @@ class OracleDetector:
             if boxes is None:
                 raise SourceFormatError("the oracle detector needs rs2v/boxes.json (generated clips only)", path=folder)
             self._cache = {folder: (boxes, None)}  # one clip at a time: keep memory flat
-        boxes, size = self._cache[folder]
-        if size is None:
-            size = image_size_of(folder, frame)
-            self._cache[folder] = (boxes, size)
+        boxes, cached = self._cache[folder]
+        size = cached if cached is not None else image_size_of(folder, frame)
+        self._cache[folder] = (boxes, size)
         if frame.frame_index not in boxes:
             raise SourceFormatError("no ground-truth boxes for this frame", path=folder, frame=frame.frame_index)
         return boxes[frame.frame_index], size

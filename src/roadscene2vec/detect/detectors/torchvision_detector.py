@@ -194,7 +194,10 @@ def read_detector_json(path: Path) -> tuple[ModelSpec, Path, dict]:
         raise SourceFormatError(f"expected version {DETECTOR_VERSION}, found {data.get('version')!r}", path=path,
                                 key="version")
     try:
-        spec = ModelSpec.from_json(data.get("model"))
+        model = data.get("model")
+        if not isinstance(model, dict):
+            raise ConfigError(f"model: expected an object, found {type(model).__name__}")
+        spec = ModelSpec.from_json(model)
     except ConfigError as exc:
         raise SourceFormatError(str(exc), path=path, key="model") from exc
     name = data.get("weights", path.with_suffix(".safetensors").name)
