@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from roadscene2vec.api.model import Model
 from roadscene2vec.api.scene import ClipScene, FrameScene, Picture
@@ -72,7 +72,7 @@ def load_model(checkpoint: str | Path) -> Model:
     return Model(module, meta, config, str(checkpoint))
 
 
-def draw(scene: FrameScene | ClipScene, out: str | Path | None = None, *, layout: str = "dot") -> Picture:
+def draw(scene: FrameScene | ClipScene, out: str | Path | None = None, *, layout: Literal["dot", "neato"] = "dot") -> Picture:
     """Draw a frame's scene graph (a clip's first frame if given a clip); shown inline in Jupyter.
 
     Args:

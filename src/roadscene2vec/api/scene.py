@@ -6,7 +6,7 @@ import tempfile
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from roadscene2vec.types.graph import FrameGraph, GraphBatch
 from roadscene2vec.util import atomic
@@ -71,7 +71,7 @@ class FrameScene:
 
         return frame_to_networkx(self.graph, self.node_kinds, self.relations)
 
-    def draw(self, out: str | Path | None = None, *, layout: str = "dot") -> Picture:
+    def draw(self, out: str | Path | None = None, *, layout: Literal["dot", "neato"] = "dot") -> Picture:
         """A drawing of the frame (see ``rs2v graph``); also written to ``out`` if given."""
         from roadscene2vec.viz.graph_draw import draw_frame
 
@@ -137,6 +137,7 @@ class ClipScene:
                 raise IndexError(f"clip {self.clip_id!r} has no frame {frame_index}; frames "
                                  f"{self.frame_index[0]}..{self.frame_index[-1]}")
             position = self.frame_index.index(frame_index)
+        assert position is not None  # one of the two was given (checked above)
         n = self.num_frames
         if not -n <= position < n:
             raise IndexError(f"clip {self.clip_id!r}: position {position} outside 0..{n - 1}")

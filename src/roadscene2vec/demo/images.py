@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from roadscene2vec.util.atomic import atomic_path, write_json
 
@@ -51,6 +51,7 @@ def image_fidelity(data_dir: Path, clip_ids: Sequence[str], out_dir: Path, *, ev
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(out_dir / "fidelity_oracle.json", {"clips": [f.name for f in folders], "every": every, **report})
     edges, nodes = report["edges"].get("all", {}), report["nodes"].get("all", {})
+    frame: int | None
     if picture_at and (Path(data_dir) / picture_at[0]) in folders:
         clip, frame = picture_at
     else:
@@ -71,7 +72,7 @@ def _busiest_frame(folders: Sequence[Path], frames_limit: int | None) -> tuple[s
     from roadscene2vec.detect.boxes_sidecar import read_boxes
     from roadscene2vec.images.pipeline import list_image_frames
 
-    best, where = -1, (folders[0].name, None)
+    best, where = -1, (folders[0].name, cast(int | None, None))
     for folder in folders:
         boxes = read_boxes(folder) or {}
         for frame in list_image_frames(folder, frames_limit):

@@ -125,7 +125,7 @@ def atomic_dir(path: str | Path, *, replace: bool = False) -> Iterator[Path]:
 def remove_stale_temporaries(folder: str | Path) -> list[Path]:
     """Delete leftovers of interrupted atomic writes directly inside ``folder``; return them."""
     folder = Path(folder)
-    removed = []
+    removed: list[Path] = []
     if not folder.is_dir():
         return removed
     for entry in folder.iterdir():

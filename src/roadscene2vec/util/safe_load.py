@@ -200,7 +200,7 @@ def _strict_loader(path: Path, error: ErrorFactory) -> type:
     class StrictLoader(base):  # type: ignore[misc, valid-type]
         """PyYAML's safe loader refusing repeated mapping keys."""
 
-        def construct_mapping(self, node, deep=False):  # type: ignore[override]
+        def construct_mapping(self, node, deep=False):
             seen = set()
             for key_node, _ in node.value:
                 key = self.construct_object(key_node, deep=True)
