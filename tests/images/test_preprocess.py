@@ -88,3 +88,36 @@ def test_dataset_labels_padding_and_normalisation(dataset_root, tmp_path):
     assert all(int(it.y_frame.sum()) == 0 for it in horizon.items)
     with pytest.raises(SourceFormatError):
         ImageClipDataset(dataset_root)
+
+
+def test_crop_keeps_the_region_before_resizing():
+    from roadscene2vec.images.preprocess import crop_image
+
+    image = np.zeros((40, 80, 3), np.uint8)
+    image[10:30, 20:60] = 255  # a white block in the middle, black elsewhere
+    region = (0.25, 0.25, 0.75, 0.75)
+    assert crop_image(image, region).shape == (20, 40, 3) and crop_image(image, region).min() == 255
+    cropped = frame_tensor(image, PreprocessConfig(width_px=16, height_px=8, color="rgb", crop=region))
+    assert cropped.shape == (3, 8, 16) and cropped.min() == 255
+    assert frame_tensor(image, PreprocessConfig(width_px=16, height_px=8, color="rgb")).min() == 0
+    assert crop_image(image, (0.0, 0.0, 0.001, 0.001)).shape == (1, 1, 3)  # at least one pixel
+    for bad in [(0.5, 0.0, 0.4, 1.0), (0.0, 0.0, 1.2, 1.0), (0.0, 0.0, 1.0), ("a", 0, 1, 1)]:
+        with pytest.raises(ConfigError, match="crop"):
+            PreprocessConfig(crop=bad)  # type: ignore[arg-type]
+
+
+def test_cli_crop_is_recorded_and_checked_by_checkpoints(dataset_root, tmp_path):
+    from roadscene2vec.train.checkpoint import _tensor_remedy
+
+    out = tmp_path / "road"
+    result = CliRunner().invoke(app, ["preprocess", "-i", str(dataset_root), "-o", str(out), "--size", "16x8",
+                                      "--crop", "0.25,0.35,0.75,0.75"])
+    assert result.exit_code == 0, result.output
+    assert read_manifest(out)["config"]["crop"] == [0.25, 0.35, 0.75, 0.75]
+    spec = ImageClipDataset(out).feature_spec().to_json()
+    assert spec["crop"] == [0.25, 0.35, 0.75, 0.75] and "--crop 0.25,0.35,0.75,0.75" in _tensor_remedy(spec)
+    whole = tmp_path / "whole"
+    assert CliRunner().invoke(app, ["preprocess", "-i", str(dataset_root), "-o", str(whole), "--size", "16x8"]).exit_code == 0
+    assert "crop" not in read_manifest(whole)["config"] and "crop" not in ImageClipDataset(whole).feature_spec().to_json()
+    bad = CliRunner().invoke(app, ["preprocess", "-i", str(dataset_root), "-o", str(tmp_path / "x"), "--crop", "0.5,0,0.2,1"])
+    assert bad.exit_code == 2 and "--crop" in bad.output

@@ -15,6 +15,7 @@ def register(app: typer.Typer) -> None:
     add_command(app, "preprocess", preprocess, examples=(
         "rs2v preprocess -i data/ -o images/ --size 128x72 --color bgr",
         "rs2v preprocess -i data/ -o images-gray/ --color gray --frames-limit 20",
+        "rs2v preprocess -i data/ -o road/ --size 128x72 --crop 0.25,0.35,0.75,0.75",
     ))
 
 
@@ -26,6 +27,7 @@ def preprocess(
     every: Annotated[int, typer.Option("--every", min=1, help="Keep every N-th frame first.")] = 1,
     frames_limit: Annotated[int | None, typer.Option("--frames-limit", min=1, help="Then keep at most N frames, evenly spaced (the original's frames_limit).")] = None,
     limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clips.")] = None,
+    crop: Annotated[str | None, typer.Option("--crop", help="Keep this region before resizing: LEFT,TOP,RIGHT,BOTTOM as fractions of the image (e.g. the road ahead: 0.25,0.35,0.75,0.75).")] = None,
 ) -> None:
     """Resize, recolour and subsample the frames of every clip into one safetensors file per clip."""
     from rich.console import Console
@@ -42,7 +44,11 @@ def preprocess(
             width, height = (int(v) for v in size.lower().split("x"))
         except ValueError:
             raise typer.BadParameter(f"expected WIDTHxHEIGHT, found {size!r}", param_hint="--size") from None
-        config = PreprocessConfig(width_px=width, height_px=height, color=color, every=every, frames_limit=frames_limit)
+        from roadscene2vec.images.preprocess import check_crop
+
+        region = None if crop is None else check_crop(crop.split(","), "--crop")
+        config = PreprocessConfig(width_px=width, height_px=height, color=color, every=every, frames_limit=frames_limit,
+                                  crop=region)
         folders = clip_folders(input_root)[:limit]
         if not folders:
             raise FileNotFoundError(f"{input_root}: no clip folders")

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator, model_validator
 
 from roadscene2vec.train.config import TaskName
 from roadscene2vec.types.task import TASK_ALIASES, TASK_NAMES
@@ -116,12 +116,22 @@ class FramesSpec(_Section):
         color: ``rgb``, ``bgr`` or ``gray``.
         every: Keep every ``every``-th frame first.
         frames_limit: Then at most this many frames per clip, evenly spaced (``null``: all).
+        crop: ``[left, top, right, bottom]`` fractions of each image kept before resizing
+            (``null``: the whole image; see ``images.preprocess.PreprocessConfig.crop``).
     """
 
     size: Annotated[str, StringConstraints(pattern=r"^\d+x\d+$")] = "64x64"
     color: Literal["rgb", "bgr", "gray"] = "rgb"
     every: int = Field(1, ge=1)
     frames_limit: int | None = Field(8, ge=1)
+    crop: tuple[float, float, float, float] | None = None
+
+    @field_validator("crop")
+    @classmethod
+    def _crop(cls, value: tuple[float, float, float, float] | None) -> tuple[float, float, float, float] | None:
+        if value is not None and not (0.0 <= value[0] < value[2] <= 1.0 and 0.0 <= value[1] < value[3] <= 1.0):
+            raise ValueError(f"expected 0 <= left < right <= 1 and 0 <= top < bottom <= 1, found {list(value)}")
+        return value
 
     @property
     def width_height(self) -> tuple[int, int]:
@@ -132,7 +142,8 @@ class FramesSpec(_Section):
     @property
     def key(self) -> str:
         """Folder name of the cached frames (one per setting)."""
-        return f"{self.size}-{self.color}-every{self.every}-limit{self.frames_limit or 'all'}"
+        crop = "" if self.crop is None else "-crop" + "_".join(f"{v:g}" for v in self.crop)
+        return f"{self.size}-{self.color}-every{self.every}-limit{self.frames_limit or 'all'}{crop}"
 
 
 class ModelSpec(_Section):

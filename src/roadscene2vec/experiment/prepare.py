@@ -140,7 +140,6 @@ def prepare_store(file: ExperimentFile, dataset: DatasetData, variant: str, out:
 
 
 def _frames_current(path: Path, config: Any, clip_ids: list[str]) -> bool:
-    from dataclasses import asdict
 
     from roadscene2vec.errors import RoadScene2VecError
     from roadscene2vec.images.preprocess import read_manifest
@@ -149,7 +148,7 @@ def _frames_current(path: Path, config: Any, clip_ids: list[str]) -> bool:
         manifest = read_manifest(path)
     except RoadScene2VecError:
         return False
-    return manifest.get("config") == asdict(config) and list(manifest.get("clips", [])) == clip_ids
+    return manifest.get("config") == config.to_json() and list(manifest.get("clips", [])) == clip_ids
 
 
 def prepare_frames(dataset: DatasetData, frames: FramesSpec, out: Path, *, model: str,
@@ -170,7 +169,7 @@ def prepare_frames(dataset: DatasetData, frames: FramesSpec, out: Path, *, model
                           "images; generate it with images: true or leave the model out of its cells")
     width, height = frames.width_height
     config = PreprocessConfig(width_px=width, height_px=height, color=frames.color, every=frames.every,
-                              frames_limit=frames.frames_limit)
+                              frames_limit=frames.frames_limit, crop=frames.crop)
     target = out / "frames" / dataset.name / frames.key
     if not _frames_current(target, config, [f.name for f in folders]):
         advance = (bar or _no_bar)(f"preprocess {dataset.name} ({frames.size})", len(folders))

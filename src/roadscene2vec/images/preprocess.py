@@ -43,6 +43,9 @@ class PreprocessConfig:
         color: ``"rgb"``, ``"bgr"`` or ``"gray"``.
         every: Keep every ``every``-th frame first.
         frames_limit: Then keep at most this many (the original's subsampling); ``None``: all.
+        crop: ``(left, top, right, bottom)`` region of each image kept before resizing, as
+            fractions of its width and height (``None``: the whole image). A crop of the road
+            ahead gives the distant cars that carry the risk more pixels at the same input size.
     """
 
     width_px: int = 128
@@ -50,6 +53,7 @@ class PreprocessConfig:
     color: str = "rgb"
     every: int = 1
     frames_limit: int | None = None
+    crop: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
         for name in ("width_px", "height_px", "every"):
@@ -60,18 +64,56 @@ class PreprocessConfig:
             raise ConfigError(f"preprocess.color: expected one of {COLORS}, found {self.color!r}")
         if self.frames_limit is not None and (not isinstance(self.frames_limit, int) or self.frames_limit < 1):
             raise ConfigError(f"preprocess.frames_limit: expected a positive integer or None, found {self.frames_limit!r}")
+        if self.crop is not None:
+            check_crop(self.crop, "preprocess.crop")
 
     @property
     def channels(self) -> int:
         """Channels per frame."""
         return 1 if self.color == "gray" else 3
 
+    def to_json(self) -> dict[str, Any]:
+        """The manifest's ``config`` (``crop`` only when set, so earlier manifests still match)."""
+        out = asdict(self)
+        if self.crop is None:
+            del out["crop"]
+        else:
+            out["crop"] = list(self.crop)
+        return out
+
+
+def check_crop(crop: object, field: str) -> tuple[float, float, float, float]:
+    """``crop`` as ``(left, top, right, bottom)`` fractions with ``0 <= left < right <= 1`` (same for top/bottom).
+
+    Raises:
+        ConfigError: Naming ``field``, what was expected and what was found.
+    """
+    expected = "four fractions (left, top, right, bottom) with 0 <= left < right <= 1 and 0 <= top < bottom <= 1"
+    try:
+        left, top, right, bottom = (float(v) for v in crop)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ConfigError(f"{field}: expected {expected}, found {crop!r}") from None
+    if not (0.0 <= left < right <= 1.0 and 0.0 <= top < bottom <= 1.0):
+        raise ConfigError(f"{field}: expected {expected}, found {crop!r}")
+    return left, top, right, bottom
+
+
+def crop_image(image: np.ndarray, crop: tuple[float, float, float, float] | None) -> np.ndarray:
+    """The ``crop`` region of ``image`` ``[H0, W0, ...]`` (whole pixels, at least one each way)."""
+    if crop is None:
+        return image
+    h, w = image.shape[:2]
+    left, top, right, bottom = crop
+    x0, y0 = min(int(round(left * w)), w - 1), min(int(round(top * h)), h - 1)
+    x1, y1 = max(int(round(right * w)), x0 + 1), max(int(round(bottom * h)), y0 + 1)
+    return image[y0:y1, x0:x1]
+
 
 def frame_tensor(image: np.ndarray, config: PreprocessConfig) -> np.ndarray:
-    """One BGR image ``[H0, W0, 3]`` -> uint8 ``[C, H, W]``."""
+    """One BGR image ``[H0, W0, 3]`` -> uint8 ``[C, H, W]`` (cropped first when ``config.crop`` is set)."""
     import cv2
 
-    small = cv2.resize(image, (config.width_px, config.height_px), interpolation=cv2.INTER_AREA)
+    small = cv2.resize(crop_image(image, config.crop), (config.width_px, config.height_px), interpolation=cv2.INTER_AREA)
     if config.color == "gray":
         return cv2.cvtColor(small, cv2.COLOR_BGR2GRAY)[None]
     if config.color == "rgb":
@@ -144,7 +186,7 @@ def preprocess_dataset(folders: Sequence[Path], out: Path, config: PreprocessCon
         if progress is not None:
             progress(done, len(folders), clip_id)
     write_json(out / "labels.json", summary)
-    manifest = {"format": FORMAT, "version": VERSION, "config": asdict(config), "channels": config.channels,
+    manifest = {"format": FORMAT, "version": VERSION, "config": config.to_json(), "channels": config.channels,
                 "clips": ids, "source": source}
     write_json(out / "manifest.json", manifest)
     return manifest

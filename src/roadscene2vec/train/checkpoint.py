@@ -297,8 +297,10 @@ def _tensor_spec_problems(saved: Mapping[str, Any], found: Mapping[str, Any]) ->
 
 def _tensor_remedy(saved: Mapping[str, Any]) -> str:
     if saved.get("kind") == "image-tensors":
+        crop = saved.get("crop")
+        crop_option = "" if crop is None else " --crop " + ",".join(f"{v:g}" for v in crop)
         return (f"re-run `rs2v preprocess --size {saved.get('width_px')}x{saved.get('height_px')} --color "
-                f"{saved.get('color')}` on the clips (the checkpoint's frame format), or retrain on this dataset")
+                f"{saved.get('color')}{crop_option}` on the clips (the checkpoint's frame format), or retrain on this dataset")
     return f"prepare the data as recorded in checkpoint.json ({json.dumps(dict(saved), sort_keys=True)}), or retrain on it"
 
 

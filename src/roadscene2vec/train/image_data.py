@@ -62,8 +62,10 @@ def image_data_for_checkpoint(checkpoint: str | Path, root: str | Path, *, for_p
     checkpoint, root = Path(checkpoint), Path(root)
     meta = ckpt.read_meta(checkpoint)
     manifest = read_manifest(root)
+    crop = manifest["config"].get("crop")
     spec = ImageFeatureSpec(int(manifest["channels"]), int(manifest["config"]["height_px"]),
-                            int(manifest["config"]["width_px"]), str(manifest["config"]["color"]))
+                            int(manifest["config"]["width_px"]), str(manifest["config"]["color"]),
+                            None if crop is None else tuple(float(v) for v in crop))
     ckpt.check_compatible(meta, spec, (), store=str(root))
     config = validate_config(meta.training, f"{checkpoint / ckpt.META_FILE}: training")
     return image_clip_data(root, config, for_prediction=for_prediction)

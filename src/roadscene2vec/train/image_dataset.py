@@ -162,6 +162,8 @@ class ImageClipDataset(Dataset):
         self.channels = int(manifest["channels"])
         self.height_px, self.width_px = int(manifest["config"]["height_px"]), int(manifest["config"]["width_px"])
         self.color = str(manifest["config"]["color"])
+        crop = manifest["config"].get("crop")
+        self.crop = None if crop is None else tuple(float(v) for v in crop)
         self.items: list[ImageClipItem] = []
         self.excluded: dict[str, str] = {}
         self.frame_period_s: dict[str, float] = {}
@@ -190,7 +192,7 @@ class ImageClipDataset(Dataset):
 
     def feature_spec(self) -> ImageFeatureSpec:
         """The frame shape and colour, for checkpoints."""
-        return ImageFeatureSpec(self.channels, self.height_px, self.width_px, self.color)
+        return ImageFeatureSpec(self.channels, self.height_px, self.width_px, self.color, self.crop)
 
     def collate(self, items: Sequence[ImageClipItem]) -> ImageClipBatch:
         """:func:`collate_image_clips` with this dataset's colour order."""
@@ -211,11 +213,15 @@ class ImageFeatureSpec:
     height_px: int
     width_px: int
     color: str
+    crop: tuple[float, ...] | None = None  # (left, top, right, bottom) fractions kept before resizing
 
     def to_json(self) -> dict:
-        """JSON-compatible description."""
-        return {"kind": "image-tensors", "channels": self.channels, "height_px": self.height_px,
-                "width_px": self.width_px, "color": self.color, "normalisation": "imagenet"}
+        """JSON-compatible description (``crop`` only when set: earlier checkpoints have none)."""
+        out = {"kind": "image-tensors", "channels": self.channels, "height_px": self.height_px,
+               "width_px": self.width_px, "color": self.color, "normalisation": "imagenet"}
+        if self.crop is not None:
+            out["crop"] = list(self.crop)
+        return out
 
 
 def is_image_dataset(path: str | Path) -> bool:
