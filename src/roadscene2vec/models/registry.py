@@ -137,4 +137,8 @@ def build_model(name: str, **kwargs: Any) -> nn.Module:
     except TypeError as exc:
         accepted = [p for p in signature.parameters if p not in ("self", "args", "kwargs")]
         raise ConfigError(f"model {name!r}: {exc}; accepted arguments: {accepted}") from None
-    return cls(**kwargs)
+    model = cls(**kwargs)
+    from roadscene2vec.models.pyg_sources import discard_generated_sources
+
+    discard_generated_sources()  # PyG's generated propagate files, now imported
+    return model
