@@ -54,11 +54,13 @@ class FrameBatch:
         node_id: object ``[F, M]`` node names (``""`` in padding).
         xy_ego_m: float32 ``[F, M, 2]`` position in the ego frame [m].
         heading_ego_rad: float32 ``[F, M]`` heading relative to the ego's, in (-pi, pi] [rad].
-        v_ego_mps: float32 ``[F, M, 2]`` velocity relative to the ego, ego frame [m/s].
+        v_ego_mps: float32 ``[F, M, 2]`` velocity relative to the ego, ego frame [m/s]; NaN for
+            a road user whose velocity is unknown (image tracks too short to measure one).
         width_m: float32 ``[F, M]`` body width [m].
         length_m: float32 ``[F, M]`` body length [m] (lights and signs: 0.5).
         speed_mps: float32 ``[F, M]`` ground speed, world frame [m/s] (the ego's own speed too,
-            which ``v_ego_mps`` cannot give: time headways need it).
+            which ``v_ego_mps`` cannot give: time headways need it); NaN where unknown, and in
+            every slot of a frame whose ego velocity is unknown (see :func:`to_ego_frame`).
         lane_index: int64 ``[F, M]`` source lane index (0 = leftmost), -1 unknown.
         lane_count: int64 ``[F]`` lanes of the frame's layout, 0 without a layout.
         lane_center_y_m: float32 ``[F, L]`` lateral position of each lane centre level with the
@@ -162,9 +164,15 @@ class FrameBatch:
         return _assemble(frames, config, ids, kinds, numbers, counts, lanes_per_frame, clip_id)
 
 
-def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray,
-                 heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, heading: np.ndarray,
+                 static: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """World positions and velocities ``[F, M]`` (slot 0 = the ego) in each frame's ego frame.
+
+    Unknown velocities are NaN (``types.UNKNOWN_VELOCITY``) and stay NaN relative to the ego. A
+    frame whose *ego* velocity is unknown (a dash-cam clip without a recorded speed) holds the
+    other velocities relative to the ego already (``types.Actor.velocity_mps``): they are used as
+    they are, and the ego's own relative velocity is 0. Only the ``static`` slots (bool ``[F, M]``,
+    lights and signs: world velocity 0) have an unknown relative velocity (NaN) there.
 
     Returns:
         ``(xy [F, M, 2], v [F, M, 2], cos [F, 1], sin [F, 1])``: position [m] and velocity [m/s]
@@ -174,9 +182,35 @@ def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray,
     cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
     dx, dy = x - x[:, :1], y - y[:, :1]
     dvx, dvy = vx - vx[:, :1], vy - vy[:, :1]
+    ego_unknown = np.isnan(vx[:, 0]) | np.isnan(vy[:, 0])
+    if ego_unknown.any():  # (ground truth never comes here: its values stay bit for bit)
+        dvx[ego_unknown], dvy[ego_unknown] = vx[ego_unknown], vy[ego_unknown]
+        dvx[ego_unknown, 0] = dvy[ego_unknown, 0] = 0.0
+        if static is not None:
+            lost = static & ego_unknown[:, None]
+            dvx[lost] = dvy[lost] = np.nan
     xy = np.stack([cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy], axis=-1)
     v = np.stack([cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy], axis=-1)
     return xy, v, cos_e, sin_e
+
+
+def static_slots(kind: np.ndarray, config: ExtractionConfig) -> np.ndarray:
+    """bool ``[F, M]``: the slots of traffic lights and signs (kind indices ``[F, M]``)."""
+    kinds = [config.kind_index(k) for k in (config.light_kind, config.sign_kind) if k is not None]
+    return np.isin(kind, kinds) if kinds else np.zeros(kind.shape, dtype=bool)
+
+
+def ground_speeds(vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
+    """Horizontal ground speeds ``[F, M]`` [m/s] of world velocities ``[F, M]`` (slot 0 = the ego).
+
+    NaN where the velocity is unknown, and in every slot of a frame whose ego velocity is
+    unknown: its velocities are relative to the ego (:func:`to_ego_frame`), not ground speeds.
+    """
+    speed = np.hypot(vx, vy)
+    ego_unknown = np.isnan(speed[:, 0])
+    if ego_unknown.any():
+        speed[ego_unknown] = np.nan
+    return speed
 
 
 def _lane(index: int | None) -> int:
@@ -210,7 +244,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
     blinker = padded(num[9].astype(np.int8), 0, np.int8)
-    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading)
+    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading, static_slots(kind, config))
     L = max([len(lanes) for lanes in lanes_per_frame], default=0)
     centre = np.full((F, L), np.nan)
     lane_width = np.full((F, L), np.nan)
@@ -233,7 +267,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
         lane_count=np.asarray([len(lanes) for lanes in lanes_per_frame], dtype=np.int64).reshape(F),
         lane_center_y_m=centre.astype(np.float32), lane_width_m=lane_width.astype(np.float32),
         ego_lane=ego_lane, ego_invading_lane=invading, carla=carla,
-        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32), blinker=blinker,
+        length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
     )
 
 

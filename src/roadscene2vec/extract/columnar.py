@@ -14,7 +14,7 @@ from typing import cast
 import numpy as np
 
 from roadscene2vec.extract.actor_types import ActorTyper
-from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, to_ego_frame
+from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speeds, static_slots, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import INT_NULL, FrameColumns
@@ -169,7 +169,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
     blinker = padded(num[9].astype(np.int8), 0, np.int8)
-    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading)
+    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading, static_slots(kind, config))
     lane_count = np.diff(columns.lane_ptr)
     L = int(lane_count.max()) if F and lane_count.size else 0
     centre, lane_width = np.full((F, L), np.nan), np.full((F, L), np.nan)
@@ -193,7 +193,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
         lane_count=lane_count.astype(np.int64), lane_center_y_m=centre.astype(np.float32),
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
         ego_invading_lane=invading.astype(np.int64), carla=carla,
-        length_m=length.astype(np.float32), speed_mps=np.hypot(vx, vy).astype(np.float32), blinker=blinker,
+        length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
     )  # fmt: skip
 
 

@@ -159,6 +159,9 @@ class DefaultRules:
         exj, eyj = extent_along_axes(np.take(take["length_m"], at_j), np.take(take["width_m"], at_j), hj)
         v = batch.v_ego_mps.reshape(-1, 2)
         dv = np.take(v, at_j, axis=0) - np.take(v, at_i, axis=0)
+        # No timing relation from an unknown velocity (NaN: an image track too short to measure
+        # one): neither when they would touch nor whether one follows the other can be told.
+        allowed = allowed & np.isfinite(dv).all(axis=1)
         reach_x, reach_y = exi + exj, eyi + eyj
         kind = np.maximum(batch.kind.ravel(), 0)
         in_lanes = self.tables.lane_kinds[np.take(kind, at_i)] & self.tables.lane_kinds[np.take(kind, at_j)]

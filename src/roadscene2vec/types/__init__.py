@@ -1,6 +1,6 @@
 """The data model: frozen, validated classes with SI units, numpy and the standard library only."""
 
-from roadscene2vec.types.actor import Actor, Signals
+from roadscene2vec.types.actor import UNKNOWN_VELOCITY, Actor, Signals, velocity_known
 from roadscene2vec.types.clip import (
     CLIP_ID_PATTERN,
     DEFAULT_RISKY_THRESHOLD,
@@ -19,6 +19,7 @@ __all__ = [
     "DEFAULT_RISKY_THRESHOLD",
     "OUTCOMES",
     "TASK_ALIASES",
+    "UNKNOWN_VELOCITY",
     "Actor",
     "ActorKind",
     "Clip",
@@ -35,4 +36,5 @@ __all__ = [
     "TrafficLight",
     "Waypoint",
     "outcome_class",
+    "velocity_known",
 ]

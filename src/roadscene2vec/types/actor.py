@@ -8,6 +8,7 @@ converted by their readers.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from roadscene2vec.errors import ValidationError
@@ -17,6 +18,8 @@ from roadscene2vec.types.kinds import ActorKind
 Vec3 = tuple[float, float, float]
 #: Actor id (and scene-graph node id) of the ego vehicle, in every source and graph.
 EGO_ID = "ego"
+#: ``Actor.velocity_mps`` of a road user whose velocity is not known [m/s].
+UNKNOWN_VELOCITY: Vec3 = (math.nan, math.nan, math.nan)
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,6 +37,32 @@ class Signals:
                 raise ValidationError(f"Signals.{name}: expected a bool or None, found {value!r}")
 
 
+def _is_nan(value: object) -> bool:
+    if isinstance(value, bool | str | bytes):
+        return False
+    try:
+        return math.isnan(float(value))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
+def _velocity(owner: str, value: Vec3) -> Vec3:
+    """Three finite numbers, or :data:`UNKNOWN_VELOCITY` (all NaN); anything else raises."""
+    try:
+        raw = tuple(value)
+    except TypeError:
+        raw = ()
+    if len(raw) == 3 and all(_is_nan(v) for v in raw):
+        return UNKNOWN_VELOCITY
+    velocity = _checks.vector(owner, "velocity_mps", value, 3)
+    return (velocity[0], velocity[1], velocity[2])
+
+
+def velocity_known(actor: Actor) -> bool:
+    """Whether ``actor.velocity_mps`` is known (not :data:`UNKNOWN_VELOCITY`)."""
+    return not math.isnan(actor.velocity_mps[0])
+
+
 @dataclass(frozen=True, slots=True)
 class Actor:
     """One road user at one instant.
@@ -43,7 +72,11 @@ class Actor:
         kind: Kind of road user.
         position_m: Centre of the bounding box on the ground, ``(x, y, z)`` [m], world frame.
         heading_rad: Yaw [rad], counter-clockwise from world ``+x``.
-        velocity_mps: Velocity ``(vx, vy, vz)`` [m/s], world frame.
+        velocity_mps: Velocity ``(vx, vy, vz)`` [m/s], world frame; all three NaN when unknown
+            (:data:`UNKNOWN_VELOCITY`: image sources, for a track too short to measure one or an
+            ego whose speed was not recorded). A frame whose ego velocity is unknown gives the
+            other actors' velocities relative to the ego (the only ones a camera measures):
+            see :func:`velocity_known`.
         size_m: Bounding-box ``(length, width, height)`` [m].
         acceleration_mps2: Acceleration ``(ax, ay, az)`` [m/s²], world frame; ``None`` if unknown.
         pitch_rad: Pitch [rad] (0 on flat ground).
@@ -87,7 +120,7 @@ class Actor:
         set_ = object.__setattr__
         set_(self, "kind", kind)
         set_(self, "position_m", _checks.vector(owner, "position_m", self.position_m, 3))
-        set_(self, "velocity_mps", _checks.vector(owner, "velocity_mps", self.velocity_mps, 3))
+        set_(self, "velocity_mps", _velocity(owner, self.velocity_mps))
         size = _checks.vector(owner, "size_m", self.size_m, 3)
         if min(size) <= 0.0:
             raise ValidationError(f"{owner}.size_m: expected positive sizes, found {size!r}")
@@ -115,7 +148,7 @@ class Actor:
 
     @property
     def speed_mps(self) -> float:
-        """Horizontal speed [m/s]."""
+        """Horizontal speed [m/s] (NaN when the velocity is unknown)."""
         vx, vy, _ = self.velocity_mps
         return float((vx * vx + vy * vy) ** 0.5)
 

@@ -24,6 +24,11 @@ beside in the next lane gets no TTC, however it drifts. Every other pair (crossi
 pedestrians) keeps the contact time.
 
 Both relations are symmetric (the same relation in both directions), like proximity.
+
+Unknown velocities (NaN; image sources, see ``types.Actor.velocity_mps``): a pair whose relative
+velocity is unknown gets neither relation (the rule masks it out). TTC needs only the relative
+velocity, so frames without the ego's own speed (a dash-cam clip without a recorded speed) still
+get TTC; headway needs the follower's ground speed, so where that is unknown (NaN) there is none.
 """
 
 from __future__ import annotations
@@ -136,7 +141,7 @@ def time_headway(dx_m: np.ndarray, dvx_mps: np.ndarray, speed_i_mps: np.ndarray,
     Args:
         dx_m: Longitudinal position of ``j`` relative to ``i`` (ego frame) [m], ``[P]``.
         dvx_mps: Longitudinal velocity of ``j`` relative to ``i`` [m/s].
-        speed_i_mps, speed_j_mps: Ground speeds of ``i`` and ``j`` [m/s].
+        speed_i_mps, speed_j_mps: Ground speeds of ``i`` and ``j`` [m/s] (NaN unknown: no headway).
         reach_x_m: Sum of the half lengths along x [m] (the gap is ``|dx| - reach``).
         following: bool ``[P]``: same lane and similar heading.
         min_speed_mps: The follower must drive faster than this.
@@ -146,7 +151,7 @@ def time_headway(dx_m: np.ndarray, dvx_mps: np.ndarray, speed_i_mps: np.ndarray,
     rear_speed = np.where(j_ahead, speed_i_mps, speed_j_mps).astype(np.float64)
     opening = np.where(j_ahead, dvx_mps, -dvx_mps)  # leader's speed minus follower's
     gap = np.maximum(np.abs(dx_m) - reach_x_m, 0.0)
-    ok = following & (rear_speed > min_speed_mps) & (opening <= max_opening_mps)
+    ok = following & np.isfinite(rear_speed) & (rear_speed > min_speed_mps) & (opening <= max_opening_mps)
     return np.where(ok, gap / np.where(ok, rear_speed, 1.0), np.inf)
 
 
