@@ -8,7 +8,7 @@ Two sources of frames, one kind of store:
   ``rs2v train-detector``) and a bird's-eye projection (``--bev``: the original's ``bev.json`` or a
   camera model; default each clip's ``rs2v/camera.json``); graphs by the same rules.
 
-The store's manifest records the source kind (and detector, BEV, threshold, lanes); appending to a
+The store's manifest records the source kind (and detector, BEV, threshold, lanes, ego speed); appending to a
 store made another way is refused.
 """
 
@@ -22,11 +22,13 @@ import typer
 
 from roadscene2vec.cli.vocabulary import (
     DEVICE_HELP,
+    EGO_SPEED_HELP,
     LANES_HELP,
     ON_ERROR_DEFAULT,
     ON_ERROR_HELP,
     SCORE_THRESHOLD_DEFAULT,
     SCORE_THRESHOLD_HELP,
+    EgoSpeed,
     FrameSource,
     Lanes,
     OnError,
@@ -71,6 +73,7 @@ def extract(
     device: Annotated[str, typer.Option("--device", help="With --source images: " + DEVICE_HELP)] = "cpu",
     batch_size: Annotated[int | None, typer.Option("--batch-size", min=1, help="With --source images: images per forward pass (1 is fastest on a CPU; more on a GPU).", show_default="1")] = None,
     lanes: Annotated[Lanes | None, typer.Option("--lanes", help="With --source images: " + LANES_HELP[0].lower() + LANES_HELP[1:], show_default="auto")] = None,
+    ego_speed: Annotated[EgoSpeed | None, typer.Option("--ego-speed", help="With --source images: " + EGO_SPEED_HELP[0].lower() + EGO_SPEED_HELP[1:], show_default="auto")] = None,
     debug: Annotated[bool, typer.Option("--debug", help="On a failed clip, also print the traceback of its cause.")] = False,
     max_actors_per_frame: Annotated[int, typer.Option("--max-actors-per-frame", min=1, help="Refuse clips with more road users in a frame.")] = 10_000,
     max_frames: Annotated[int, typer.Option("--max-frames", min=1, help="Refuse clips with more frames.")] = 200_000,
@@ -109,7 +112,7 @@ def extract(
         )  # fmt: skip
         image_options = {"detector": detector, "bev": bev, "score_threshold": score_threshold,
                          "device": None if device == "cpu" else device,  # the default is no image option
-                         "batch_size": batch_size, "lanes": lanes}
+                         "batch_size": batch_size, "lanes": lanes, "ego_speed": ego_speed}
         work_kwargs, source_info = _source_setup(source, image_options, cfg, 1 if scheduler else workers)
         folders = [] if input_root is None else list_clip_folders(input_root, limit)
     except (RoadScene2VecError, OSError) as exc:
@@ -194,6 +197,7 @@ def _source_setup(source: str, image_options: dict[str, Any], cfg, workers: int 
         image_options["detector"], bev=None if bev is None else str(bev), score_threshold=image_options["score_threshold"],
         device=image_options["device"] or "cpu", batch_size=image_options["batch_size"] or 1,
         frames_limit=cfg.frames_limit, lanes=lanes, threads=_threads_per_worker(workers),
+        ego_speed=image_options.get("ego_speed") or "auto",
     ).resolved()  # fmt: skip
     if bev is not None:
         try:

@@ -38,6 +38,7 @@ ON_ERROR_HELP = (
 Rules = Literal["default", "compat"]
 Preset = Literal["default", "compat", "metres", "risk", "risk-path"]
 Lanes = Literal["auto", "offsets", "markings"]
+EgoSpeed = Literal["auto", "recorded", "none"]
 FrameSource = Literal["scenes", "images"]
 Layout = Literal["dot", "neato"]
 Part = Literal["auto", "all", "train", "val", "test"]
@@ -48,6 +49,9 @@ Color = Literal["rgb", "bgr", "gray"]
 LANES_HELP = ("Lane placement of detected road users: auto (lane lines where a camera model gives them, else "
               "lateral offsets), offsets, or markings (lane lines found in the image; needs a camera model).")
 DEVICE_HELP = "cpu, cuda, cuda:N, mps or auto (a GPU when there is one)."
+EGO_SPEED_HELP = ("The ego's own speed, for ground speeds and time headways: auto (the clip's recorded ego state "
+                  "when it has scene_raw/, else none), recorded (required), or none (relative velocities only: "
+                  "time to collision, no headway). Each clip's metadata records which it got (image_ego_speed).")
 SCORE_THRESHOLD_HELP = "Minimum detection confidence."
 SCORE_THRESHOLD_DEFAULT = "the detector's recommended one, else 0.5"
 JSON_HELP = "Print the result as JSON to stdout instead of tables."

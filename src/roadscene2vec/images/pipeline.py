@@ -19,6 +19,7 @@ from pathlib import Path
 from roadscene2vec.detect.detections import Detections, Detector, ImageFrame
 from roadscene2vec.errors import ConfigError, SourceFormatError
 from roadscene2vec.images.bev_camera import CameraBev
+from roadscene2vec.images.ego_speed import EgoSpeedMode, check_mode, ego_motion_for
 from roadscene2vec.images.lane_markings import LaneLines, find_lane_lines
 from roadscene2vec.images.to_frames import ToFramesConfig, detections_to_frames
 from roadscene2vec.types import Clip, Frame
@@ -40,6 +41,8 @@ class ImageClipResult:
         graphs: The scene graphs (``None`` when no extractor was given).
         seconds: Wall time per stage: ``detect`` (decoding, detection and lane lines),
             ``project``, ``graphs`` [s].
+        ego_speed: Where the ego's speed came from: ``"recorded"`` (the clip's recorded ego
+            state) or ``"none"`` (unknown: relative velocities only; see :mod:`.ego_speed`).
     """
 
     frames: tuple[ImageFrame, ...]
@@ -48,6 +51,7 @@ class ImageClipResult:
     scene_frames: tuple[Frame, ...]
     graphs: GraphBatch | None
     seconds: dict[str, float] = field(default_factory=dict)
+    ego_speed: str = "none"
 
 
 def list_image_frames(folder: str | Path, frames_limit: int | None = None) -> list[ImageFrame]:
@@ -116,7 +120,7 @@ def _timestamps(folder: Path, frames: list[ImageFrame]) -> list[float]:
 def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, *,
                    config: ToFramesConfig | None = None, frames_limit: int | None = None,
                    every: int = 1, max_frames: int | None = None,
-                   only_frames: set[int] | None = None) -> ImageClipResult:
+                   only_frames: set[int] | None = None, ego_speed: str = "auto") -> ImageClipResult:
     """Detect, project and (with an extractor) build the graphs of one clip folder.
 
     Args:
@@ -130,7 +134,14 @@ def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, 
         every: Then keep every ``every``-th frame (previews).
         max_frames: Then keep at most this many (previews).
         only_frames: Then keep only these frame numbers (pictures of chosen moments).
+        ego_speed: ``"auto"``, ``"recorded"`` or ``"none"`` (:mod:`.ego_speed`).
+
+    Raises:
+        SourceFormatError: No images; with ``ego_speed`` ``"recorded"``, no readable recorded
+            ego state (also with ``"auto"`` when ``scene_raw/`` exists but cannot be read).
+        ConfigError: An unknown ``ego_speed``.
     """
+    check_mode(ego_speed)
     folder = Path(folder)
     if frames_limit is None and extractor is not None:
         frames_limit = extractor.config.frames_limit
@@ -139,22 +150,23 @@ def run_image_clip(folder: str | Path, detector: Detector, bev, extractor=None, 
         frames = [f for f in frames if f.frame_index in only_frames]
         if not frames:
             raise SourceFormatError(f"none of the frames {sorted(only_frames)} is in the clip", path=folder)
+    motion = ego_motion_for(folder, [f.frame_index for f in frames], ego_speed)
     t0 = time.perf_counter()
     detections, lines = detect_frames(detector, frames, lanes_bev=lanes_bev_for(bev, config))
     t1 = time.perf_counter()
     scene = detections_to_frames(detections, bev, [f.frame_index for f in frames], _timestamps(folder, frames),
-                                 config, lines)
+                                 config, lines, motion.speeds_mps, motion.yaw_rates_radps)
     t2 = time.perf_counter()
     graphs = extractor.extract_frames(scene) if extractor is not None else None
     t3 = time.perf_counter()
     return ImageClipResult(tuple(frames), tuple(detections), tuple(lines), tuple(scene), graphs,
-                           {"detect": t1 - t0, "project": t2 - t1, "graphs": t3 - t2})
+                           {"detect": t1 - t0, "project": t2 - t1, "graphs": t3 - t2}, motion.source)
 
 
 def extract_image_clip(folder: str | Path, detector: Detector, bev, extractor, *,
-                       config: ToFramesConfig | None = None) -> GraphBatch:
+                       config: ToFramesConfig | None = None, ego_speed: str = "auto") -> GraphBatch:
     """The scene graphs of one clip folder's images (subsampled by the extractor's ``frames_limit``)."""
-    result = run_image_clip(folder, detector, bev, extractor, config=config)
+    result = run_image_clip(folder, detector, bev, extractor, config=config, ego_speed=ego_speed)
     assert result.graphs is not None
     return result.graphs
 
@@ -178,6 +190,10 @@ class ImageSource:
         threads: Torch CPU threads of the process that runs the detector (``None``: torch's
             choice, one per core). With several worker processes each should get its share of
             the cores, or they slow each other down.
+        ego_speed: The ego's own speed (:mod:`.ego_speed`): ``"auto"`` (default: the clip's
+            recorded ego state when it has one, else none), ``"recorded"`` (required) or
+            ``"none"`` (relative velocities only: TTC but no headway). Each clip's metadata
+            records which it got (``image_ego_speed``).
 
     Raises:
         ConfigError: A field out of range (named in the message).
@@ -191,9 +207,11 @@ class ImageSource:
     frames_limit: int | None = None
     lanes: str = "auto"
     threads: int | None = None
+    ego_speed: EgoSpeedMode = "auto"
 
     def __post_init__(self) -> None:
         ToFramesConfig(lanes=self.lanes)  # validates lanes
+        check_mode(self.ego_speed)
         if self.threads is not None and (isinstance(self.threads, bool) or int(self.threads) < 1):
             raise ConfigError(f"threads: expected >= 1 or None, found {self.threads!r}")
         if self.score_threshold is not None and not 0.0 <= float(self.score_threshold) <= 1.0:
@@ -232,6 +250,7 @@ class ImageSource:
             "bev_sha256": _file_sha256(None if self.bev is None else Path(self.bev)),
             "score_threshold": self.score_threshold,
             "lanes": self.lanes,
+            "ego_speed": self.ego_speed,
         }
 
 
@@ -292,7 +311,8 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
     """A :class:`Clip` of a folder's images whose frames are built from detections.
 
     Labels, metadata and the ignore flag are read as for any clip folder; ``scene_raw/`` is not
-    needed. With ``frames_limit``, a collision frame that subsampling dropped moves to the next
+    needed (with ``ego_speed`` ``"auto"`` its ego speed is used when it is there), and the
+    metadata gets ``image_ego_speed``: ``"recorded"`` or ``"none"``. With ``frames_limit``, a collision frame that subsampling dropped moves to the next
     kept frame (the last one if none follows), so the label survives.
 
     Use it as the store pipeline's reader: ``functools.partial(read_image_clip, source=...)``.
@@ -300,6 +320,7 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
     from dataclasses import replace
 
     from roadscene2vec.images.bev_loader import load_bev
+    from roadscene2vec.images.ego_speed import METADATA_KEY as EGO_SPEED_KEY
     from roadscene2vec.sources.original import labels as label_files
     from roadscene2vec.sources.original.sidecar import read_clip_sidecar
     from roadscene2vec.sources.original.trim import trim_clip
@@ -307,7 +328,7 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
     folder = Path(folder)
     bev = load_bev(source.bev if source.bev is not None else folder)
     result = run_image_clip(folder, detector_for(source), bev, None, config=ToFramesConfig(lanes=source.lanes),
-                            frames_limit=source.frames_limit)
+                            frames_limit=source.frames_limit, ego_speed=source.ego_speed)
     record = read_clip_sidecar(folder)
     labels = label_files.read_labels(folder, **({"risky_threshold": record.risky_threshold} if record else {}))
     if record is not None and record.collision is not None:
@@ -322,7 +343,7 @@ def read_image_clip(folder: Path, source: ImageSource) -> Clip:
         frames=result.scene_frames,
         frame_period_s=period,
         labels=labels,
-        metadata=label_files.read_metadata(folder),
+        metadata={**label_files.read_metadata(folder), EGO_SPEED_KEY: result.ego_speed},
         ignored=label_files.read_ignore(folder),
         image_paths={f.frame_index: f.path for f in result.frames if f.path is not None},
     ), path=folder / label_files.METADATA_FILE)  # rs2v app's non-destructive trim

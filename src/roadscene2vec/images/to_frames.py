@@ -12,7 +12,16 @@ world coordinates *are* ego coordinates (``x`` ahead, ``y`` left, metres).
   position, and the position moves ahead by half the typical length. For a vehicle aligned with
   the road this recovers the footprint centre the ground truth uses (the plain bottom-centre
   puts a 12 m truck 6 m too close and a car in the next lane ~1 m too close to the ego's lane).
-  Without it, the original's bottom-centre point is used. Velocity is unknown (0).
+  Without it, the original's bottom-centre point is used.
+* **Velocities** (over a clip, :func:`detections_to_frames`): each track's line fit over
+  ``velocity_frames`` frames either side gives the road user's velocity relative to the ego
+  (:func:`~roadscene2vec.images.tracking.track_velocities`); with fewer than
+  ``velocity_min_samples`` positions it is unknown (``types.UNKNOWN_VELOCITY``, NaN), and the
+  timing relations leave the road user out. Given the ego's forward speed ``v`` (a recorded
+  speed, :mod:`.ego_speed`), the ego moves at ``(v, 0)`` and a road user at ``relative + (v, 0)``
+  (ego frame); without it the ego's velocity is unknown and the road users' velocities are the
+  relative ones (``extract.arrays.to_ego_frame``): TTC is still computed, headway is not. A
+  single image (:func:`detections_to_frame` alone) has no velocities.
 * **Lanes**: given the frame's painted lane lines (:mod:`.lane_markings`, found with a camera
   model), the frame gets a lane layout, each road user the lane its position falls in and the
   road's direction as heading, and the ego an invading lane while it drifts across; without
@@ -40,7 +49,7 @@ from roadscene2vec.detect.detections import ACTOR_KINDS, Detections
 from roadscene2vec.errors import ConfigError, ValidationError
 from roadscene2vec.images.bev_camera import CameraBev
 from roadscene2vec.types import Actor, ActorKind, Frame, LightState, Sign, SignKind, TrafficLight
-from roadscene2vec.types.actor import EGO_ID
+from roadscene2vec.types.actor import EGO_ID, UNKNOWN_VELOCITY
 
 #: Typical ``(length, width, height)`` [m] per kind (the SUMO vehicle types of roadscene2vec).
 TYPICAL_SIZES_M: Mapping[str, tuple[float, float, float]] = {
@@ -77,6 +86,10 @@ class ToFramesConfig:
         smooth_frames: Frames before and after each one used to smooth a track's positions
             (0: no smoothing).
         track_min_iou: Box overlap that continues a track from one frame to the next.
+        velocity_frames: Frames before and after each one used to fit a track's velocity
+            (0: no velocities, all unknown).
+        velocity_min_samples: Fewest positions of the track within that window for a velocity
+            (>= 2); fewer: unknown.
     """
 
     footprint_correction: bool = True
@@ -90,6 +103,8 @@ class ToFramesConfig:
     box_fit: bool = True
     smooth_frames: int = 2
     track_min_iou: float = 0.3
+    velocity_frames: int = 4
+    velocity_min_samples: int = 3
 
     def __post_init__(self) -> None:
         if self.lanes not in ("auto", "markings", "offsets"):
@@ -98,6 +113,14 @@ class ToFramesConfig:
             raise ConfigError(f"max_distance_m: expected > 0, found {self.max_distance_m!r}")
         if self.hood_margin_px < 0:
             raise ConfigError(f"hood_margin_px: expected >= 0, found {self.hood_margin_px!r}")
+        for name in ("smooth_frames", "velocity_frames"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ConfigError(f"{name}: expected an integer >= 0 [frames], found {value!r}")
+        if isinstance(self.velocity_min_samples, bool) or not isinstance(self.velocity_min_samples, int) \
+                or self.velocity_min_samples < 2:
+            raise ConfigError(f"velocity_min_samples: expected an integer >= 2 (a slope needs two positions), "
+                              f"found {self.velocity_min_samples!r}")
         missing = sorted(set(ACTOR_KINDS) - set(self.sizes_m))
         if missing:
             raise ConfigError(f"sizes_m: missing kinds {missing}")
@@ -187,10 +210,13 @@ class Placement:
     Attributes:
         xy_ego_m: float64 ``[D, 2]`` position of each detection (NaN when dropped).
         kept: bool ``[D]``.
+        v_ego_mps: float64 ``[D, 2]`` velocity relative to the ego, ego frame [m/s] (NaN when
+            unknown); ``None``: all unknown.
     """
 
     xy_ego_m: np.ndarray
     kept: np.ndarray
+    v_ego_mps: np.ndarray | None = None
 
 
 def place_detections(detections: Detections, bev, config: ToFramesConfig, heading_rad: float = 0.0) -> Placement:
@@ -226,7 +252,8 @@ def place_detections(detections: Detections, bev, config: ToFramesConfig, headin
 
 def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp_s: float = 0.0,
                         config: ToFramesConfig | None = None, *, lane_lines=None,
-                        previous_offset_m: float | None = None, placement: Placement | None = None) -> Frame:
+                        previous_offset_m: float | None = None, placement: Placement | None = None,
+                        ego_speed_mps: float = math.nan) -> Frame:
     """One :class:`Frame` from the detections of one image.
 
     Args:
@@ -238,7 +265,9 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
         config: Placement options.
         lane_lines: The image's :class:`~roadscene2vec.images.lane_markings.LaneLines`, if found.
         previous_offset_m: The ego's lane offset in the previous frame (for the invading lane).
-        placement: Positions computed beforehand (smoothed over the clip); default: placed here.
+        placement: Positions (and velocities) computed beforehand over the clip; default: placed
+            here, without velocities.
+        ego_speed_mps: The ego's forward speed [m/s]; NaN: unknown (see the module docstring).
 
     Raises:
         ValidationError: Two detections share an id.
@@ -261,7 +290,11 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
         lanes, ego_lane, invading = assignment.layout, assignment.layout.ego_lane_index, assignment.invading_lane
         lane_of = dict(zip(users, assignment.actor_lanes, strict=True))
         heading = float(lane_lines.road_heading_rad)
-    ego = Actor(EGO_ID, ActorKind.CAR, (0.0, 0.0, 0.0), 0.0, size_m=config.ego_size_m, name="ego", lane_index=ego_lane)
+    ego_known = math.isfinite(ego_speed_mps)
+    ego = Actor(EGO_ID, ActorKind.CAR, (0.0, 0.0, 0.0), 0.0,
+                velocity_mps=(float(ego_speed_mps), 0.0, 0.0) if ego_known else UNKNOWN_VELOCITY,
+                size_m=config.ego_size_m, name="ego", lane_index=ego_lane)
+    relative = placement.v_ego_mps if placement.v_ego_mps is not None else np.full((len(detections), 2), np.nan)
     actors, lights, signs = [], [], []
     for i in kept:
         label, (x, y) = detections.labels[i], placement.xy_ego_m[i]
@@ -271,7 +304,10 @@ def detections_to_frame(detections: Detections, bev, frame_index: int, timestamp
         elif label == "sign":
             signs.append(Sign(ids[i], position, SignKind.OTHER, None, math.pi))
         else:
-            actors.append(Actor(ids[i], ActorKind(label), position, heading or 0.0,
+            rvx, rvy = (float(v) for v in relative[i])
+            velocity = UNKNOWN_VELOCITY if not (math.isfinite(rvx) and math.isfinite(rvy)) else (
+                (rvx + float(ego_speed_mps), rvy, 0.0) if ego_known else (rvx, rvy, 0.0))
+            actors.append(Actor(ids[i], ActorKind(label), position, heading or 0.0, velocity_mps=velocity,
                                 size_m=tuple(config.sizes_m[label]), lane_index=lane_of.get(i),
                                 name=f"detection score {float(detections.scores[i]):.2f}"))
     return Frame(int(frame_index), float(timestamp_s), ego, tuple(actors), tuple(lights), tuple(signs),
@@ -287,33 +323,63 @@ def ego_lane_offset(frame: Frame) -> float | None:
 
 def detections_to_frames(detections: Sequence[Detections], bev, frame_indices: Sequence[int],
                          timestamps_s: Sequence[float] | None = None, config: ToFramesConfig | None = None,
-                         lane_lines: Sequence | None = None) -> list[Frame]:
+                         lane_lines: Sequence | None = None,
+                         ego_speeds_mps: Sequence[float] | None = None,
+                         ego_yaw_rates_radps: Sequence[float] | None = None) -> list[Frame]:
     """:func:`detections_to_frame` for every image of a clip, in order: positions are smoothed
-    along tracks, nodes named by track when the detector gives no ids, and the ego's lane offset
-    of each frame informs the next one's invading lane."""
+    along tracks and velocities fitted to them, nodes named by track when the detector gives no
+    ids, and the ego's lane offset of each frame informs the next one's invading lane.
+
+    Args:
+        ego_speeds_mps: The ego's forward speed in each frame [m/s] (NaN where unknown);
+            ``None``: unknown throughout (relative velocities only).
+        ego_yaw_rates_radps: The ego's yaw rate in each frame [rad/s] (NaN or ``None``: not
+            corrected). The ego frame turns with the ego, so a track's slope in it is the relative
+            velocity minus ``w x r``; ``w x r = (-w y, w x)`` at the smoothed position is added back.
+
+    Raises:
+        ValidationError: Detections, lane lines, ego speeds or yaw rates not one per frame.
+    """
     from dataclasses import replace
 
-    from roadscene2vec.images.tracking import smooth_tracks, track_detections
+    from roadscene2vec.images.tracking import smooth_tracks, track_detections, track_velocities
 
     config = config or ToFramesConfig()
     n = len(frame_indices)
     if len(detections) != n or (lane_lines is not None and len(lane_lines) != n):
         raise ValidationError(f"{len(detections)} detections (and lane lines) for {n} frames")
+    if ego_speeds_mps is not None and len(ego_speeds_mps) != n:
+        raise ValidationError(f"ego_speeds_mps: expected one speed per frame ({n}), found {len(ego_speeds_mps)}")
+    speeds = [math.nan] * n if ego_speeds_mps is None else [float(v) for v in ego_speeds_mps]
+    if ego_yaw_rates_radps is not None and len(ego_yaw_rates_radps) != n:
+        raise ValidationError(f"ego_yaw_rates_radps: expected one yaw rate per frame ({n}), "
+                              f"found {len(ego_yaw_rates_radps)}")
     stamps = list(timestamps_s) if timestamps_s is not None else [0.1 * k for k in range(n)]
     lines = list(lane_lines) if lane_lines is not None else [None] * n
     use = config.lanes != "offsets"
     placements = [place_detections(d, bev, config, ll.road_heading_rad if (use and ll is not None) else 0.0)
                   for d, ll in zip(detections, lines, strict=True)]
     tracks = track_detections(detections, config.track_min_iou)
-    smoothed = smooth_tracks([p.xy_ego_m for p in placements], tracks, stamps, config.smooth_frames)
+    raw_xy = [p.xy_ego_m for p in placements]
+    smoothed = smooth_tracks(raw_xy, tracks, stamps, config.smooth_frames)
+    if config.velocity_frames > 0:
+        velocities = track_velocities(raw_xy, tracks, stamps, config.velocity_frames, config.velocity_min_samples)
+    else:
+        velocities = [np.full((len(d), 2), np.nan) for d in detections]
+    if ego_yaw_rates_radps is not None:
+        for k, w in enumerate(ego_yaw_rates_radps):
+            if math.isfinite(w):
+                velocities[k] = velocities[k] + float(w) * np.column_stack([-smoothed[k][:, 1], smoothed[k][:, 0]])
     frames, previous = [], None
     for k in range(n):
         det = detections[k]
         if det.ids is None:
             det = replace(det, ids=tuple(f"t{t}" for t in tracks[k].tolist()))
-        placement = Placement(np.where(placements[k].kept[:, None], smoothed[k], np.nan), placements[k].kept)
+        kept = placements[k].kept[:, None]
+        placement = Placement(np.where(kept, smoothed[k], np.nan), placements[k].kept,
+                              np.where(kept, velocities[k], np.nan))
         frame = detections_to_frame(det, bev, frame_indices[k], stamps[k], config, lane_lines=lines[k],
-                                    previous_offset_m=previous, placement=placement)
+                                    previous_offset_m=previous, placement=placement, ego_speed_mps=speeds[k])
         previous = ego_lane_offset(frame)
         frames.append(frame)
     return frames
