@@ -37,6 +37,7 @@ def test_speed_is_horizontal_norm(vx, vy, vz):
         ({"position_m": (0, float("nan"), 0)}, "position_m"),
         ({"position_m": (True, 0, 0)}, "position_m"),
         ({"velocity_mps": (0, float("inf"), 0)}, "velocity_mps"),
+        ({"velocity_mps": (float("nan"), 0, 0)}, "velocity_mps"),  # unknown is all three NaN
         ({"size_m": (4, 0, 1)}, "size_m"),
         ({"acceleration_mps2": (1, 2)}, "acceleration_mps2"),
         ({"angular_velocity_radps": "fast"}, "angular_velocity_radps"),
