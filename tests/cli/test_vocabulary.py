@@ -41,7 +41,7 @@ PER_COMMAND_DEFAULTS = {
     "--score-threshold": "train-detector picks its evaluation threshold from held-out F1",
     "--checkpoint": "the app's model view is optional",
 }
-CHOICE_OPTIONS = ("--on-error", "--rules", "--preset", "--lanes", "--source", "--layout", "--part", "--level",
+CHOICE_OPTIONS = ("--on-error", "--rules", "--preset", "--lanes", "--ego-speed", "--source", "--layout", "--part", "--level",
                   "--method", "--color-by", "--color")
 OLD_FORMS = [  # (command, old arguments, new arguments)
     ("extract", ["--input", "d", "--output", "s"], ["--input", "d", "--out", "s"]),
