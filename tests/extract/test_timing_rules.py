@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
 from roadscene2vec.extract.loader import preset_data, validate_config
-from roadscene2vec.extract.relations.timing import time_to_collision
+from roadscene2vec.extract.relations.timing import _STILL_MPS, time_to_collision
 from roadscene2vec.types import Actor, ActorKind, Frame
 
 from .scenes import TIMING, lanes3, moving, timing_edges, triples
@@ -93,7 +93,12 @@ def test_ttc_is_when_the_boxes_first_touch(dx, dy, vx, vy, rx, ry):
     ttc = float(time_to_collision(*(np.array([v]) for v in (dx, dy, vx, vy)), np.array([rx]), np.array([ry]))[0])
 
     def overlap(t, tol=1e-6):
-        return abs(dx + vx * t) <= rx + tol and abs(dy + vy * t) <= ry + tol
+        # An axis slower than the rule's "still" speed counts as not moving: allow its drift, in
+        # the direction of the tolerance (found by hypothesis: dx = rx = 1 m, vx = 1 mm/s, TTC 1 s).
+        def reach(v):
+            return tol + (math.copysign(abs(v) * t, tol) if abs(v) <= _STILL_MPS else 0.0)
+
+        return abs(dx + vx * t) <= rx + reach(vx) and abs(dy + vy * t) <= ry + reach(vy)
 
     if math.isinf(ttc):  # never touching: no time where they overlap by more than rounding (1e-6 m)
         assert not any(overlap(t, tol=-1e-6) for t in np.linspace(0, 100, 2001))
