@@ -56,6 +56,11 @@ def test_extraction_presets_and_overrides_are_validated(tmp_path, stores):
     assert "extraction.v.overrides" in _error(tmp_path, tree)
     tree = store_config(stores, datasets=path_ds, extraction={"v": {"detector": "oracle"}})
     assert "extraction.v" in _error(tmp_path, tree)  # a detector without source: images
+    tree = store_config(stores, datasets=path_ds, extraction={"v": {"ego_speed": "none"}})
+    assert "ego_speed" in _error(tmp_path, tree)  # an image option on a ground-truth variant
+    tree = store_config(stores, datasets=path_ds, extraction={"v": {"source": "images", "detector": "oracle",
+                                                                   "ego_speed": "sometimes"}})
+    assert "extraction.v.ego_speed" in _error(tmp_path, tree)
 
 
 def test_training_configs_and_tasks_must_agree(tmp_path, stores):

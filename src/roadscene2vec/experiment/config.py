@@ -86,6 +86,9 @@ class ExtractionSpec(_Section):
         bev: With ``source: images``: a BEV file (default: each clip's camera model).
         score_threshold: With ``source: images``: minimum detection confidence.
         lanes: With ``source: images``: ``auto``, ``offsets`` or ``markings``.
+        ego_speed: With ``source: images``: the ego's own speed from the clip's record
+            (``auto``: when there is one, ``recorded``: required) or ``none`` (relative
+            velocities only: TTC, no headway).
     """
 
     rules: str | None = None
@@ -97,10 +100,11 @@ class ExtractionSpec(_Section):
     bev: str | None = None
     score_threshold: float | None = Field(None, ge=0.0, le=1.0)
     lanes: Literal["auto", "offsets", "markings"] | None = None
+    ego_speed: Literal["auto", "recorded", "none"] | None = None
 
     @model_validator(mode="after")
     def _image_options(self) -> ExtractionSpec:
-        image_only = [k for k in ("detector", "bev", "score_threshold", "lanes") if getattr(self, k) is not None]
+        image_only = [k for k in ("detector", "bev", "score_threshold", "lanes", "ego_speed") if getattr(self, k) is not None]
         if self.source == "ground_truth" and image_only:
             raise ValueError(f"{image_only} only apply with source: images (this variant reads ground truth)")
         if self.source == "images" and self.detector is None:

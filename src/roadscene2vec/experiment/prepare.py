@@ -104,7 +104,7 @@ def _image_setup(file: ExperimentFile, variant: str, config: Any, workers: int) 
     bev = None if spec.bev is None else str(file.resolve_path(spec.bev, field + ".bev"))
     try:
         source = ImageSource(detector, bev=bev, score_threshold=spec.score_threshold, lanes=spec.lanes or "auto",
-                             frames_limit=config.frames_limit, threads=1 if workers > 1 else None).resolved()
+                             ego_speed=spec.ego_speed or "auto", frames_limit=config.frames_limit, threads=1 if workers > 1 else None).resolved()
     except ConfigError as exc:
         raise ConfigError(f"{file.path}: field '{field}': {exc}") from None
     return {"read_clip": partial(read_image_clip, source=source)}, source.provenance()
