@@ -117,18 +117,26 @@ class ClipProducer:
             clip = dataclasses.replace(clip, labels=assessment.labels)
         return clip, safety_record(assessment)
 
-    def _render(self, simulated: SimulatedClip, clip) -> tuple[dict[int, Any] | None, dict[str, Any], dict[str, Any]]:
+    def _render(self, simulated: SimulatedClip, clip) -> tuple[dict[int, Any], dict[str, Any], dict[str, Any]]:
+        """Render and encode every frame's images; the boxes and camera sidecars.
+
+        Each image is encoded as soon as it is drawn, so a clip holds its JPEG (or PNG) bytes,
+        not 100 frames of pixel arrays (~70 MB at 640x360, plus the bird's-eye views).
+        """
         if self.camera is None:
             return {}, {}, {}
         from roadscene2vec.render import render_camera, render_topdown
+        from roadscene2vec.sources.original import EncodedImage
 
+        fmt, quality = self.config.image_format, self.config.jpeg_quality
         images, topdown, boxes = {}, {}, {}
         for frame in clip.frames:
             view = render_camera(frame, simulated.road_map, self.camera)
-            images[frame.frame_index] = view.image
+            images[frame.frame_index] = EncodedImage.encode(view.image, fmt, quality)
             boxes[str(frame.frame_index)] = [box.to_json() for box in view.boxes]
             if self.config.topdown:
-                topdown[frame.frame_index] = render_topdown(frame, simulated.road_map)
+                topdown[frame.frame_index] = EncodedImage.encode(render_topdown(frame, simulated.road_map),
+                                                                 fmt, quality)
         extra = {TOPDOWN_FOLDER: topdown} if topdown else {}
         return images, extra, {"boxes": {"frames": boxes}, "camera": self.camera.to_json()}
 

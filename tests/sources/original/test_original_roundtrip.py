@@ -139,3 +139,27 @@ def test_jpeg_images_and_copied_files(tmp_path):
     assert (second / "raw_images" / "00000050.jpg").read_bytes() == (
         first / "raw_images" / "00000050.jpg"
     ).read_bytes()
+
+
+def test_encoded_images_are_written_as_they_are(tmp_path):
+    from roadscene2vec.errors import ValidationError
+    from roadscene2vec.sources.original import EncodedImage
+
+    clip = _clip()
+    rng = np.random.default_rng(1)
+    pixels = {i: rng.integers(0, 256, (12, 20, 3), dtype=np.uint8) for i in (50, 51, 52)}
+    from_arrays = write_clip(clip, tmp_path / "arrays", images=pixels, extra_images={"topdown_images": pixels},
+                             jpeg_quality=85)
+    encoded = {i: EncodedImage.encode(image, "jpg", 85) for i, image in pixels.items()}
+    from_bytes = write_clip(clip, tmp_path / "bytes", images=encoded, extra_images={"topdown_images": encoded})
+    for name in ("raw_images", "topdown_images"):
+        files = sorted(p.name for p in (from_bytes / name).iterdir())
+        assert files == ["00000050.jpg", "00000051.jpg", "00000052.jpg"]
+        for file in files:  # byte for byte what encoding the arrays in write_clip gives
+            assert (from_bytes / name / file).read_bytes() == (from_arrays / name / file).read_bytes()
+    png = write_clip(clip, tmp_path / "png", images={50: EncodedImage.encode(pixels[50], "png", 0)})
+    assert (png / "raw_images" / "00000050.png").is_file()  # an encoded image keeps its own format
+    with pytest.raises(ValidationError, match="expected the bytes of a PNG file"):
+        EncodedImage(encoded[50].data, "png")
+    with pytest.raises(ValidationError, match="image_format"):
+        EncodedImage(encoded[50].data, "gif")

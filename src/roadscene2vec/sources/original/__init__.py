@@ -5,7 +5,7 @@ from roadscene2vec.sources.original.coords import (
     heading_rad_to_yaw_deg,
     yaw_deg_to_heading_rad,
 )
-from roadscene2vec.sources.original.images import check_image_file, decode_image, list_images
+from roadscene2vec.sources.original.images import EncodedImage, check_image_file, decode_image, list_images
 from roadscene2vec.sources.original.names import actor_kind_from_name, sign_kind_from_name
 from roadscene2vec.sources.original.reader import (
     ORIGINAL_FRAME_PERIOD_S,
@@ -18,6 +18,7 @@ from roadscene2vec.sources.original.writer import write_clip
 
 __all__ = [
     "ORIGINAL_FRAME_PERIOD_S",
+    "EncodedImage",
     "SCHEMA_VERSION",
     "ReadInfo",
     "actor_kind_from_name",

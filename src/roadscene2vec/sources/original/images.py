@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from roadscene2vec.errors import SourceFormatError
+from roadscene2vec.errors import SourceFormatError, ValidationError
 from roadscene2vec.util.atomic import is_temporary
 
 RAW_IMAGES = "raw_images"
@@ -125,6 +126,38 @@ def decode_image(path: Path) -> np.ndarray:
     if image is None:
         raise SourceFormatError("the image cannot be decoded (corrupt or unsupported data)", path=path)
     return image
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class EncodedImage:
+    """One image already encoded as a JPEG or PNG file's bytes (written as they are).
+
+    A generator encodes each frame as soon as it is rendered and keeps only these bytes (a
+    100-frame clip is ~5 MB of JPEG instead of ~100 MB of pixel arrays).
+
+    Attributes:
+        data: The whole file: JPEG (starts ``FF D8 FF``) or PNG (starts with its signature).
+        image_format: ``"jpg"`` or ``"png"``; must match ``data`` (checked).
+    """
+
+    data: bytes
+    image_format: str
+
+    def __post_init__(self) -> None:
+        heads = {"jpg": _JPEG_HEAD, "png": _PNG_HEAD}
+        head = heads.get(self.image_format)
+        if head is None:
+            raise ValidationError(f"EncodedImage.image_format: expected 'jpg' or 'png', found {self.image_format!r}")
+        if not isinstance(self.data, bytes) or not self.data.startswith(head):
+            start = self.data[:8].hex(" ") if isinstance(self.data, bytes) else type(self.data).__name__
+            raise ValidationError(
+                f"EncodedImage.data: expected the bytes of a {self.image_format.upper()} file, found {start!r}"
+            )
+
+    @classmethod
+    def encode(cls, image: np.ndarray, image_format: str, jpeg_quality: int) -> EncodedImage:
+        """Encode a BGR (or grey) ``uint8`` array ``[H, W, 3]`` (or ``[H, W]``) with OpenCV."""
+        return cls(encode_image(image, image_format, jpeg_quality), image_format)
 
 
 def encode_image(image: np.ndarray, image_format: str, jpeg_quality: int) -> bytes:

@@ -26,7 +26,7 @@ import numpy as np
 from roadscene2vec.errors import ValidationError
 from roadscene2vec.sources.original.exact_sidecar import EXACT_SIDECAR, encode_exact_sidecar
 from roadscene2vec.sources.original.frame_encode import encode_frame
-from roadscene2vec.sources.original.images import IMAGE_SUFFIXES, RAW_IMAGES, encode_image
+from roadscene2vec.sources.original.images import IMAGE_SUFFIXES, RAW_IMAGES, EncodedImage, encode_image
 from roadscene2vec.sources.original.labels import (
     IGNORE_FILE,
     LABEL_FILE,
@@ -48,7 +48,7 @@ from roadscene2vec.util.atomic import atomic_dir
 _FORMATS = {"jpg": "jpg", "jpeg": "jpg", "png": "png"}
 _RESERVED = {SCENE_RAW, RAW_IMAGES, SIDECAR_DIR, "ss_images", "gt_data"}
 
-ImageData = np.ndarray | Path | str
+ImageData = np.ndarray | EncodedImage | Path | str
 
 
 def _dumps(value: Any, what: str) -> str:
@@ -78,6 +78,9 @@ def _write_images(
         if isinstance(source, np.ndarray):
             data = encode_image(_check_array(source, f"{what}[{frame}]"), fmt, quality)
             (folder / f"{frame:08d}.{fmt}").write_bytes(data)
+            continue
+        if isinstance(source, EncodedImage):
+            (folder / f"{frame:08d}.{source.image_format}").write_bytes(source.data)
             continue
         path = Path(source)
         suffix = path.suffix.lower()
@@ -130,8 +133,8 @@ def write_clip(
     clip: Clip,
     dataset_root: Path,
     *,
-    images: Mapping[int, np.ndarray | Path] | None = None,
-    extra_images: Mapping[str, Mapping[int, np.ndarray]] | None = None,
+    images: Mapping[int, ImageData] | None = None,
+    extra_images: Mapping[str, Mapping[int, ImageData]] | None = None,
     sidecars: Mapping[str, Any] | None = None,
     image_format: str = "jpg",
     jpeg_quality: int = 90,
@@ -142,11 +145,12 @@ def write_clip(
     Args:
         clip: The clip.
         dataset_root: Dataset folder (created if missing).
-        images: Camera image per frame index: a BGR ``uint8`` array (encoded with OpenCV) or an
+        images: Camera image per frame index: a BGR ``uint8`` array (encoded with OpenCV), an
+            :class:`~.images.EncodedImage` (written as is, with its own format's extension) or an
             existing image file (copied as is, keeping its extension). ``None`` copies the files
             of ``clip.image_paths``.
         extra_images: Further per-frame views, written to ``<clip>/<name>/<frame:08d>.<fmt>``
-            (e.g. ``{"topdown_images": {...}}``); arrays or files as for ``images``.
+            (e.g. ``{"topdown_images": {...}}``); arrays, encoded images or files as for ``images``.
         sidecars: JSON-compatible values written to ``<clip>/rs2v/<name>.json``.
         image_format: ``"jpg"`` or ``"png"`` for encoded arrays.
         jpeg_quality: JPEG quality 0..100.
