@@ -174,7 +174,8 @@ def project_polygons(
     """Clip and project polygons stored back to back.
 
     Polygons wholly inside every plane (the usual case) are projected in one vectorised pass;
-    only polygons crossing a plane go through :func:`clip_polygon`.
+    those crossing a plane are clipped against the near plane together (:func:`clip_near_many`),
+    and only a piece then still reaching past a guard plane goes through :func:`clip_polygon`.
 
     Args:
         view: The camera view.
@@ -200,28 +201,88 @@ def project_polygons(
     fixed = view.project_fixed(safe)
     if select is None:
         select = np.arange(len(starts))
+    sel_starts, sel_counts = starts[select], counts[select]
+    trivial, visible = all_in[select], any_in[select]
+    crossing = np.flatnonzero(visible & ~trivial)
+    clipped = _clip_project_many(view, vertices_cam, sel_starts[crossing], sel_counts[crossing])
     out: list[np.ndarray | None] = []
-    for start, count, trivial, visible in zip(
-        starts[select].tolist(), counts[select].tolist(), all_in[select].tolist(), any_in[select].tolist(),
-        strict=True,
-    ):
-        if trivial:
+    pending = iter(clipped)
+    for start, count, inside, seen in zip(sel_starts.tolist(), sel_counts.tolist(), trivial.tolist(),
+                                          visible.tolist(), strict=True):
+        if inside:
             out.append(fixed[start:start + count])
-        elif not visible:
+        elif not seen:
             out.append(None)
         else:
-            out.append(_clip_project(view, vertices_cam[start:start + count]))
+            out.append(next(pending))
     return out
 
 
-def _clip_project(view: View, polygon: np.ndarray) -> np.ndarray | None:
+def clip_near_many(vertices_cam: np.ndarray, starts: np.ndarray, counts: np.ndarray,
+                   near_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Clip many polygons against the near plane ``z >= near_m`` at once (Sutherland-Hodgman).
+
+    The vectorised form of :func:`clip_polygon` with the near plane alone: the same vertices
+    in the same order, bit for bit (the same arithmetic, element by element).
+
+    Args:
+        vertices_cam: ``[V, 3]`` vertices, camera frame [m].
+        starts: ``[P]`` first vertex of each polygon to clip.
+        counts: ``[P]`` vertex count of each polygon (>= 1).
+        near_m: Near-plane distance [m].
+
+    Returns:
+        ``(vertices [V', 3], counts [P])``: the clipped polygons back to back (a polygon wholly
+        behind the plane gets count 0).
+    """
+    if len(starts) == 0:
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    total = int(counts.sum())
+    first = np.cumsum(counts) - counts  # of each polygon in the gathered order
+    index = np.repeat(starts - first, counts) + np.arange(total)
+    following = index + 1
+    last = first + counts - 1
+    following[last] = starts
+    p, q = vertices_cam[index], vertices_cam[following]
+    dp, dq = p[:, 2] - near_m, q[:, 2] - near_m
+    keep = dp >= 0.0
+    cross = keep != (dq >= 0.0)
+    emitted = keep.astype(np.int64) + cross
+    offsets = np.cumsum(emitted) - emitted
+    out = np.empty((int(emitted.sum()), 3))
+    out[offsets[keep]] = p[keep]
+    t = (dp[cross] / (dp[cross] - dq[cross]))[:, None]  # dp, dq differ in sign: no zero division
+    pc, qc = p[cross], q[cross]
+    out[offsets[cross] + keep[cross]] = pc + t * (qc - pc)
+    return out, np.add.reduceat(emitted, first)
+
+
+def _clip_project_many(view: View, vertices_cam: np.ndarray, starts: np.ndarray,
+                       counts: np.ndarray) -> list[np.ndarray | None]:
+    """:func:`_clip_project` of many polygons: one vectorised near-plane clip and projection."""
+    if len(starts) == 0:
+        return []
     # Nearly always only the near plane cuts (a road piece under the ego): clip against it alone
     # and check the guard band on the projected pixels; the full clip is the rare fallback.
-    clipped = clip_polygon(polygon, view.planes[:1])
-    if len(clipped) < 3:
-        return None
+    clipped, new_counts = clip_near_many(vertices_cam, starts, counts, view.camera.near_m)
     pixels = view.project_fixed(clipped)
-    if np.abs(pixels).max() < view.guard_fixed:
-        return pixels
-    clipped = clip_polygon(clipped, view.planes[1:])
-    return view.project_fixed(clipped) if len(clipped) >= 3 else None
+    first = np.cumsum(new_counts) - new_counts
+    drawable = new_counts >= 3
+    within = np.zeros(len(new_counts), dtype=bool)
+    if drawable.any():
+        # Segments from one drawable polygon to the next may take in a degenerate one between:
+        # that only sends a polygon to the exact fallback below.
+        reach = np.maximum.reduceat(np.abs(pixels).max(axis=1), first[drawable])
+        within[drawable] = reach < view.guard_fixed
+    out: list[np.ndarray | None] = []
+    for start, count, ok, keep in zip(first.tolist(), new_counts.tolist(), within.tolist(), drawable.tolist(),
+                                      strict=True):
+        if not keep:
+            out.append(None)
+        elif ok:
+            out.append(pixels[start:start + count])
+        else:  # rare: a piece reaching far outside the image needs the guard planes too
+            rest = clip_polygon(clipped[start:start + count], view.planes[1:])
+            out.append(view.project_fixed(rest) if len(rest) >= 3 else None)
+    return out
+
