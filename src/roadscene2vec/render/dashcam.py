@@ -22,7 +22,7 @@ from roadscene2vec.render.camera import CameraModel
 from roadscene2vec.render.clipping import SHIFT_BITS, View, project_polygons
 from roadscene2vec.render.road import ASPHALT, GroundPolygons, prepared
 from roadscene2vec.render.scene3d import SUN, Assembly, assemble, scene_objects
-from roadscene2vec.render.sky import backdrop, draw_treeline
+from roadscene2vec.render.sky import sky_layer
 from roadscene2vec.types import Frame
 from roadscene2vec.types.road import RoadMap
 
@@ -79,8 +79,18 @@ def _shadows(assembly: Assembly) -> list[np.ndarray]:
 
 
 def fill_ground(image: np.ndarray, polygons: list[np.ndarray | None], colours: list[tuple[int, int, int]],
-                smooth: list[bool], batch: list[bool]) -> None:
-    """Fill projected ground polygons in order; runs of ``batch`` pieces go in one OpenCV call."""
+                smooth: list[bool], groups: list[int]) -> None:
+    """Fill projected ground polygons in order (painter's order).
+
+    Args:
+        image: ``[H, W, 3]`` uint8 BGR, painted in place.
+        polygons: Fixed-point ``[M, 2]`` int32 pixels (``shift=SHIFT_BITS``) per polygon, or ``None``.
+        colours: BGR per polygon.
+        smooth: Anti-alias the polygon's edges.
+        groups: Fill group per polygon (:attr:`GroundPolygons.groups`): a run of consecutive
+            polygons with the same group ``>= 0``, colour and edge type goes in one OpenCV call.
+            Their interiors are disjoint, so this gives the pixels of filling them one by one.
+    """
     pending: list[np.ndarray] = []
     pending_key: tuple | None = None
 
@@ -89,15 +99,16 @@ def fill_ground(image: np.ndarray, polygons: list[np.ndarray | None], colours: l
             cv2.fillPoly(image, pending, pending_key[0], pending_key[1], SHIFT_BITS)
             pending.clear()
 
-    for points, colour, aa, together in zip(polygons, colours, smooth, batch, strict=True):
+    for points, colour, aa, group in zip(polygons, colours, smooth, groups, strict=True):
         if points is None:
             continue
         # Area layers tile each other: anti-aliasing them would show seams at chunk joins.
         line = cv2.LINE_AA if aa else cv2.LINE_8
-        if together:
-            if pending_key != (colour, line):
+        if group >= 0:
+            key = (colour, line, group)
+            if pending_key != key:
                 flush()
-                pending_key = (colour, line)
+                pending_key = key
             pending.append(points)
         else:
             flush()
@@ -111,7 +122,7 @@ def draw_ground(image: np.ndarray, ground: GroundPolygons, view: View, shadows: 
     vertices, starts, counts = ground.select(keep)
     colours = [tuple(c) for c in ground.colours[keep].tolist()]
     smooth = (ground.layers[keep] > ASPHALT).tolist()
-    batch = ground.batch[keep].tolist()
+    groups = ground.groups[keep].tolist()
     if shadows:
         shadow_counts = np.array([len(p) for p in shadows])
         vertices = np.concatenate([vertices, *shadows])
@@ -119,10 +130,10 @@ def draw_ground(image: np.ndarray, ground: GroundPolygons, view: View, shadows: 
         counts = np.concatenate([counts, shadow_counts])
         colours += [palette.SHADOW] * len(shadows)
         smooth += [True] * len(shadows)
-        batch += [False] * len(shadows)
+        groups += [-1] * len(shadows)
     projected = project_polygons(view, view.ground_to_camera(vertices), starts.astype(np.int64),
                                  counts.astype(np.int64))
-    fill_ground(image, projected, colours, smooth, batch)
+    fill_ground(image, projected, colours, smooth, groups)
 
 
 def render_camera(frame: Frame, road: RoadMap, camera: CameraModel, *, min_visible_px: int = 20) -> CameraRender:
@@ -146,8 +157,7 @@ def render_camera(frame: Frame, road: RoadMap, camera: CameraModel, *, min_visib
     if isinstance(min_visible_px, bool) or not isinstance(min_visible_px, int) or min_visible_px < 1:
         raise ValidationError(f"min_visible_px: expected an integer >= 1, found {min_visible_px!r}")
     view = View.of(camera, frame.ego)
-    image = backdrop(camera).copy()
-    draw_treeline(image, camera, frame.ego.heading_rad)
+    image = sky_layer(camera, frame.ego.heading_rad).copy()
     assembly = assemble(scene_objects(frame), view)
     draw_ground(image, prepared(road), view, _shadows(assembly))
     for points, colour in zip(assembly.polygons, assembly.colours, strict=True):

@@ -51,6 +51,10 @@ class GroundPolygons:
         radii_m: ``[P]`` bounding-circle radii [m].
         batch: ``[P]`` small disjoint pieces (dashes, zebra stripes) that may be filled together
             in one OpenCV call (where two of them overlap, the overlap would stay unfilled).
+        groups: ``[P]`` fill group: consecutive polygons of one group (and colour) are disjoint
+            and may be filled in one OpenCV call. ``0``: the :attr:`batch` pieces; ``k > 0``: the
+            chunks of one band that does not fold over itself, on a layer drawn without
+            anti-aliasing (a lane's asphalt, a sidewalk); ``-1``: filled alone.
     """
 
     vertices_m: np.ndarray
@@ -61,6 +65,7 @@ class GroundPolygons:
     centres_m: np.ndarray
     radii_m: np.ndarray
     batch: np.ndarray
+    groups: np.ndarray
 
     def select(self, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gather polygons ``keep`` (increasing indices) as contiguous ``(vertices, starts, counts)``."""
@@ -88,6 +93,26 @@ def _normals(line: np.ndarray) -> np.ndarray:
     return n * scale[:, None]
 
 
+def _folds(points: np.ndarray, offset_m: float) -> bool:
+    """Whether the curve at lateral distance ``offset_m`` [m] of polyline ``points`` ``[K, 2]`` folds.
+
+    At a vertex turning by ``theta`` the inner miter point moves back ``offset * tan(theta / 2)``
+    along both neighbouring segments; a segment shorter than the retreats of its two ends turns
+    over, and so does a turn sharp enough for :func:`_normals` to cap its miter (~139 deg).
+    """
+    seg = np.diff(points, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    if len(seg) < 2:
+        return False
+    unit = seg / length[:, None]
+    cos_turn = np.clip(np.einsum("ij,ij->i", unit[:-1], unit[1:]), -1.0, 1.0)
+    half = np.arccos(cos_turn) / 2
+    if np.any(np.cos(half) < 0.36):
+        return True
+    retreat = np.concatenate([[0.0], abs(offset_m) * np.tan(half), [0.0]])
+    return bool(np.any(retreat[:-1] + retreat[1:] >= length - 1e-9))
+
+
 def _resample(line: np.ndarray, marks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Insert points at arc lengths ``marks``; return ``(points [K', 2], arc_length [K'])``."""
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
@@ -102,13 +127,17 @@ class _Collector:
         self.layers: list[int] = []
         self.colours: list[tuple[int, int, int]] = []
         self.batch: list[bool] = []
+        self.groups: list[int] = []
+        self._next_group = 1
 
-    def add(self, poly: np.ndarray, layer: int, colour: tuple[int, int, int], batch: bool = False) -> None:
+    def add(self, poly: np.ndarray, layer: int, colour: tuple[int, int, int], batch: bool = False,
+            group: int = -1) -> None:
         if len(poly) >= 3:
             self.polys.append(np.asarray(poly, dtype=np.float64))
             self.layers.append(layer)
             self.colours.append(colour)
             self.batch.append(batch)
+            self.groups.append(0 if batch else group)
 
     def strip(self, line: np.ndarray, left_m: float, right_m: float, layer: int,
               colour: tuple[int, int, int]) -> None:
@@ -119,8 +148,15 @@ class _Collector:
         left, right = points + normals * left_m, points + normals * right_m
         edges = np.searchsorted(s, np.arange(0.0, total + CHUNK_M, CHUNK_M) - 1e-9)
         bounds = sorted(set(np.clip(edges, 0, len(s) - 1).tolist()) | {len(s) - 1})
+        group = -1
+        # The chunks of a band that does not fold only touch: they can be filled together. Only
+        # on the layers drawn without anti-aliasing: OpenCV fills an anti-aliased polygon set
+        # after drawing every edge, and a thin band filled that way can keep an edge-coloured
+        # pixel at a chunk seam (measured: ~50 of 230,000 pixels on a curved road).
+        if layer <= ASPHALT and len(bounds) > 2 and not _folds(points, max(abs(left_m), abs(right_m))):
+            group, self._next_group = self._next_group, self._next_group + 1
         for a, b in zip(bounds[:-1], bounds[1:], strict=False):
-            self.add(np.concatenate([left[a:b + 1], right[a:b + 1][::-1]]), layer, colour)
+            self.add(np.concatenate([left[a:b + 1], right[a:b + 1][::-1]]), layer, colour, group=group)
 
     def dashes(self, line: np.ndarray, offset_m: float, half_width_m: float, length_m: float,
                period_m: float, layer: int, colour: tuple[int, int, int]) -> None:
@@ -156,6 +192,7 @@ class _Collector:
             centres_m=centres,
             radii_m=radii.reshape(-1),
             batch=np.array(self.batch, dtype=bool)[order],
+            groups=np.array(self.groups, dtype=np.int64)[order],
         )
 
 

@@ -1,10 +1,16 @@
 """The backdrop of a dash-cam frame: sky and grass gradients split at the horizon, plus a distant
 tree line fixed to world azimuth (it slides sideways when the ego turns, as far scenery does).
+
+The tree line depends on the heading only through the azimuth-table row of each image column,
+so :func:`sky_layer` keeps the last few finished backdrops keyed by those rows: an ego driving
+straight (or turning by less than a table step) reuses the frame before's pixels exactly.
 """
 
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from functools import lru_cache
 
 import cv2
@@ -72,12 +78,15 @@ def _column_angles(camera: CameraModel) -> np.ndarray:
     return np.arctan2(cx - np.arange(camera.width_px), camera.fx_px)
 
 
-def draw_treeline(image: np.ndarray, camera: CameraModel, heading_rad: float) -> None:
-    """Paint hills and a tree line just above the horizon of ``image`` (in place)."""
+def _profile_index(camera: CameraModel, heading_rad: float) -> np.ndarray:
+    """Tree-line table row ``[W]`` (int64) of each image column for a camera heading [rad]."""
+    azimuth = (heading_rad + _column_angles(camera)) % (2 * math.pi)
+    return (azimuth * (_LUT_SIZE / (2 * math.pi))).astype(np.int64) % _LUT_SIZE
+
+
+def _paint_treeline(image: np.ndarray, camera: CameraModel, index: np.ndarray) -> None:
     f = camera.fx_px
     horizon = camera.horizon_row_px
-    azimuth = (heading_rad + _column_angles(camera)) % (2 * math.pi)
-    index = (azimuth * (_LUT_SIZE / (2 * math.pi))).astype(np.int64) % _LUT_SIZE
     scale = f / math.cos(camera.pitch_rad)
     width = camera.width_px
     # One polygon per layer: the profile along the top, closed half a pixel below the horizon.
@@ -89,3 +98,43 @@ def draw_treeline(image: np.ndarray, camera: CameraModel, heading_rad: float) ->
         outline[:width, 1] = np.rint(top * 16)
         outline[width:] = [[(width - 1) * 16, base], [0, base]]
         cv2.fillPoly(image, [outline], colour, cv2.LINE_8, 4)
+
+
+def draw_treeline(image: np.ndarray, camera: CameraModel, heading_rad: float) -> None:
+    """Paint hills and a tree line just above the horizon of ``image`` (in place)."""
+    _paint_treeline(image, camera, _profile_index(camera, heading_rad))
+
+
+_SKY_CACHE: OrderedDict[tuple[CameraModel, bytes], np.ndarray] = OrderedDict()
+_SKY_CACHE_SIZE = 8
+_SKY_LOCK = threading.Lock()  # Dask runs producers in threads
+
+
+def sky_layer(camera: CameraModel, heading_rad: float) -> np.ndarray:
+    """Return the backdrop with the tree line for a camera heading (cached; read-only).
+
+    The same pixels as ``draw_treeline`` on a copy of :func:`backdrop`; the last
+    ``_SKY_CACHE_SIZE`` results are kept, keyed by the camera and the table rows of the columns.
+
+    Args:
+        camera: The camera (intrinsics, pitch, mount height).
+        heading_rad: Heading of the ego carrying it [rad].
+
+    Returns:
+        ``[H, W, 3]`` uint8 BGR, read-only: copy it before drawing on it.
+    """
+    index = _profile_index(camera, heading_rad)
+    key = (camera, index.tobytes())
+    with _SKY_LOCK:
+        hit = _SKY_CACHE.get(key)
+        if hit is not None:
+            _SKY_CACHE.move_to_end(key)
+            return hit
+    image = backdrop(camera).copy()
+    _paint_treeline(image, camera, index)
+    image.setflags(write=False)
+    with _SKY_LOCK:
+        _SKY_CACHE[key] = image
+        if len(_SKY_CACHE) > _SKY_CACHE_SIZE:
+            _SKY_CACHE.popitem(last=False)
+    return image

@@ -133,7 +133,7 @@ def render_topdown(
     pixels = _apply(affine, vertices)
     polygons = [pixels[a:a + n] for a, n in zip(starts.tolist(), counts.tolist(), strict=True)]
     fill_ground(image, polygons, [tuple(c) for c in ground.colours[keep].tolist()],
-                (ground.layers[keep] > ASPHALT).tolist(), ground.batch[keep].tolist())
+                (ground.layers[keep] > ASPHALT).tolist(), ground.groups[keep].tolist())
 
     ex, ey = frame.ego.xy_m
 
