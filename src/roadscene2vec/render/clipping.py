@@ -192,8 +192,8 @@ def project_polygons(
     if len(starts) == 0:
         return []
     flags = inside_flags(vertices_cam, view.planes)
-    all_in = np.logical_and.reduceat(flags, starts, axis=0).all(axis=1)
-    any_in = np.logical_or.reduceat(flags, starts, axis=0).all(axis=1)
+    all_in = np.asarray(np.logical_and.reduceat(flags, starts, axis=0).all(axis=1))
+    any_in = np.asarray(np.logical_or.reduceat(flags, starts, axis=0).all(axis=1))
     safe = vertices_cam.copy()
     # Vertices behind the near plane belong to polygons that are clipped below; clamp them so
     # the vectorised projection divides by a positive depth.

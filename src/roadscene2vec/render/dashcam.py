@@ -10,6 +10,7 @@ The output depends only on the inputs: same frame, road and camera -> identical 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -78,8 +79,8 @@ def _shadows(assembly: Assembly) -> list[np.ndarray]:
     return list(world + (centre + push)[:, None, :])
 
 
-def fill_ground(image: np.ndarray, polygons: list[np.ndarray | None], colours: list[tuple[int, int, int]],
-                smooth: list[bool], groups: list[int]) -> None:
+def fill_ground(image: np.ndarray, polygons: Sequence[np.ndarray | None], colours: Sequence[tuple[int, int, int]],
+                smooth: Sequence[bool], groups: Sequence[int]) -> None:
     """Fill projected ground polygons in order (painter's order).
 
     Args:
@@ -92,10 +93,10 @@ def fill_ground(image: np.ndarray, polygons: list[np.ndarray | None], colours: l
             Their interiors are disjoint, so this gives the pixels of filling them one by one.
     """
     pending: list[np.ndarray] = []
-    pending_key: tuple | None = None
+    pending_key: tuple[tuple[int, int, int], int, int] | None = None
 
     def flush() -> None:
-        if pending:
+        if pending and pending_key is not None:
             cv2.fillPoly(image, pending, pending_key[0], pending_key[1], SHIFT_BITS)
             pending.clear()
 
