@@ -97,6 +97,25 @@ def test_images_boxes_and_camera_sidecars(tmp_path: Path):
     assert any(box["actor_id"] == "lead" for frame in boxes.values() for box in frame)
 
 
+def test_images_encoded_in_a_thread_are_the_images_encoded_inline(tmp_path: Path):
+    from roadscene2vec.generate.produce import ClipProducer
+    from roadscene2vec.generate.registry import create_simulator
+
+    written = {}
+    for name, threaded in (("inline", False), ("thread", True)):
+        config = _config(tmp_path / name, clips=2, images=True, topdown=True, image_size=(160, 90))
+        producer = ClipProducer(config, create_simulator(config.simulator, {}))
+        if not threaded:
+            producer._encoder = None
+        elif producer._encoder is None:  # a one-core machine: no spare core, no thread
+            pytest.skip("no core to spare for the encoder thread")
+        for request in plan_requests(config):
+            assert producer.produce(request).status == "written"
+        written[name] = {p.relative_to(tmp_path / name): p.read_bytes()
+                         for p in sorted((tmp_path / name).rglob("*")) if p.is_file() and p.suffix in (".jpg", ".json")}
+    assert len(written["thread"]) > 40 and written["thread"] == written["inline"]
+
+
 def test_a_clip_that_cannot_be_written_is_reported_failed(tmp_path: Path, monkeypatch):
     import roadscene2vec.sources.original as original
 

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +47,12 @@ class ClipProducer:
 
             width, height = config.image_size
             self.camera = CameraModel(width_px=width, height_px=height)
+        # With a core to spare (fewer worker processes than cores, e.g. the default single
+        # worker), images are encoded in a thread beside the rendering: OpenCV releases the GIL
+        # while it encodes. With a worker per core the thread would only take turns with them.
+        self._encoder: ThreadPoolExecutor | None = None
+        if config.images and (os.cpu_count() or 1) > config.workers:
+            self._encoder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rs2v-encode")
 
     def produce(self, request: ClipRequest) -> ClipOutcome:
         """Generate and write one clip; an existing folder is left alone (``status="existing"``).
@@ -120,8 +128,9 @@ class ClipProducer:
     def _render(self, simulated: SimulatedClip, clip) -> tuple[dict[int, Any], dict[str, Any], dict[str, Any]]:
         """Render and encode every frame's images; the boxes and camera sidecars.
 
-        Each image is encoded as soon as it is drawn, so a clip holds its JPEG (or PNG) bytes,
-        not 100 frames of pixel arrays (~70 MB at 640x360, plus the bird's-eye views).
+        Each image is encoded as soon as it is drawn (in the encoder thread, if there is one), so
+        a clip holds its JPEG (or PNG) bytes, not 100 frames of pixel arrays (~70 MB at 640x360,
+        plus the bird's-eye views).
         """
         if self.camera is None:
             return {}, {}, {}
@@ -129,14 +138,25 @@ class ClipProducer:
         from roadscene2vec.sources.original import EncodedImage
 
         fmt, quality = self.config.image_format, self.config.jpeg_quality
-        images, topdown, boxes = {}, {}, {}
+        encoder = self._encoder
+
+        def encoded(image) -> EncodedImage | Future[EncodedImage]:
+            if encoder is None:
+                return EncodedImage.encode(image, fmt, quality)
+            return encoder.submit(EncodedImage.encode, image, fmt, quality)
+
+        images: dict[int, Any] = {}
+        topdown: dict[int, Any] = {}
+        boxes: dict[str, list[dict[str, Any]]] = {}
         for frame in clip.frames:
             view = render_camera(frame, simulated.road_map, self.camera)
-            images[frame.frame_index] = EncodedImage.encode(view.image, fmt, quality)
+            images[frame.frame_index] = encoded(view.image)
             boxes[str(frame.frame_index)] = [box.to_json() for box in view.boxes]
             if self.config.topdown:
-                topdown[frame.frame_index] = EncodedImage.encode(render_topdown(frame, simulated.road_map),
-                                                                 fmt, quality)
+                topdown[frame.frame_index] = encoded(render_topdown(frame, simulated.road_map))
+        if encoder is not None:  # in frame order; an encoding error surfaces here
+            images = {index: pending.result() for index, pending in images.items()}
+            topdown = {index: pending.result() for index, pending in topdown.items()}
         extra = {TOPDOWN_FOLDER: topdown} if topdown else {}
         return images, extra, {"boxes": {"frames": boxes}, "camera": self.camera.to_json()}
 
