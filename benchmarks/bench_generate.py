@@ -31,6 +31,7 @@ import os
 import resource
 import statistics
 import tempfile
+import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -101,11 +102,16 @@ def _run(name: str, config: GenerateConfig) -> tuple[float, float, float]:
 
 
 class _StageClock:
-    """Own (exclusive) CPU time per stage of wrapped functions [s]; nested calls are subtracted."""
+    """Own (exclusive) CPU time per stage of wrapped functions [s]; nested calls are subtracted.
+
+    Each call is timed with the CPU clock of its own thread, so work in the producer's encoder
+    thread is counted once, in its stage, whatever the main thread does meanwhile.
+    """
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
-        self._children: list[float] = []
+        self._local = threading.local()
+        self._lock = threading.Lock()
         self._undo: list[Callable[[], None]] = []
 
     def wrap(self, module_name: str, attribute: str, stage: str) -> bool:
@@ -124,15 +130,17 @@ class _StageClock:
 
         @functools.wraps(original)
         def timed(*args: Any, **kwargs: Any) -> Any:
-            start = time.process_time()
-            self._children.append(0.0)
+            children = self._local.__dict__.setdefault("children", [])
+            start = time.thread_time()
+            children.append(0.0)
             try:
                 return original(*args, **kwargs)
             finally:
-                elapsed = time.process_time() - start
-                self.seconds[stage] += elapsed - self._children.pop()
-                if self._children:
-                    self._children[-1] += elapsed
+                elapsed = time.thread_time() - start
+                with self._lock:
+                    self.seconds[stage] += elapsed - children.pop()
+                if children:
+                    children[-1] += elapsed
 
         setattr(owner, name, timed)
         self._undo.append(lambda: setattr(owner, name, original))
