@@ -101,10 +101,19 @@ def test_project_polygons_clips_pieces_under_the_ego_like_the_exact_clip():
     cam = view.to_camera(world)
     starts, counts = np.arange(0, 16, 4), np.full(4, 4)
     out = project_polygons(view, cam, starts, counts)
+
+    def one_by_one(polygon):  # the former per-polygon path: near plane, then the guard planes if needed
+        clipped = clip_polygon(polygon, view.planes[:1])
+        pixels = view.project_fixed(clipped)
+        if np.abs(pixels).max() < view.guard_fixed:
+            return pixels
+        return view.project_fixed(clip_polygon(clipped, view.planes[1:]))
+
     for start, pixels in zip(starts.tolist(), out, strict=True):
-        clipped = clip_polygon(clip_polygon(cam[start:start + 4], view.planes[:1]), view.planes)
-        assert pixels is not None
-        assert np.array_equal(pixels, view.project_fixed(clipped)) or np.abs(pixels).max() < view.guard_fixed
+        assert pixels is not None and np.array_equal(pixels, one_by_one(cam[start:start + 4]))
+        assert np.abs(pixels).max() < view.guard_fixed
+    near_only = view.project_fixed(clip_polygon(cam[12:16], view.planes[:1]))
+    assert np.abs(near_only).max() >= view.guard_fixed  # the wide quad needed the guard planes too
 
 
 @pytest.mark.parametrize("heading", [0.0, 1.0, -2.9, 0.123456])
