@@ -6,8 +6,10 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from roadscene2vec.models.gnn.relational_edges import RelationalEdges
 from roadscene2vec.models.gnn.relational_model import POOLINGS, RelationalGraphModel, build_pooling
-from roadscene2vec.models.gnn.rgcn_conv import build_relational_conv
+from roadscene2vec.models.gnn.rgcn_conv import VectorizedRGCNConv, build_relational_conv
+from roadscene2vec.models.gnn.sag_pool import RelationalSAGPooling
 from roadscene2vec.models.output import FrameEncoding
 from roadscene2vec.models.registry import register_model
 
@@ -69,13 +71,20 @@ class MRGCN(RelationalGraphModel):
         self, x: Tensor, edge_index: Tensor, edge_type: Tensor, batch: Tensor, num_graphs: int
     ) -> FrameEncoding:
         """Convolutions -> (concatenation) -> pooling -> readout, ``[G, frame_dim]``."""
+        edges = RelationalEdges(edge_index, edge_type, x.size(0), self.num_relations)
         layers = []
         h = x
         for conv in self.convs:
-            h = F.dropout(self.act(conv(h, edge_index, edge_type)), self.dropout, self.training)
+            out = conv(h, edge_index, edge_type, edges=edges) if isinstance(conv, VectorizedRGCNConv) else conv(
+                h, edge_index, edge_type
+            )
+            h = F.dropout(self.act(out), self.dropout, self.training)
             layers.append(h)
         h = torch.cat(layers, dim=-1) if self.concat_layers and len(layers) > 1 else layers[-1]
         if self.pool is None:
             return FrameEncoding(self.readout(h, batch, num_graphs))
-        h, _, _, batch, kept, score = self.pool(h, edge_index, edge_type, batch)
+        if isinstance(self.pool, RelationalSAGPooling):  # the pooled edges are not used: skip them
+            h, batch, kept, score = self.pool.select(h, edge_index, edge_type, batch, num_graphs, edges=edges)
+        else:
+            h, _, _, batch, kept, score = self.pool(h, edge_index, edge_type, batch)
         return FrameEncoding(self.readout(h, batch, num_graphs), score, kept)

@@ -7,6 +7,8 @@ from torch import Tensor
 from torch_geometric.nn import FastRGCNConv, RGCNConv
 
 from roadscene2vec.models._checks import check_choice
+from roadscene2vec.models.gnn.grouped_messages import grouped_relational_messages
+from roadscene2vec.models.gnn.relational_edges import RelationalEdges
 
 #: Edge count from which :class:`VectorizedRGCNConv` groups edges by relation.
 GROUPED_MIN_EDGES = 2048
@@ -27,13 +29,19 @@ class VectorizedRGCNConv(RGCNConv):
     of one message-passing call per relation, where small frame graphs with a dozen relations
     spend most of their time:
 
+    * narrow layers, ``R * out_channels <= in_channels`` (e.g. a pooling scorer with one
+      output), at any size: every node is transformed by every relation in one matrix product
+      and the narrow messages averaged;
     * small graphs (fewer than :data:`GROUPED_MIN_EDGES` edges, e.g. one frame while streaming):
       messages are averaged per (target node, relation) slot with one scatter and transformed
-      with one matrix product; when the layer narrows (``in_channels > out_channels``, e.g. a
-      pooling scorer with one output) the nodes are transformed first and the narrow messages
-      averaged;
+      with one matrix product; when the layer narrows (``in_channels > out_channels``) the nodes
+      are transformed first as above;
     * big sparse batches: edges are grouped by relation and every group gets one matrix
       product, so the work grows with the number of edges rather than nodes x relations.
+
+    The grouping, the slots and the mean weights depend on the edges only: a model passes one
+    :class:`~roadscene2vec.models.gnn.relational_edges.RelationalEdges` to all of its layers
+    (``edges=``), so that they are computed once per batch.
 
     All paths compute the same function (by linearity), up to float rounding.
 
@@ -83,8 +91,22 @@ class VectorizedRGCNConv(RGCNConv):
             )
         return weight
 
-    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:
-        """Convolve (see the class docstring); ``x`` must be a float tensor."""
+    def forward(
+        self, x: Tensor, edge_index: Tensor, edge_type: Tensor, edges: RelationalEdges | None = None
+    ) -> Tensor:
+        """Convolve (see the class docstring); ``x`` must be a float tensor.
+
+        Args:
+            x: Node features ``[N, F]``.
+            edge_index: ``[2, E]`` (source, target) node rows.
+            edge_type: Relation of every edge ``[E]``.
+            edges: The same edges prepared by :class:`RelationalEdges` (optional), shared by
+                the layers of a model that read them so that they are grouped and counted once.
+                Ignored unless it was built from these very ``edge_index``/``edge_type`` tensors.
+
+        Returns:
+            ``[N, H]``.
+        """
         if (
             isinstance(x, tuple)
             or x is None
@@ -93,31 +115,41 @@ class VectorizedRGCNConv(RGCNConv):
         ):
             return super().forward(x, edge_index, edge_type)  # node-index inputs, sparse adjacency
         num_nodes, num_rel = x.size(0), self.num_relations
+        if edges is None or not edges.matches(edge_index, edge_type, num_nodes, num_rel):
+            edges = RelationalEdges(edge_index, edge_type, num_nodes, num_rel)
         in_dim, out_dim = self.in_channels_l, self.out_channels
         weight = self.relation_weights()
-        src, dst = edge_index[0], edge_index[1]
-        num_edges = src.numel()
-        slot = dst * num_rel + edge_type  # one slot per (target node, relation)
-        if self.aggr == "add":
-            norm = x.new_ones(num_edges, 1)
-        else:
-            count = torch.bincount(slot, minlength=num_nodes * num_rel).clamp_(min=1).to(x.dtype)
-            norm = count.reciprocal()[slot].unsqueeze(-1)
-        if num_edges >= GROUPED_MIN_EDGES and 2 * num_edges < num_nodes * num_rel:
+        num_edges = edges.num_edges
+        if num_rel * out_dim <= in_dim or (
+            in_dim > out_dim and not (num_edges >= GROUPED_MIN_EDGES and 2 * num_edges < num_nodes * num_rel)
+        ):
+            # Narrow layers (e.g. a pooling scorer with one output): transform every node by every
+            # relation in one product, then average the narrow messages.
+            per_rel = (x @ weight.permute(1, 0, 2).reshape(in_dim, num_rel * out_dim)).view(-1, out_dim)
+            message = per_rel.index_select(0, edge_index[0] * num_rel + edge_type)
+            if self.aggr != "add":
+                message = message * edges.mean_norm(x.dtype)
+            out = x.new_zeros(num_nodes, out_dim).index_add_(0, edge_index[1], message)
+        elif num_edges >= GROUPED_MIN_EDGES and 2 * num_edges < num_nodes * num_rel:
             # Big sparse batches: group the edges by relation, one [E_r, F] @ [F, H] product each.
             # Work grows with the number of edges, not with nodes x relations.
-            order = torch.argsort(edge_type, stable=True)
-            sizes = torch.bincount(edge_type, minlength=num_rel).tolist()
-            inputs = x.index_select(0, src[order]).split(sizes)
-            message = torch.cat([part @ w for part, w in zip(inputs, weight.unbind(0), strict=True)])
-            out = x.new_zeros(num_nodes, out_dim).index_add_(0, dst[order], message * norm[order])
-        elif in_dim <= out_dim:  # average the inputs per slot, then one [N, R*F] @ [R*F, H] product
-            mean = x.new_zeros(num_nodes * num_rel, in_dim).index_add_(0, slot, x.index_select(0, src) * norm)
+            src, dst, _, norm, sizes = edges.grouped(x.dtype)
+            edge_weight = None if self.aggr == "add" else norm
+            if x.dtype == weight.dtype and not torch.is_autocast_enabled(x.device.type):
+                out = grouped_relational_messages(x, weight, src, dst, edge_weight, sizes)
+            else:  # mixed precision: the same with autograd, so that autocast casts every product
+                inputs = x.index_select(0, src)
+                parts = zip(inputs.split(sizes), weight.unbind(0), strict=True)
+                message = torch.cat([part @ w for part, w in parts])
+                if edge_weight is not None:
+                    message = message * edge_weight
+                out = x.new_zeros(num_nodes, out_dim).index_add_(0, dst, message.to(x.dtype))
+        else:  # average the inputs per slot, then one [N, R*F] @ [R*F, H] product
+            inputs = x.index_select(0, edge_index[0])
+            if self.aggr != "add":
+                inputs = inputs * edges.mean_norm(x.dtype)
+            mean = x.new_zeros(num_nodes * num_rel, in_dim).index_add_(0, edges.slot, inputs)
             out = mean.view(num_nodes, num_rel * in_dim) @ weight.reshape(num_rel * in_dim, out_dim)
-        else:  # transform every node by every relation, then average the narrow messages
-            per_rel = (x @ weight.permute(1, 0, 2).reshape(in_dim, num_rel * out_dim)).view(-1, out_dim)
-            message = per_rel.index_select(0, src * num_rel + edge_type) * norm
-            out = x.new_zeros(num_nodes, out_dim).index_add_(0, dst, message)
         if self.root is not None:
             out = out + x @ self.root
         if self.bias is not None:

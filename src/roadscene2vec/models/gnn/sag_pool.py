@@ -6,11 +6,21 @@ import torch
 from torch import Tensor, nn
 
 from roadscene2vec.models._checks import check_fraction, check_int, check_optional_int
-from roadscene2vec.models.gnn.rgcn_conv import build_relational_conv
+from roadscene2vec.models.gnn.relational_edges import RelationalEdges
+from roadscene2vec.models.gnn.rgcn_conv import VectorizedRGCNConv, build_relational_conv
+
+#: Largest padding overhead (padded cells per node) at which :func:`select_topk` sorts per graph.
+_MAX_PAD_PER_NODE = 4
 
 
 def select_topk(score: Tensor, batch: Tensor, ratio: float, num_graphs: int | None = None) -> Tensor:
     """Indices of the ``ceil(ratio * n_g)`` highest-scoring nodes of every graph ``g`` (at least one).
+
+    When every graph's nodes are contiguous and in graph order (as batches of frame graphs are),
+    the scores are laid out as one padded row per graph and sorted row by row, which is much
+    cheaper than two stable sorts of all ``N`` scores; otherwise (or when one graph is far
+    bigger than the others, so the padding would dominate) all scores are sorted at once. Both
+    give the same indices in the same order.
 
     Args:
         score: Node scores ``[N]``.
@@ -22,16 +32,26 @@ def select_topk(score: Tensor, batch: Tensor, ratio: float, num_graphs: int | No
         Kept node indices ``[N_kept]``, grouped by graph in increasing graph id, highest score
         first within a graph (ties keep the input order).
     """
-    if score.numel() == 0:
+    num_nodes = score.numel()
+    if num_nodes == 0:
         return batch.new_zeros(0)
     num_graphs = int(batch.max()) + 1 if num_graphs is None else num_graphs
     counts = torch.bincount(batch, minlength=num_graphs)
     # float64 and a small slack so that e.g. 0.3 * 10 keeps 3 nodes, not ceil(3.0000000000000004)
     keep = torch.ceil(ratio * counts.double() - 1e-9).to(torch.long)
     keep = torch.maximum(keep, counts.clamp(max=1)).clamp_(max=counts)
+    start = torch.cumsum(counts, 0) - counts
+    largest, unsorted = torch.stack([counts.max(), (batch[1:] < batch[:-1]).sum()]).tolist()
+    if not unsorted and num_graphs * largest <= _MAX_PAD_PER_NODE * num_nodes:
+        # One row per graph, padded with -inf after the graph's nodes: a stable descending sort of
+        # each row puts the real nodes first (a real -inf ties with the padding and precedes it).
+        column = torch.arange(num_nodes, device=score.device) - start[batch]
+        rows = score.new_full((num_graphs, largest), float("-inf")).index_put_((batch, column), score)
+        order = torch.sort(rows, dim=1, descending=True, stable=True).indices
+        kept = torch.arange(largest, device=score.device).unsqueeze(0) < keep.unsqueeze(1)
+        return (order + start.unsqueeze(1))[kept]
     order = torch.sort(score, descending=True, stable=True).indices
     order = order[torch.sort(batch[order], stable=True).indices]
-    start = torch.cumsum(counts, 0) - counts
     graph = batch[order]
     rank = torch.arange(order.numel(), device=order.device) - start[graph]
     return order[rank < keep[graph]]
@@ -98,6 +118,46 @@ class RelationalSAGPooling(nn.Module):
         """Re-initialise the scorer."""
         self.scorer.reset_parameters()
 
+    def select(
+        self,
+        x: Tensor,
+        edge_index: Tensor,
+        edge_type: Tensor,
+        batch: Tensor | None = None,
+        num_graphs: int | None = None,
+        edges: RelationalEdges | None = None,
+    ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """Score and keep the top nodes of every graph, without filtering the edges.
+
+        For a model that reads the pooled nodes out and does not convolve them again (MRGCN),
+        which need not pay for the edge filtering of :meth:`forward`.
+
+        Args:
+            x: Node features ``[N, F]``.
+            edge_index: ``[2, E]`` (source, target) node rows.
+            edge_type: Relation of every edge ``[E]``.
+            batch: Graph of every node ``[N]`` (default: one graph).
+            num_graphs: Number of graphs (default: ``batch.max() + 1``).
+            edges: The same edges prepared for the scorer
+                (:class:`~roadscene2vec.models.gnn.relational_edges.RelationalEdges`), optional.
+
+        Returns:
+            ``(x [N', F], batch [N'], perm [N'], score [N'])`` as in :meth:`forward`.
+        """
+        if batch is None:
+            batch = x.new_zeros(x.size(0), dtype=torch.long)
+        if edges is not None and isinstance(self.scorer, VectorizedRGCNConv):
+            raw = self.scorer(x, edge_index, edge_type, edges=edges)
+        else:
+            raw = self.scorer(x, edge_index, edge_type)
+        score = torch.tanh(raw).view(-1)
+        perm = select_topk(score, batch, self.ratio, num_graphs)
+        kept_score = score[perm]
+        out = x[perm] * kept_score.unsqueeze(-1)
+        if self.multiplier != 1.0:
+            out = out * self.multiplier
+        return out, batch[perm], perm, kept_score
+
     def forward(
         self,
         x: Tensor,
@@ -105,18 +165,12 @@ class RelationalSAGPooling(nn.Module):
         edge_type: Tensor,
         batch: Tensor | None = None,
         num_graphs: int | None = None,
+        edges: RelationalEdges | None = None,
     ) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor, Tensor]:
         """Score, keep the top nodes of every graph and filter the edges (see the class docstring)."""
-        if batch is None:
-            batch = x.new_zeros(x.size(0), dtype=torch.long)
-        score = torch.tanh(self.scorer(x, edge_index, edge_type)).view(-1)
-        perm = select_topk(score, batch, self.ratio, num_graphs)
-        kept_score = score[perm]
-        out = x[perm] * kept_score.unsqueeze(-1)
-        if self.multiplier != 1.0:
-            out = out * self.multiplier
+        out, kept_batch, perm, kept_score = self.select(x, edge_index, edge_type, batch, num_graphs, edges)
         edge_index, edge_type = filter_edges(edge_index, edge_type, perm, x.size(0))
-        return out, edge_index, edge_type, batch[perm], perm, kept_score
+        return out, edge_index, edge_type, kept_batch, perm, kept_score
 
     def __repr__(self) -> str:
         return (
