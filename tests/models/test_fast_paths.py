@@ -152,3 +152,41 @@ def test_sagpool_select_is_forward_without_the_edges():
     selected = pool.select(x, edge_index, edge_type, batch, 30, edges=edges)
     for a, b in zip(selected, (out, kept_batch, perm, score), strict=True):
         torch.testing.assert_close(a, b)
+
+
+@pytest.mark.parametrize("ratio", [0.5, 0.3, 1e-12, 1.0])
+def test_select_topk_of_one_graph_equals_the_batched_path(ratio):
+    score = torch.tensor([0.2, -0.5, 0.2, 0.9, 0.0, 0.2, -0.1, 0.4, 0.9, 0.3])
+    batch = torch.zeros(10, dtype=torch.long)
+    one = select_topk(score, batch, ratio, num_graphs=1)
+    # the same graph followed by an empty one takes the general path
+    general = select_topk(score, batch, ratio, num_graphs=2)
+    assert one.tolist() == general.tolist() == _topk_by_sorting_everything(score, batch, ratio, 1)
+
+
+@pytest.mark.parametrize("mode", ["add", "mean", "max"])
+def test_readout_of_one_graph_equals_the_scatter(mode):
+    from roadscene2vec.models.gnn import GraphReadout
+
+    x = torch.randn(7, 4, generator=torch.Generator().manual_seed(8))
+    batch = torch.zeros(7, dtype=torch.long)
+    readout = GraphReadout(mode)
+    expected = readout._pool(x, batch, size=1)
+    torch.testing.assert_close(readout(x, batch, 1), expected)
+    assert readout(x[:0], batch[:0], 1).tolist() == [[0.0] * 4]  # an empty frame reads out as zeros
+
+
+def test_lstm_sequence_step_equals_the_lstm_frame_by_frame():
+    from roadscene2vec.models.temporal import build_temporal_head
+
+    torch.manual_seed(0)
+    head = build_temporal_head("lstm_seq", 6, 5)
+    frames = torch.randn(1, 4, 6)
+    expected, (h_last, c_last) = head.lstm(frames)
+    state = None
+    with torch.no_grad():
+        for t in range(4):
+            output, state = head.step(frames[:, t], state)
+            torch.testing.assert_close(output, expected[:, t], atol=1e-6, rtol=1e-6)
+    torch.testing.assert_close(state[0], h_last, atol=1e-6, rtol=1e-6)
+    torch.testing.assert_close(state[1], c_last, atol=1e-6, rtol=1e-6)

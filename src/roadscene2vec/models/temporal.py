@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, NamedTuple
 
+import torch
 from torch import Tensor, nn
 
 from roadscene2vec.errors import ValidationError
@@ -165,8 +166,20 @@ class LSTMSequence(_LSTMHead):
     def step(
         self, frame: Tensor, state: tuple[Tensor, Tensor] | None
     ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
-        output, state = self.lstm(frame.unsqueeze(1), state)
-        return output[:, 0], state
+        lstm = self.lstm
+        if lstm.num_layers != 1 or lstm.bidirectional or lstm.proj_size or not lstm.bias:
+            output, state = lstm(frame.unsqueeze(1), state)
+            return output[:, 0], state
+        # One time step of a one-layer LSTM is one LSTM cell: the fused cell skips nn.LSTM's
+        # per-call sequence handling, most of the step's cost for a single frame.
+        if state is None:
+            zeros = frame.new_zeros(frame.size(0), lstm.hidden_size)
+            hx, cx = zeros, zeros
+        else:
+            hx, cx = state[0][0], state[1][0]
+        w_ih, w_hh, b_ih, b_hh = lstm.all_weights[0]
+        h, c = torch.lstm_cell(frame, (hx, cx), w_ih, w_hh, b_ih, b_hh)
+        return h, (h.unsqueeze(0), c.unsqueeze(0))
 
 
 class MeanOverTime(TemporalHead):

@@ -36,6 +36,12 @@ class GraphReadout(nn.Module):
 
     def forward(self, x: Tensor, batch: Tensor, num_graphs: int) -> Tensor:
         """Read out every graph (see the class docstring)."""
+        if num_graphs == 1 and x.size(0) > 0:  # one frame (streaming): a plain reduction, no scatter
+            if self.mode == "add":
+                return x.sum(dim=0, keepdim=True)
+            if self.mode == "mean":
+                return x.mean(dim=0, keepdim=True)
+            return x.amax(dim=0, keepdim=True)
         return self._pool(x, batch, size=num_graphs)
 
     def extra_repr(self) -> str:

@@ -124,12 +124,21 @@ class VectorizedRGCNConv(RGCNConv):
             in_dim > out_dim and not (num_edges >= GROUPED_MIN_EDGES and 2 * num_edges < num_nodes * num_rel)
         ):
             # Narrow layers (e.g. a pooling scorer with one output): transform every node by every
-            # relation in one product, then average the narrow messages.
-            per_rel = (x @ weight.permute(1, 0, 2).reshape(in_dim, num_rel * out_dim)).view(-1, out_dim)
-            message = per_rel.index_select(0, edge_index[0] * num_rel + edge_type)
+            # relation (and the root weight, as one more "relation") in one product, then average
+            # the narrow messages. One product [N, F] @ [F, (R + 1) * H] instead of two, and no
+            # [N, 1] @ [1, F] outer product in the backward, which BLAS does slowly.
+            transforms = weight.permute(1, 0, 2).reshape(in_dim, num_rel * out_dim)
+            width = num_rel + (self.root is not None)
+            if self.root is not None:
+                transforms = torch.cat([transforms, self.root], dim=1)
+            per_rel = (x @ transforms).view(num_nodes * width, out_dim)
+            message = per_rel.index_select(0, edge_index[0] * width + edge_type)
             if self.aggr != "add":
                 message = message * edges.mean_norm(x.dtype)
             out = x.new_zeros(num_nodes, out_dim).index_add_(0, edge_index[1], message)
+            if self.root is not None:
+                out = out + per_rel.view(num_nodes, width, out_dim)[:, num_rel]
+            return out + self.bias if self.bias is not None else out
         elif num_edges >= GROUPED_MIN_EDGES and 2 * num_edges < num_nodes * num_rel:
             # Big sparse batches: group the edges by relation, one [E_r, F] @ [F, H] product each.
             # Work grows with the number of edges, not with nodes x relations.

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor, nn
 
@@ -35,6 +37,9 @@ def select_topk(score: Tensor, batch: Tensor, ratio: float, num_graphs: int | No
     num_nodes = score.numel()
     if num_nodes == 0:
         return batch.new_zeros(0)
+    if num_graphs == 1:  # one frame (streaming): one sort, the count known on the host
+        keep_one = min(num_nodes, max(1, math.ceil(ratio * float(num_nodes) - 1e-9)))
+        return torch.sort(score, descending=True, stable=True).indices[:keep_one]
     num_graphs = int(batch.max()) + 1 if num_graphs is None else num_graphs
     counts = torch.bincount(batch, minlength=num_graphs)
     # float64 and a small slack so that e.g. 0.3 * 10 keeps 3 nodes, not ceil(3.0000000000000004)
