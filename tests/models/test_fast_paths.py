@@ -190,3 +190,43 @@ def test_lstm_sequence_step_equals_the_lstm_frame_by_frame():
             torch.testing.assert_close(output, expected[:, t], atol=1e-6, rtol=1e-6)
     torch.testing.assert_close(state[0], h_last, atol=1e-6, rtol=1e-6)
     torch.testing.assert_close(state[1], c_last, atol=1e-6, rtol=1e-6)
+
+
+def _with_pyg_rgcn(model):
+    """The same MRGCN with PyG's ``RGCNConv`` (the per-relation reference) in every relational layer."""
+    import copy
+
+    reference = copy.deepcopy(model)
+    for i, layer in enumerate(reference.convs):
+        conv = RGCNConv(layer.in_channels, layer.out_channels, layer.num_relations)
+        conv.load_state_dict(layer.state_dict())
+        reference.convs[i] = conv
+    scorer = reference.pool.scorer
+    conv = RGCNConv(scorer.in_channels, 1, scorer.num_relations)
+    conv.load_state_dict(scorer.state_dict())
+    reference.pool.scorer = conv
+    return reference
+
+
+def test_mrgcn_training_step_on_a_big_batch_equals_the_pyg_reference():
+    # Big enough for the grouped path and the per-graph top-k: logits and every gradient as with
+    # PyG's RGCNConv (dropout 0, so both see the same function).
+    from models_synthetic import NUM_FEATURES, NUM_RELATIONS, collate, make_clip
+
+    from roadscene2vec.models import build_model
+
+    generator = torch.Generator().manual_seed(11)
+    clips = [make_clip(generator, 12) for _ in range(30)]
+    batch = collate(clips)
+    assert batch.edge_index.size(1) >= GROUPED_MIN_EDGES
+    torch.manual_seed(0)
+    model = build_model("mrgcn", num_node_features=NUM_FEATURES, num_relations=NUM_RELATIONS, dropout=0.0)
+    reference = _with_pyg_rgcn(model)
+    out, expected = model(*batch.args()), reference(*batch.args())
+    torch.testing.assert_close(out.logits, expected.logits, atol=1e-5, rtol=1e-5)
+    assert torch.equal(out.kept_nodes, expected.kept_nodes)
+    labels = torch.arange(len(clips)) % 2
+    torch.nn.functional.cross_entropy(out.logits, labels).backward()
+    torch.nn.functional.cross_entropy(expected.logits, labels).backward()
+    for (name, p), q in zip(model.named_parameters(), reference.parameters(), strict=True):
+        torch.testing.assert_close(p.grad, q.grad, atol=1e-5, rtol=1e-4, msg=name)

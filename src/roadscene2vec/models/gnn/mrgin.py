@@ -10,8 +10,10 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from roadscene2vec.models._checks import check_choice
+from roadscene2vec.models.gnn.relational_edges import RelationalEdges
 from roadscene2vec.models.gnn.relational_model import RelationalGraphModel
 from roadscene2vec.models.gnn.rgin_conv import GIN_MLPS, RelationalGINConv, SharedMLPRelationalGINConv
+from roadscene2vec.models.gnn.sag_pool import RelationalSAGPooling
 from roadscene2vec.models.output import FrameEncoding
 from roadscene2vec.models.registry import register_model
 
@@ -94,15 +96,24 @@ class MRGIN(RelationalGraphModel):
         """Per layer: convolution, (pooling,) readout; the readouts concatenated, ``[G, frame_dim]``."""
         first_read = len(self.convs) - (len(self.hidden_dims) if self.concat_layers else 1)
         readouts, score, kept = [], None, None
+        edges = RelationalEdges(edge_index, edge_type, x.size(0), self.num_relations)  # shared by all layers
         h = x
         for index, conv in enumerate(self.convs):
-            h = F.dropout(self.act(conv(h, edge_index, edge_type)), self.dropout, self.training)
+            if isinstance(conv, SharedMLPRelationalGINConv):
+                out = conv(h, edge_index, edge_type, edges=edges)
+            else:
+                out = conv(h, edge_index, edge_type)
+            h = F.dropout(self.act(out), self.dropout, self.training)
             if index < first_read:
                 continue
             if self.pools:
-                pooled, _, _, pooled_batch, kept, score = self.pools[index - first_read](
-                    h, edge_index, edge_type, batch
-                )
+                pool = self.pools[index - first_read]
+                if isinstance(pool, RelationalSAGPooling):  # the pooled edges are not used: skip them
+                    pooled, pooled_batch, kept, score = pool.select(
+                        h, edge_index, edge_type, batch, num_graphs, edges=edges
+                    )
+                else:
+                    pooled, _, _, pooled_batch, kept, score = pool(h, edge_index, edge_type, batch)
             else:
                 pooled, pooled_batch = h, batch
             readouts.append(self.readout(pooled, pooled_batch, num_graphs))

@@ -7,6 +7,8 @@ import math
 import torch
 from torch import Tensor, nn
 
+from roadscene2vec.models.gnn.relational_edges import RelationalEdges
+
 
 class RelationalGINConv(nn.Module):
     r"""The graph isomorphism operator of Xu et al. (2019), one per relation, summed over relations.
@@ -131,9 +133,9 @@ class SharedMLPRelationalGINConv(nn.Module):
         self.norm.reset_parameters()
         self.linear.reset_parameters()
 
-    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:
-        """Convolve (see the class docstring)."""
-        return self.linear(torch.relu(self.norm(self.relational(x, edge_index, edge_type))))
+    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor, edges: RelationalEdges | None = None) -> Tensor:
+        """Convolve (see the class docstring); ``edges``: the same edges prepared once for every layer."""
+        return self.linear(torch.relu(self.norm(self.relational(x, edge_index, edge_type, edges=edges))))
 
     def __repr__(self) -> str:
         return (

@@ -157,11 +157,11 @@ class RelationalSAGPooling(nn.Module):
             raw = self.scorer(x, edge_index, edge_type)
         score = torch.tanh(raw).view(-1)
         perm = select_topk(score, batch, self.ratio, num_graphs)
-        kept_score = score[perm]
-        out = x[perm] * kept_score.unsqueeze(-1)
+        kept_score = score.index_select(0, perm)  # index_select: a cheaper backward than x[perm]
+        out = x.index_select(0, perm) * kept_score.unsqueeze(-1)
         if self.multiplier != 1.0:
             out = out * self.multiplier
-        return out, batch[perm], perm, kept_score
+        return out, batch.index_select(0, perm), perm, kept_score
 
     def forward(
         self,
