@@ -28,6 +28,7 @@ data:
   frame_labels: horizon
   horizon_s: 2.0
   after_collision: null
+  frame_stride: 1
   batch_size: 32
 training:
   epochs: 30
@@ -36,6 +37,7 @@ training:
   n_folds: 1
   monitor: val_loss
   patience: 5
+  restarts: 1
   min_delta: 0.0
   eval_every: 1
   grad_clip_norm: null
@@ -43,6 +45,11 @@ training:
   lead_time_rule: sustained
   num_threads: 1
   deterministic: true
+  accelerator: auto
+  devices: 1
+  strategy: auto
+  num_nodes: 1
+  precision: 32-true
 logging:
   csv: true
   tensorboard: false
