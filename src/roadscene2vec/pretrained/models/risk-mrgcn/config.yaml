@@ -37,6 +37,7 @@ training:
   n_folds: 1
   monitor: val_loss
   patience: 5
+  restarts: 1
   min_delta: 0.0
   eval_every: 1
   grad_clip_norm: null
