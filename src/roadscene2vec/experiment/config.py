@@ -190,6 +190,10 @@ class CellSelector(_Section):
     extraction: Name | None = None
     model: Name | None = None
 
+    def selects(self, **cell: str | None) -> bool:
+        """True when every field set here equals ``cell``'s (``task``, ``dataset``, ``extraction``, ``model``)."""
+        return all(getattr(self, k) in (None, cell.get(k)) for k in ("task", "dataset", "extraction", "model"))
+
 
 class CellOverrides(CellSelector):
     """Training overrides for the cells a selector matches (unset selector fields match anything).

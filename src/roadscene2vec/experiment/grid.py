@@ -36,8 +36,7 @@ class Cell:
 
     def matches(self, selector: CellSelector) -> bool:
         """True when every field set in ``selector`` equals this cell's."""
-        pairs = (("task", self.task), ("dataset", self.dataset), ("extraction", self.variant), ("model", self.model))
-        return all(getattr(selector, k) in (None, v) for k, v in pairs)
+        return selector.selects(task=self.task, dataset=self.dataset, extraction=self.variant, model=self.model)
 
 
 @dataclass(frozen=True, slots=True, order=True)

@@ -93,10 +93,8 @@ def model_overrides(file: ExperimentFile, model: str, task: str, cell: Mapping[s
     the ``grid.overrides`` entries matching ``cell`` (``{"dataset", "extraction"}``; none without it)."""
     config = file.config
     task_spec = config.tasks[task]
-    where = {**(cell or {}), "task": task, "model": model}
-    on_cell = [o for entry in config.grid.overrides if cell is not None
-               and all(getattr(entry, k) in (None, where.get(k)) for k in ("task", "dataset", "extraction", "model"))
-               for o in entry.overrides]
+    on_cell = [o for entry in config.grid.overrides
+               if cell is not None and entry.selects(**cell, task=task, model=model) for o in entry.overrides]
     return [*config.overrides, *config.models[model].overrides, *task_spec.overrides,
             *task_spec.model_overrides.get(model, ()), *on_cell]
 
@@ -178,5 +176,5 @@ def validate_experiment(file: ExperimentFile) -> None:
         for model in config.task_models(task):
             train_config(file, model, task)
             for entry in config.grid.overrides:
-                if entry.task in (None, task) and entry.model in (None, model):
+                if entry.selects(task=task, model=model, dataset=entry.dataset, extraction=entry.extraction):
                     train_config(file, model, task, {"dataset": entry.dataset, "extraction": entry.extraction})

@@ -284,15 +284,16 @@ def _fit_restarts(config: TrainConfig, store: Any, *, out: Path, data: ClipData 
         data = data if data is not None else load_clip_data(store, config)
         split = split or make_split(config, data)
     withheld = Split(train=split.train, val=split.val, test=split.test[:0])
+    configs = restart_configs(config)
     runs: list[FitResult] = []
-    for r, single in enumerate(restart_configs(config)):
+    for r, single in enumerate(configs):
         run = fit(single, output_dir=out / "restarts" / f"restart-{r}", data=data, split=withheld, resume=resume,
                   run_name=f"{run_name}-restart-{r}", write_report_files=False)
         assert run is not None  # no DDP with restarts (config check)
         runs.append(run)
     k = pick_restart(runs)
     chosen = runs[k]
-    seeds = [c.seed for c in restart_configs(config)]
+    seeds = [c.seed for c in configs]
     scores = [None if not np.isfinite(r.best_score) else float(r.best_score) for r in runs]
     notes = [*chosen.notes, f"restart {k} of {len(runs)} selected on {chosen.monitor} (seed {seeds[k]}; "
              f"{chosen.monitor} per restart: {', '.join('nan' if v is None else f'{v:.4f}' for v in scores)})"]

@@ -8,8 +8,9 @@ the 1 MB of JSON; the columnar reader (:mod:`.columnar`) tries it first.
 The JSON stays the authority. The file's header records the scene file's relative path, size
 [bytes] and a digest of its bytes, and the sidecar is used only when all three match the JSON as
 it is now, so a hand-edited, replaced or truncated JSON is never shadowed: the reader falls back
-to the JSON. The digest is XXH3-128 (``scene_xxh3_128``): it detects any edit, and at ~10 GB/s
-it costs nothing beside reading the file, where SHA-256 took 40 % of the sidecar read; it is
+to the JSON. The digest is XXH3-128 (``scene_xxh3_128``): it detects any edit, and it costs
+nothing beside reading the file (over 10 GB/s here against 1.6 GB/s for SHA-256, which took
+about 40 % of the sidecar read on a loaded machine); it is
 not a defence against a forged pair of files (whoever can write the JSON can also write the
 sidecar, and both are validated the same way). Sidecars written before carry ``scene_sha256``,
 which is still checked. A
