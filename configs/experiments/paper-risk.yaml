@@ -26,7 +26,7 @@ models:
   mrgin: {train_config: ../train-risk.yaml, overrides: [model.name=mrgin]}
   cnn_lstm:
     train_config: ../train-risk-cnn-lstm.yaml
-    frames: {size: 64x64, color: rgb, frames_limit: 8}
+    frames: {size: 96x40, color: rgb, frames_limit: 16, crop: [0, 0.45, 1, 1]}  # the road band
   resnet50:
     train_config: ../train-risk-resnet50.yaml
     frames: {size: 64x64, color: rgb, frames_limit: 8}
@@ -43,5 +43,8 @@ grid:
   overrides:
     - {dataset: syn-271, model: mrgcn, overrides: [training.restarts=3, training.patience=10]}
     - {dataset: syn-271, model: mrgin, overrides: [training.restarts=3, training.patience=10]}
+  # The CNN+LSTM fits its training clips within a few epochs, then its validation loss wanders
+  # while the validation AUC still rises: patience 5 stopped it too early.
+    - {dataset: syn-271, model: cnn_lstm, overrides: [training.patience=10]}
 protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
 overrides: [logging.tensorboard=false, training.patience=5]  # early stopping after 5 epochs without improvement (compute budget; 10 in the train configs)

@@ -16,7 +16,7 @@ from roadscene2vec.models.gnn import RelationalSAGPooling, VectorizedRGCNConv
 
 MODELS = ("mrgcn", "mrgin")
 POOLINGS = ("sagpool", "topk", "none")
-SEQUENCE_HEADS = ("lstm_last", "lstm_sum", "lstm_attn", "mean")
+SEQUENCE_HEADS = ("lstm_last", "lstm_sum", "lstm_max", "lstm_attn", "mean")
 
 
 def _loss(out, batch):
@@ -239,7 +239,7 @@ def test_frames_without_nodes_read_out_as_zero(small_kwargs):
         (dict(readout="sum"), r"readout: expected one of \['add', 'mean', 'max'\], found 'sum'"),
         (
             dict(temporal="lstm"),
-            r"temporal: expected one of \['lstm_last', 'lstm_sum', 'lstm_attn', 'lstm_seq', 'mean', 'none'\]",
+            r"temporal: expected one of \['lstm_last', 'lstm_sum', 'lstm_max', 'lstm_attn', 'lstm_seq', 'mean', 'none'\]",
         ),
         (dict(lstm_input_dim=0), "lstm_input_dim: expected an integer >= 1, found 0"),
         (dict(lstm_hidden_dim=None), "lstm_hidden_dim: expected an integer >= 1, found None"),

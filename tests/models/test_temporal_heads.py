@@ -109,7 +109,7 @@ def test_causal_step_equals_the_whole_clip(kind):
     torch.testing.assert_close(torch.cat(steps), whole, atol=1e-6, rtol=1e-5)
 
 
-@pytest.mark.parametrize("kind", ["lstm_last", "lstm_sum", "lstm_attn", "mean"])
+@pytest.mark.parametrize("kind", ["lstm_last", "lstm_sum", "lstm_max", "lstm_attn", "mean"])
 def test_non_causal_heads_refuse_step(kind):
     head = build_temporal_head(kind, 6, 4)
     with pytest.raises(ValidationError, match=f"temporal head '{kind}' is not causal"):
@@ -121,3 +121,18 @@ def test_build_temporal_head_errors():
         build_temporal_head("gru", 3, 3)
     with pytest.raises(ValidationError, match="lstm_hidden_dim: expected an integer >= 1, found 0"):
         build_temporal_head("lstm_seq", 3, 0)
+
+
+def test_lstm_max_is_the_unitwise_maximum_of_the_lstm_outputs_over_real_frames():
+    torch.manual_seed(0)
+    head = build_temporal_head("lstm_max", 6, 4).eval()
+    frames, frame_clip = _frames()
+    out = head(frames, ClipLayout.from_frame_clip(frame_clip, 3))
+    start = 0
+    for clip, length in enumerate(LENGTHS):
+        outputs, _ = head.lstm(frames[start : start + length].unsqueeze(0))  # [1, T, 4]
+        torch.testing.assert_close(out.features[clip], outputs[0].max(dim=0).values, atol=1e-6, rtol=1e-5)
+        start += length
+    # a clip of one frame whose outputs are all negative keeps them (the zero padding must not win)
+    negative = head(frames[4:5], ClipLayout.single_clip(1)).features
+    torch.testing.assert_close(out.features[1], negative[0])

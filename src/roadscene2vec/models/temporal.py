@@ -8,6 +8,7 @@ kind          per frame   causal  output
 ============  ==========  ======  ===============================================================
 lstm_last     no          no      final LSTM hidden state of each clip
 lstm_sum      no          no      sum of the LSTM outputs over each clip's frames
+lstm_max      no          no      maximum of the LSTM outputs over each clip's frames (per unit)
 lstm_attn     no          no      attention over the LSTM outputs (final state as query), fed
                                   for one step into a decoder LSTM started from the final state
 lstm_seq      yes         yes     the LSTM output at every frame (collision prediction)
@@ -32,7 +33,7 @@ from roadscene2vec.models.attention import TemporalAttention
 from roadscene2vec.models.sequence import ClipLayout
 
 #: Every temporal head, by name.
-TEMPORAL_HEADS: tuple[str, ...] = ("lstm_last", "lstm_sum", "lstm_attn", "lstm_seq", "mean", "none")
+TEMPORAL_HEADS: tuple[str, ...] = ("lstm_last", "lstm_sum", "lstm_max", "lstm_attn", "lstm_seq", "mean", "none")
 
 
 class TemporalOutput(NamedTuple):
@@ -134,6 +135,23 @@ class LSTMSum(_LSTMHead):
         return TemporalOutput(total, total)
 
 
+class LSTMMax(_LSTMHead):
+    """Maximum of the LSTM outputs over each clip's real frames, unit by unit.
+
+    A clip is risky if it is risky at *some* moment: the maximum lets one frame's evidence
+    decide, where the final state must carry it to the end of the clip (on the image baselines
+    the final state did not learn; README).
+    """
+
+    kind = "lstm_max"
+
+    def forward(self, frames: Tensor, layout: ClipLayout) -> TemporalOutput:
+        outputs, _, _ = self._encode(frames, layout)  # [C, T, H], zeros in the padding
+        padding = ~layout.mask().to(outputs.device)  # [C, T]
+        peak = outputs.masked_fill(padding.unsqueeze(-1), float("-inf")).max(dim=1).values
+        return TemporalOutput(peak, peak)
+
+
 class LSTMAttention(_LSTMHead):
     """Attention over the LSTM outputs, then one step of a decoder LSTM (the original's ``lstm_attn``)."""
 
@@ -222,7 +240,7 @@ class PerFrame(TemporalHead):
 
 
 _HEADS: dict[str, type[TemporalHead]] = {
-    cls.kind: cls for cls in (LSTMLast, LSTMSum, LSTMAttention, LSTMSequence, MeanOverTime, PerFrame)
+    cls.kind: cls for cls in (LSTMLast, LSTMSum, LSTMMax, LSTMAttention, LSTMSequence, MeanOverTime, PerFrame)
 }
 assert tuple(_HEADS) == TEMPORAL_HEADS
 #: Heads that can run one frame at a time (:meth:`TemporalHead.step`).

@@ -44,7 +44,7 @@ LayerSize = Annotated[int, Field(gt=0, le=65536)]
 #: long name, and the field holds the plain string (see :func:`task_value`).
 TaskName = Annotated[str, BeforeValidator(task_value)]
 #: Temporal heads that give one output per clip, and those that give one per frame.
-SEQUENCE_HEADS = ("mean", "lstm_last", "lstm_sum", "lstm_attn")
+SEQUENCE_HEADS = ("mean", "lstm_last", "lstm_sum", "lstm_max", "lstm_attn")
 FRAME_HEADS = ("lstm_seq", "none")
 DEFAULT_HEAD: dict[Task, str] = {
     Task.SEQUENCE_CLASSIFICATION: "lstm_attn",
@@ -78,7 +78,7 @@ class ModelSection(_Section):
     pooling: Literal["sagpool", "topk", "none"] = "sagpool"
     pooling_ratio: float = Field(0.5, gt=0.0, le=1.0)
     readout: Literal["add", "mean", "max"] = "add"
-    temporal: Literal["mean", "lstm_last", "lstm_sum", "lstm_attn", "lstm_seq", "none"] | None = None
+    temporal: Literal["mean", "lstm_last", "lstm_sum", "lstm_max", "lstm_attn", "lstm_seq", "none"] | None = None
     lstm_input_dim: LayerSize = 50
     lstm_hidden_dim: LayerSize = 20
     concat_layers: bool = True

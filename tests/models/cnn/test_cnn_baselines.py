@@ -95,3 +95,26 @@ def test_cnn_lstm_learns_a_tiny_task():
     assert np.mean(losses[-3:]) < 0.5 * np.mean(losses[:3])
     model.eval()
     assert (model(x, lengths=lengths).logits.argmax(1) == labels).all()
+
+
+def test_cnn_lstm_deep_encoder_shapes_hparams_and_errors():
+    torch.manual_seed(0)
+    model = CNNLSTM(encoder="deep", temporal="lstm_max", lstm_input_dim=64, lstm_hidden_dim=32).eval()
+    x, lengths = _batch([4, 2, 3], size=(40, 96))
+    out = model(x, lengths=lengths)
+    assert out.logits.shape == (3, 2) and out.frame_embeddings.shape == (9, 64)
+    assert isinstance(model.frame_proj, torch.nn.Identity)  # 64 -> 64: the vectors go to the LSTM as they are
+    assert CNNLSTM(encoder="deep")(x, lengths=lengths).frame_embeddings.shape == (9, 50)  # projected
+    assert model.hparams["encoder"] == "deep"
+    assert "encoder" not in CNNLSTM().hparams  # earlier checkpoints' hyper-parameters are unchanged
+    assert sum(p.numel() for p in model.encoder.parameters()) < 100_000
+    # the global max over the image: moving a blob by the pooling stride (16 px) away from the
+    # borders leaves the frame vector as it was, removing it does not
+    frame = torch.zeros(1, 3, 128, 128)
+    left, right = frame.clone(), frame.clone()
+    left[..., 48:52, 48:52], right[..., 64:68, 80:84] = 5.0, 5.0
+    with torch.no_grad():
+        a, b, c = (model.encoder(f) for f in (left, right, frame))
+    assert torch.allclose(a, b, atol=1e-4) and not torch.allclose(a, c, atol=1e-2)
+    with pytest.raises(ValidationError, match=r"encoder: expected one of \['original', 'deep'\], found 'vgg'"):
+        CNNLSTM(encoder="vgg")
