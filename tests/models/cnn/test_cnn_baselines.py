@@ -118,3 +118,30 @@ def test_cnn_lstm_deep_encoder_shapes_hparams_and_errors():
     assert torch.allclose(a, b, atol=1e-4) and not torch.allclose(a, c, atol=1e-2)
     with pytest.raises(ValidationError, match=r"encoder: expected one of \['original', 'deep'\], found 'vgg'"):
         CNNLSTM(encoder="vgg")
+
+
+def test_clip_augmentation_mirrors_and_shifts_whole_clips_only_in_training():
+    from roadscene2vec.models.cnn.base import SHIFT_PX, augment_clips
+
+    frames = torch.rand(16, 3, 2, 12, 20)
+    gen = torch.Generator().manual_seed(1)
+    flipped = augment_clips(frames, ("hflip",), gen)
+    kinds = [(torch.equal(flipped[k], frames[k]), torch.equal(flipped[k], frames[k].flip(-1))) for k in range(16)]
+    assert all(same != mirrored for same, mirrored in kinds)  # each clip whole: as it was or mirrored
+    assert 0 < sum(m for _, m in kinds) < 16
+    shifted = augment_clips(frames, ("shift",), torch.Generator().manual_seed(2))
+    assert shifted.shape == frames.shape
+    for k in range(16):  # some window of the edge-padded clip, the same for all its frames
+        padded = torch.nn.functional.pad(frames[k], (SHIFT_PX,) * 4, mode="replicate")
+        hits = [(dy, dx) for dy in range(2 * SHIFT_PX + 1) for dx in range(2 * SHIFT_PX + 1)
+                if torch.equal(padded[..., dy:dy + 12, dx:dx + 20], shifted[k])]
+        assert hits
+    assert augment_clips(frames, ()) is frames
+    model = CNNLSTM(encoder="deep", temporal="lstm_max", lstm_input_dim=64, lstm_hidden_dim=8, augment=["hflip", "shift"])
+    assert model.hparams["augment"] == ["hflip", "shift"]
+    assert "augment" not in CNNLSTM(encoder="deep").hparams  # earlier checkpoints' hparams unchanged
+    model.eval()
+    x, lengths = torch.rand(2, 3, 3, 24, 32), torch.tensor([3, 2])
+    assert torch.equal(model(x, lengths=lengths).logits, model(x, lengths=lengths).logits)
+    with pytest.raises(ValidationError, match="augment"):
+        CNNLSTM(augment=["rotate"])

@@ -35,6 +35,44 @@ def resolve_channels(in_channels: int | None, num_node_features: int | None) -> 
     return check_int("in_channels", channels)
 
 
+#: Training-time augmentations of whole clips (:func:`augment_clips`).
+AUGMENTATIONS: tuple[str, ...] = ("hflip", "shift")
+
+#: Largest shift of ``"shift"`` [pixels] each way.
+SHIFT_PX = 4
+
+
+def augment_clips(frames: Tensor, augment: tuple[str, ...], generator: torch.Generator | None = None) -> Tensor:
+    """Randomly mirror and shift each clip, the same way on all of its frames.
+
+    ``"hflip"`` mirrors a clip left-right with probability 1/2 (a lane change to the left is as
+    risky as one to the right; a few hundred training clips show each case only so often);
+    ``"shift"`` moves it by up to :data:`SHIFT_PX` pixels each way, padding with the edge pixels
+    (the camera's pitch and the road band's crop vary a little between clips).
+
+    Args:
+        frames: ``[C, T, ch, H, W]``.
+        augment: Names from :data:`AUGMENTATIONS`.
+        generator: Random source (default: torch's global one, which the trainer seeds).
+
+    Returns:
+        A new tensor of the same shape (``frames`` itself when ``augment`` is empty).
+    """
+    if not augment:
+        return frames
+    c, _, _, h, w = frames.shape
+    out = frames
+    if "hflip" in augment:
+        flip = torch.rand(c, generator=generator) < 0.5
+        out = torch.where(flip.to(frames.device)[:, None, None, None, None], out.flip(-1), out)
+    if "shift" in augment:
+        padded = nn.functional.pad(out.flatten(0, 1), (SHIFT_PX,) * 4, mode="replicate").view(
+            *out.shape[:3], h + 2 * SHIFT_PX, w + 2 * SHIFT_PX)
+        offsets = torch.randint(0, 2 * SHIFT_PX + 1, (c, 2), generator=generator).tolist()
+        out = torch.stack([padded[k, :, :, dy:dy + h, dx:dx + w] for k, (dy, dx) in enumerate(offsets)])
+    return out
+
+
 class ImageSequenceModel(TemporalClassifier):
     """Frames -> CNN vector per frame -> temporal head -> raw class logits.
 
@@ -46,6 +84,7 @@ class ImageSequenceModel(TemporalClassifier):
         lstm_hidden_dim: Width of the temporal head's output.
         activation: Activation of the projection and of the ``mean``/``none`` heads.
         dropout: Dropout before the classifier.
+        augment: Training-time clip augmentations (:func:`augment_clips`; none in ``eval()``).
 
     Shapes:
         - **input:** ``x [C, T, ch, H, W]`` float; ``frame_clip [G]`` (clip of every real frame,
@@ -59,8 +98,13 @@ class ImageSequenceModel(TemporalClassifier):
     input_kind: ClassVar[str] = "image-tensors"
 
     def __init__(self, frame_dim: int, num_classes: int = 2, temporal: str = "lstm_last", lstm_input_dim: int = 50,
-                 lstm_hidden_dim: int = 20, activation: str = "relu", dropout: float = 0.1) -> None:
+                 lstm_hidden_dim: int = 20, activation: str = "relu", dropout: float = 0.1,
+                 augment: tuple[str, ...] | list[str] = ()) -> None:
         super().__init__()
+        for name in augment:
+            if name not in AUGMENTATIONS:
+                raise ValidationError(f"augment: expected names from {list(AUGMENTATIONS)}, found {name!r}")
+        self.augment = tuple(dict.fromkeys(augment))
         self.build_head(frame_dim, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation,
                         identity_projection=True)
         self.dropout = nn.Dropout(float(dropout))
@@ -85,6 +129,8 @@ class ImageSequenceModel(TemporalClassifier):
         if lengths.shape != (c,) or int(lengths.min()) < 1 or int(lengths.max()) > t:
             raise ValidationError(f"lengths: expected {c} values in 1..{t}, found {lengths.tolist()}")
         valid = torch.arange(t)[None, :] < lengths[:, None]  # [C, T]
+        if self.training:
+            frames = augment_clips(frames, self.augment)
         images = frames[valid.to(frames.device)]  # [G, ch, H, W], clip-major, time order
         frame_clip = torch.repeat_interleave(torch.arange(c), lengths).to(frames.device)
         layout = ClipLayout.from_frame_clip(frame_clip, c)

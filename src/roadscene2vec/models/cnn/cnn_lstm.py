@@ -79,6 +79,8 @@ class CNNLSTM(ImageSequenceModel):
         activation: Activation of the heads.
         num_node_features: Channels of the training data (used when ``in_channels`` is ``None``).
         num_relations: Ignored.
+        augment: Training-time clip augmentations, names from
+            :data:`~roadscene2vec.models.cnn.base.AUGMENTATIONS` (none by default, as the original).
 
     Shapes:
         See :class:`~roadscene2vec.models.cnn.base.ImageSequenceModel`.
@@ -86,16 +88,20 @@ class CNNLSTM(ImageSequenceModel):
 
     def __init__(self, in_channels: int | None = None, batch_norm: bool = True, num_classes: int = 2, temporal: str = "lstm_last",
                  lstm_input_dim: int = 50, lstm_hidden_dim: int = 20, dropout: float = 0.1, activation: str = "relu",
-                 num_node_features: int | None = None, num_relations: int | None = None, encoder: str = "original") -> None:
+                 num_node_features: int | None = None, num_relations: int | None = None, encoder: str = "original",
+                 augment: tuple[str, ...] | list[str] = ()) -> None:
         check_choice("encoder", encoder, ENCODERS)
         frame_dim = lstm_input_dim if encoder == "original" else DEEP_WIDTHS[-1]
-        super().__init__(frame_dim, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation, dropout)
+        super().__init__(frame_dim, num_classes, temporal, lstm_input_dim, lstm_hidden_dim, activation, dropout,
+                         augment)
         in_channels = resolve_channels(in_channels, num_node_features)
         self.hparams = {"in_channels": in_channels, "batch_norm": bool(batch_norm), "num_classes": num_classes,
                         "temporal": temporal, "lstm_input_dim": lstm_input_dim, "lstm_hidden_dim": lstm_hidden_dim,
                         "dropout": dropout, "activation": activation}
         if encoder != "original":  # earlier checkpoints' hyper-parameters stay as they were
             self.hparams["encoder"] = encoder
+        if self.augment:
+            self.hparams["augment"] = list(self.augment)
         self.encoder = (original_encoder(in_channels, lstm_input_dim, bool(batch_norm), float(dropout))
                         if encoder == "original" else deep_encoder(in_channels, bool(batch_norm)))
 
