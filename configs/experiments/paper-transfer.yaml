@@ -19,23 +19,27 @@ datasets:
   urban-271:
     generate: {simulator: sumo, scenarios: [urban], clips: 271, seed: 2711, duration_s: 10,
                fps_hz: 10, images: true, topdown: false, risky_share: 0.5}
-extraction:
-  risk: {rules: risk}
-  risk-oracle: {rules: risk, source: images, detector: oracle}
+extraction:  # the risk preset paper-risk.yaml uses (the earlier runs of this file used `risk`)
+  risk-path: {rules: risk-path}
+  risk-path-oracle: {rules: risk-path, source: images, detector: oracle}
   # With a detector trained by `rs2v train-detector --out detector/`:
-  # risk-detector: {rules: risk, source: images, detector: ../../detector}
+  # risk-path-detector: {rules: risk-path, source: images, detector: ../../detector}
 models:
   mrgcn: {train_config: ../train-risk.yaml}
   cnn_lstm:
     train_config: ../train-risk-cnn-lstm.yaml
-    frames: {size: 64x64, color: rgb, frames_limit: 8}
+    frames: {size: 96x40, color: rgb, frames_limit: 16, crop: [0, 0.45, 1, 1]}  # as in paper-risk.yaml
 tasks:
   risk: {kind: sequence_classification}
-grid: {cells: []}
+grid:
+  cells: []
+  # As in paper-risk.yaml on its 271-clip set (the same clips: same generator spec and seed).
+  overrides:
+    - {dataset: sumo-271, model: mrgcn, overrides: [training.restarts=3, training.patience=10]}
 protocol: {kind: paper, splits: 5, test_fraction: 0.3, val_fraction: 0.15, seed: 0}
 transfer:
-  - {train: sumo-271/risk, test: highway-env-271/risk}   # SUMO -> highway-env
-  - {train: sumo-271/risk, test: sumo-1043/risk}         # 271 -> 1043 clips
-  - {train: sumo-271/risk, test: urban-271/risk}         # highway -> urban
-  - {train: sumo-271/risk, test: sumo-271/risk-oracle}   # ground-truth graphs -> image graphs (oracle boxes)
+  - {train: sumo-271/risk-path, test: highway-env-271/risk-path}   # SUMO -> highway-env
+  - {train: sumo-271/risk-path, test: sumo-1043/risk-path}         # 271 -> 1043 clips
+  - {train: sumo-271/risk-path, test: urban-271/risk-path}         # highway -> urban
+  - {train: sumo-271/risk-path, test: sumo-271/risk-path-oracle}   # ground-truth graphs -> image graphs (oracle boxes)
 overrides: [logging.tensorboard=false]
