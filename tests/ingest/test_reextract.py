@@ -102,7 +102,9 @@ def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_pat
             clip, path, config, options)
 
     monkeypatch.setattr(reextract, "_extract", failing)
-    # A part is extracted in one pass unless that fails; fail it so the clip-by-clip path runs.
+    # A part is extracted in one pass unless that fails; fail both one-pass paths (the whole part
+    # from its raw tables, the part's clips together) so the clip-by-clip path runs.
+    monkeypatch.setattr(reextract, "extract_whole_part", lambda *args, **kwargs: None)
     monkeypatch.setattr(reextract, "extract_columnar_many", lambda *args, **kwargs: None)
     report = reextract.reextract_store(first, out, load_extraction_config(), ExtractOptions(on_error="skip"))
     assert report.written == 5 and [s.clip_id for s in report.skipped] == [dropped]

@@ -7,7 +7,9 @@ a first ingest would, so the graphs equal those extracted from the clip folders 
 config. Resumable like :func:`.pipeline.extract_dataset`: clips already in the output are skipped.
 
 Output parts follow the source's parts, and the raw-frames tables of a part whose clips are all
-re-extracted are copied as they are (not decoded and encoded again).
+re-extracted are copied as they are (not decoded and encoded again). Such a whole part is
+extracted in one pass over its raw tables (:mod:`.whole_part`); a part of which some clips are
+already in the output, or that the one pass refuses, goes clip by clip.
 """
 
 from __future__ import annotations
@@ -22,7 +24,13 @@ from roadscene2vec.errors import ConfigError, RoadScene2VecError
 from roadscene2vec.extract import ExtractionConfig
 from roadscene2vec.ingest.buffer import ClipBuffer
 from roadscene2vec.ingest.options import ExtractOptions, ExtractReport, ProgressFn
-from roadscene2vec.ingest.work import ExtractionOutcome, extract_columnar, extract_columnar_many
+from roadscene2vec.ingest.whole_part import extract_whole_part
+from roadscene2vec.ingest.work import (
+    ExtractionOutcome,
+    extract_columnar,
+    extract_columnar_many,
+    graph_extractor,
+)
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
 from roadscene2vec.store.prepared import prepare_part
@@ -102,6 +110,19 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
     buffer.report.already_stored += len(part.clip_ids) - len(clip_ids)
     if not clip_ids:
         return done
+    if len(clip_ids) == len(part.clip_ids):  # the whole part: one pass, no per-clip work
+        whole = extract_whole_part(source, part.part, clip_ids, config, graph_extractor(config))
+        if whole is not None:
+            buffer.flush()  # keep clip order
+            name = part_file_name(part.part)
+            record = writer.write(whole, raw_files={t: source / t / name for t in RAW_TABLES})
+            assert record is not None  # a part has clips
+            buffer.count(record)
+            for clip_id in clip_ids:
+                done += 1
+                if progress is not None:
+                    progress(done, total, clip_id)
+            return done
     clips = _part_clips(source, part.part, clip_ids)
     # The whole part in one extraction pass; clip by clip only when it fails (a bad clip).
     outcomes = extract_columnar_many([c for c, _ in clips], config, source_paths=[p for _, p in clips])

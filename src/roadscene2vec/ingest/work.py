@@ -37,7 +37,7 @@ from roadscene2vec.store.tables import check_graphs
 from roadscene2vec.types.columns import ColumnarClip
 
 __all__ = ["IGNORED_REASON", "ExtractionOutcome", "default_extractor", "default_read_clip", "extract_columnar",
-           "extract_columnar_many", "process_folder", "process_folders"]
+           "extract_columnar_many", "graph_extractor", "process_folder", "process_folders"]
 
 #: Reason of clips left out because their ``ignore.txt`` is non-zero (the reason's kind is "ignored").
 IGNORED_REASON = "ignored: ignore.txt is non-zero; pass --include-ignored to keep it"
@@ -77,7 +77,7 @@ def _extractor(factory: ExtractorFactory, config: ExtractionConfig) -> ClipExtra
     return extractor
 
 
-def _graph_extractor(config: ExtractionConfig) -> GraphExtractor:
+def graph_extractor(config: ExtractionConfig) -> GraphExtractor:
     """The process's default extractor for ``config`` (the columnar paths call its ``extract_batch``)."""
     extractor = _extractor(default_extractor, config)
     assert isinstance(extractor, GraphExtractor)  # default_extractor builds one
@@ -145,7 +145,7 @@ def extract_columnar(clip: ColumnarClip, config: ExtractionConfig, *, source_pat
     """
     columns = clip.columns
     positions = subsample(range(columns.num_frames), config.frames_limit)
-    extractor = _graph_extractor(config)
+    extractor = graph_extractor(config)
 
     def extract(chunk):
         return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config, clip_id=clip.clip_id))
@@ -174,7 +174,7 @@ def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfi
     if not clips:
         return []
     try:
-        extractor = _graph_extractor(config)
+        extractor = graph_extractor(config)
         kept = [select_frames(c.columns, np.asarray(subsample(range(c.columns.num_frames), config.frames_limit),
                                                     dtype=np.int64)) for c in clips]  # fmt: skip
         columns = concat_columns(kept)

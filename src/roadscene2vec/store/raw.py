@@ -207,6 +207,97 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
     return out
 
 
+def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str]) -> tuple[FrameColumns, np.ndarray] | None:
+    """All frames of a part's clips as one :class:`FrameColumns`, the clips one after the other.
+
+    The re-extraction of a whole part extracts this at once instead of clip by clip: no
+    per-clip slicing, offsets or concatenation (``columns_of_part`` then ``concat_columns`` give
+    the same arrays; tested). Frame numbers repeat across clips, so the result is an extraction
+    input split again by the frame counts, not one clip.
+
+    Returns:
+        ``(columns, frames_per_clip)`` (int64 ``[C]``), or ``None`` when the tables are not
+        exactly ``clip_ids``' rows, each clip in one run, in that order, with frames increasing
+        (or a column cannot be converted): :func:`columns_of_part` then reads them clip by clip
+        and raises its precise error.
+    """
+    frames = tables["raw_frames"]
+    if frames.num_rows == 0 or not clip_ids:
+        return None
+    try:
+        part = {table: _part_fields(tables[table], layout) for table, layout in _LAYOUT.items()}
+        clip_pos = {table: _clip_positions(tables[table], clip_ids) for table in RAW_TABLES}
+    except ValueError:
+        return None
+    values = {name: array for fields in part.values() for name, array in fields.items()}
+    numbers = values["frame_index"].astype(np.int64, copy=False)
+    frame_clip = clip_pos["raw_frames"]
+    if frame_clip is None or np.any(np.diff(frame_clip) < 0):
+        return None
+    frames_per_clip = np.bincount(frame_clip, minlength=len(clip_ids)).astype(np.int64)
+    if np.any(frames_per_clip == 0):
+        return None  # a clip without frames: columns_of_part names it
+    first = np.cumsum(frames_per_clip) - frames_per_clip
+    within = np.ones(max(numbers.size - 1, 0), dtype=bool)
+    within[first[1:] - 1] = False  # a step from one clip's last frame to the next clip's first
+    if np.any(np.diff(numbers)[within] <= 0):
+        return None  # frames must increase strictly within a clip
+    # One increasing key over the part: a clip's frame numbers shifted past the previous clips'.
+    low, high = numbers[first], numbers[first + frames_per_clip - 1]
+    spans = [int(h) - int(lo) + 1 for lo, h in zip(low.tolist(), high.tolist(), strict=True)]
+    if sum(spans) >= 2**62:
+        return None  # frame numbers too spread for one int64 key: clip by clip instead
+    base = np.cumsum([0, *spans[:-1]]).astype(np.int64)
+    keys = numbers - low[frame_clip] + base[frame_clip]
+    positions = {}
+    for table in RAW_TABLES[1:]:
+        pos = _frame_positions(tables[table], clip_pos[table], keys, low, high, base)
+        if pos is None:
+            return None
+        positions[table] = pos
+    F = numbers.size
+    for table, ptr_name in (("raw_actors", "actor_ptr"), ("raw_lights", "light_ptr"), ("raw_signs", "sign_ptr")):
+        values[ptr_name] = np.concatenate([[0], np.cumsum(np.bincount(positions[table], minlength=F))]).astype(np.int64)
+    wp_frame = positions["raw_waypoints"]
+    wp_lane = arrow.to_numpy(tables["raw_waypoints"].column("lane")).astype(np.int64)
+    new_lane = np.r_[True, (wp_frame[1:] != wp_frame[:-1]) | (wp_lane[1:] != wp_lane[:-1])][: wp_frame.size]
+    starts = np.flatnonzero(new_lane)
+    values["waypoint_ptr"] = np.r_[starts, wp_frame.size].astype(np.int64)
+    values["lane_ptr"] = np.concatenate([[0], np.cumsum(np.bincount(wp_frame[starts], minlength=F))]).astype(np.int64)
+    return FrameColumns(**values), frames_per_clip
+
+
+def _clip_positions(table: pa.Table, clip_ids: Sequence[str]) -> np.ndarray | None:
+    """int64 ``[rows]``: position in ``clip_ids`` of each row's clip (``None``: a clip not listed)."""
+    ids = arrow.one_chunk(table.column("clip_id"))
+    if not isinstance(ids, pa.DictionaryArray):
+        ids = arrow.encode_strings(arrow.decode_strings(ids))
+    if ids.null_count:
+        return None
+    order = {clip_id: k for k, clip_id in enumerate(clip_ids)}
+    lookup = np.asarray([order.get(name, -1) for name in ids.dictionary.to_pylist()], dtype=np.int64)
+    codes = arrow.to_numpy(ids.indices).astype(np.int64)
+    if codes.size and (codes.min() < 0 or codes.max() >= lookup.size):
+        return None
+    pos = lookup[codes]
+    return None if np.any(pos < 0) else pos
+
+
+def _frame_positions(table: pa.Table, clip: np.ndarray | None, keys: np.ndarray, low: np.ndarray, high: np.ndarray,
+                     base: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """int64 ``[rows]``: the part-wide frame of each row, non-decreasing (``None``: no such frame, or out of order)."""
+    if clip is None:
+        return None
+    numbers = arrow.to_numpy(table.column("frame_index")).astype(np.int64)
+    if table.column("frame_index").null_count or np.any((numbers < low[clip]) | (numbers > high[clip])):
+        return None
+    row_keys = numbers - low[clip] + base[clip]
+    pos = np.searchsorted(keys, row_keys)
+    if np.any(pos >= keys.size) or np.any(keys[np.minimum(pos, keys.size - 1)] != row_keys) or np.any(np.diff(pos) < 0):
+        return None
+    return pos
+
+
 def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...]) -> dict[str, np.ndarray]:
     """``FrameColumns`` field -> its array over all rows of one raw table of a part."""
     values: dict[str, np.ndarray] = {}

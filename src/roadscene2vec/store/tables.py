@@ -13,7 +13,8 @@ import pyarrow as pa
 
 from roadscene2vec.errors import SceneGraphError
 from roadscene2vec.store import arrow_arrays as arrow
-from roadscene2vec.store.records import ExtractedClip
+from roadscene2vec.store.chunks import concat_graphs
+from roadscene2vec.store.records import ClipRecord, ExtractedClip
 from roadscene2vec.store.schema import CLIPS_SCHEMA, EDGES_SCHEMA, FRAMES_SCHEMA, NODES_SCHEMA
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
 
@@ -41,7 +42,12 @@ def _column(values: list, field: pa.Field) -> pa.Array:
 
 def clips_table(clips: Sequence[ExtractedClip]) -> pa.Table:
     """The ``clips`` table of ``clips`` (one row each, in order)."""
-    rows = [c.record.to_row() for c in clips]
+    return records_table([c.record for c in clips])
+
+
+def records_table(records: Sequence[ClipRecord]) -> pa.Table:
+    """The ``clips`` table of ``records`` (one row each, in order)."""
+    rows = [r.to_row() for r in records]
     return pa.Table.from_arrays([_column([r[f.name] for r in rows], f) for f in CLIPS_SCHEMA], schema=CLIPS_SCHEMA)
 
 
@@ -91,13 +97,41 @@ def build_tables(
     """
     for clip in clips:
         check_graphs(clip.clip_id, clip.graphs, len(node_kinds), len(relations))
-    clip_ids = [c.clip_id for c in clips]
-    graphs = [c.graphs for c in clips]
-    num_frames = np.asarray([g.num_frames for g in graphs], dtype=np.int64)
-    nodes_per_frame = np.concatenate([np.diff(g.node_ptr) for g in graphs] or [np.zeros(0, np.int64)])
-    edges_per_frame = np.concatenate([np.diff(g.edge_ptr) for g in graphs] or [np.zeros(0, np.int64)])
-    frame_clip = np.repeat(np.arange(len(clips)), num_frames)
-    frame_index = np.concatenate([np.asarray(g.frame_index, np.int64) for g in graphs] or [np.zeros(0, np.int64)])
+    if not clips:
+        return part_tables([], _no_graphs(), np.zeros(0, np.int64), np.zeros(0), node_kinds, relations)
+    graphs = concat_graphs([c.graphs for c in clips])
+    frames = np.asarray([c.graphs.num_frames for c in clips], dtype=np.int64)
+    stamps = np.concatenate([c.timestamps_s for c in clips])
+    return part_tables([c.record for c in clips], graphs, frames, stamps, node_kinds, relations)
+
+
+def _no_graphs() -> GraphBatch:
+    ints = np.zeros(0, dtype=np.int64)
+    return GraphBatch(frame_index=ints, node_ptr=np.zeros(1, np.int64), node_ids=(), node_kind=ints,
+                      node_values={k: np.zeros(0, np.float32) for k in NODE_COLUMNS}, edge_ptr=np.zeros(1, np.int64),
+                      edge_index=np.zeros((2, 0), np.int64), edge_type=ints)  # fmt: skip
+
+
+def part_tables(records: Sequence[ClipRecord], graphs: GraphBatch, frames_per_clip: np.ndarray,
+                timestamps_s: np.ndarray, node_kinds: Sequence[str], relations: Sequence[str]) -> dict[str, pa.Table]:  # fmt: skip
+    """The four tables of one part from the graphs of all its clips in one batch (checked already).
+
+    Args:
+        records: The clips' rows, in write order.
+        graphs: Every frame of the clips, clip after clip (``check_graphs`` passed on it).
+        frames_per_clip: int ``[C]`` frames of each clip in ``graphs``.
+        timestamps_s: float64 ``[F]`` time of each frame since its clip's start [s].
+        node_kinds, relations: The vocabularies (as :func:`build_tables`).
+
+    Returns:
+        The tables :func:`build_tables` gives for the same clips.
+    """
+    clip_ids = [r.clip_id for r in records]
+    num_frames = np.asarray(frames_per_clip, dtype=np.int64)
+    node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
+    nodes_per_frame, edges_per_frame = np.diff(node_ptr), np.diff(edge_ptr)
+    frame_clip = np.repeat(np.arange(len(records)), num_frames)
+    frame_index = np.asarray(graphs.frame_index, dtype=np.int64)
     clip_of_frame = arrow.dictionary(frame_clip, clip_ids)
     position = np.arange(frame_index.shape[0]) - np.repeat(np.cumsum(num_frames) - num_frames, num_frames)
 
@@ -106,7 +140,7 @@ def build_tables(
             clip_of_frame,
             arrow.numeric(position.astype(np.int32), pa.int32()),
             arrow.numeric(frame_index, pa.int64()),
-            arrow.numeric(np.concatenate([c.timestamps_s for c in clips] or [np.zeros(0)]), pa.float64()),
+            arrow.numeric(np.asarray(timestamps_s, dtype=np.float64), pa.float64()),
             arrow.numeric(arrow.checked_int32(nodes_per_frame, "nodes per frame"), pa.int32()),
             arrow.numeric(arrow.checked_int32(edges_per_frame, "edges per frame"), pa.int32()),
         ],
@@ -114,21 +148,15 @@ def build_tables(
     )
 
     node_frame = np.repeat(np.arange(frame_index.shape[0]), nodes_per_frame)
-    node_start = np.concatenate([[0], np.cumsum(nodes_per_frame)])[:-1]
-    node_row = np.arange(node_frame.shape[0]) - np.repeat(node_start, nodes_per_frame)
-    node_ids = arrow.encode_strings([i for g in graphs for i in g.node_ids])
-    node_kind = np.concatenate([g.node_kind for g in graphs] or [np.zeros(0, np.int64)])
-    values = [
-        arrow.numeric(np.concatenate([np.asarray(g.node_values[name], np.float32) for g in graphs]
-                                     or [np.zeros(0, np.float32)]), pa.float32())
-        for name in NODE_COLUMNS
-    ]  # fmt: skip
+    node_row = np.arange(node_frame.shape[0]) - np.repeat(node_ptr[:-1], nodes_per_frame)
+    node_kind = np.asarray(graphs.node_kind, dtype=np.int64)
+    values = [arrow.numeric(np.asarray(graphs.node_values[name], np.float32), pa.float32()) for name in NODE_COLUMNS]
     nodes_table = pa.Table.from_arrays(
         [
             arrow.dictionary(frame_clip[node_frame], clip_ids),
             arrow.numeric(frame_index[node_frame], pa.int64()),
             arrow.numeric(node_row.astype(np.int32), pa.int32()),
-            node_ids,
+            arrow.encode_strings(graphs.node_ids),
             arrow.dictionary(node_kind, node_kinds),
             arrow.numeric(node_kind.astype(np.int32), pa.int32()),
             *values,
@@ -137,8 +165,8 @@ def build_tables(
     )
 
     edge_frame = np.repeat(np.arange(frame_index.shape[0]), edges_per_frame)
-    edge_index = np.concatenate([g.edge_index for g in graphs] or [np.zeros((2, 0), np.int64)], axis=1)
-    edge_type = np.concatenate([g.edge_type for g in graphs] or [np.zeros(0, np.int64)])
+    edge_index = np.asarray(graphs.edge_index).reshape(2, -1)
+    edge_type = np.asarray(graphs.edge_type, dtype=np.int64)
     edges_table = pa.Table.from_arrays(
         [
             arrow.dictionary(frame_clip[edge_frame], clip_ids),
@@ -150,4 +178,4 @@ def build_tables(
         ],
         schema=EDGES_SCHEMA,
     )
-    return {"clips": clips_table(clips), "frames": frames_table, "nodes": nodes_table, "edges": edges_table}
+    return {"clips": records_table(records), "frames": frames_table, "nodes": nodes_table, "edges": edges_table}

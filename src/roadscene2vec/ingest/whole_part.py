@@ -1,0 +1,132 @@
+"""Re-extraction of one whole source part in a single pass: raw tables -> one batch -> the part's tables.
+
+The general re-extraction (:mod:`.reextract`) rebuilds each clip's columns, extracts the clips,
+splits the graphs per clip and converts them back into one part: per-clip work that cost more
+than the extraction itself. When every clip of a source part is extracted again, nothing needs
+a clip on its own: the raw tables already hold the part's frames clip after clip, so they become
+one :class:`~roadscene2vec.types.columns.FrameColumns` (:func:`~roadscene2vec.store.raw.part_columns`),
+one extraction pass over all its frames, and the part's tables straight from that one batch
+(:func:`~roadscene2vec.store.tables.part_tables`). The tables are those of the general path
+(tested table for table).
+
+Anything unusual (tables not in the manifest's clip order, a value that does not convert, a
+graph check that fails) returns ``None``, and the caller takes the general path, which reports
+the precise error for the clip at fault.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from roadscene2vec.extract import ExtractionConfig
+from roadscene2vec.extract.columnar import batch_from_columns, select_frames
+from roadscene2vec.extract.subsample import subsample
+from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
+from roadscene2vec.store.prepared import PreparedPart
+from roadscene2vec.store.raw import RAW_TABLES, part_columns
+from roadscene2vec.store.records import ClipRecord
+from roadscene2vec.store.schema import part_file_name
+from roadscene2vec.store.tables import check_graphs, part_tables
+from roadscene2vec.types.columns import FrameColumns
+
+__all__ = ["extract_whole_part", "kept_positions", "read_raw_tables"]
+
+
+def read_raw_tables(root: Path, part: int) -> dict[str, pa.Table]:
+    """The five raw-frames tables of one part of the store ``root``.
+
+    ``ParquetFile``, not ``pq.read_table`` (which imports pyarrow.dataset and pandas, ~1 s per
+    run); one thread: the files are small, and a thread pool only adds hand-offs on a busy core.
+    """
+    name = part_file_name(part)
+    return {t: pq.ParquetFile(root / t / name).read(use_threads=False) for t in RAW_TABLES}
+
+
+def kept_positions(frames_per_clip: np.ndarray, frames_limit: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Part-wide positions of the frames ``frames_limit`` keeps, and the kept frames per clip.
+
+    Args:
+        frames_per_clip: int ``[C]`` source frames of each clip, the clips one after the other.
+        frames_limit: The config's ``frames_limit`` (``None``: every frame).
+
+    Returns:
+        ``(positions [K], kept_per_clip [C])``, int64; each clip's positions as
+        :func:`~roadscene2vec.extract.subsample.subsample` picks them from its own frames.
+    """
+    counts = np.asarray(frames_per_clip, dtype=np.int64)
+    if frames_limit is None:
+        return np.arange(int(counts.sum()), dtype=np.int64), counts
+    starts = np.cumsum(counts) - counts
+    kept = [np.asarray(subsample(range(int(n)), frames_limit), dtype=np.int64) + s
+            for n, s in zip(counts.tolist(), starts.tolist(), strict=True)]  # fmt: skip
+    return np.concatenate(kept or [np.zeros(0, np.int64)]), np.asarray([k.size for k in kept], dtype=np.int64)
+
+
+def _records(root: Path, part: int, clip_ids: Sequence[str]) -> list[ClipRecord]:
+    """The source's ``clips`` rows of ``clip_ids``, in that order (``KeyError`` for one missing)."""
+    table = pq.ParquetFile(root / "clips" / part_file_name(part)).read(use_threads=False)
+    rows = {r["clip_id"]: r for r in table.to_pylist()}
+    return [ClipRecord.from_row(rows[clip_id]) for clip_id in clip_ids]
+
+
+def _record(source: ClipRecord, num_frames: int) -> ClipRecord:
+    """The output row of a clip: as ``ExtractedClip.from_columns`` makes it from the source row."""
+    clip_id = source.clip_id
+    return ClipRecord(
+        clip_id=clip_id, sequence_number=int(clip_id.split("_", 1)[0]),
+        action=clip_id.split("_", 1)[1] if "_" in clip_id else "", num_frames=num_frames,
+        frame_period_s=source.frame_period_s, labels=source.labels, ignored=source.ignored,
+        source_path=str(source.source_path), metadata=dict(source.metadata),
+    )  # fmt: skip
+
+
+def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: ExtractionConfig, extractor,
+                       *, pair_budget: int = DEFAULT_PAIR_BUDGET) -> PreparedPart | None:  # fmt: skip
+    """Extract every clip of source part ``part`` again with ``config`` (one pass), as a part ready to write.
+
+    Args:
+        root: The source store.
+        part: The part number; ``clip_ids`` are all its clips, in the manifest's order.
+        config: Extraction config.
+        extractor: Its ``GraphExtractor`` (``extract_batch`` is called).
+        pair_budget: Padded actor pairs per extraction chunk (:mod:`roadscene2vec.store.chunks`).
+
+    Returns:
+        The part's four graph tables (its raw tables are the source's, unchanged), or ``None``
+        when anything is unusual (see the module docstring).
+    """
+    try:
+        records = _records(root, part, clip_ids)
+        found = part_columns(read_raw_tables(root, part), clip_ids)
+        if found is None:
+            return None
+        columns, frames_per_clip = found
+        positions, kept = kept_positions(frames_per_clip, config.frames_limit)
+        columns = select_frames(columns, positions)
+        graphs = _extract(columns, config, extractor, pair_budget)
+        if graphs is None:
+            return None
+        check_graphs("(a part)", graphs, len(config.node_kinds), len(config.relations))
+        stamps = np.asarray(columns.timestamp_s, dtype=np.float64)
+        if not np.isfinite(stamps).all() or np.any(kept == 0):
+            return None  # ExtractedClip refuses these: the general path names the clip
+        out = [_record(r, int(n)) for r, n in zip(records, kept.tolist(), strict=True)]
+        tables = part_tables(out, graphs, kept, stamps, config.node_kinds, config.relations)
+    except Exception:  # any failure: the general path extracts clip by clip and reports it
+        return None
+    return PreparedPart(tuple(r.clip_id for r in out), tuple(r.source_path for r in out), tables)
+
+
+def _extract(columns: FrameColumns, config: ExtractionConfig, extractor, pair_budget: int):
+    """Graphs of every frame of ``columns`` (``None`` when the extractor drops a frame)."""
+
+    def extract(chunk: np.ndarray):
+        return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config))
+
+    graphs = extract_in_chunks(range(columns.num_frames), np.diff(columns.actor_ptr), pair_budget, extract)
+    return graphs if graphs.num_frames == columns.num_frames else None
