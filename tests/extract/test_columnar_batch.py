@@ -45,3 +45,13 @@ def test_columnar_batch_equals_the_frame_batch(clip):
         _same(expected, batch_from_columns(columns, config, clip_id=clip.clip_id))
     every_other = np.arange(0, clip.num_frames, 2)
     assert select_frames(columns, every_other).to_frames() == tuple(clip.frames[i] for i in every_other)
+
+
+def test_node_ids_join_kind_and_actor_id_once_per_pair():
+    from roadscene2vec.extract.columnar import _node_ids
+
+    names = np.asarray(["ego", "car", "truck"], dtype=object)
+    ids = np.asarray(["ego", "7", "8", "ego", "7", "7"], dtype=object)
+    kinds = np.asarray([0, 1, 2, 0, 1, 2])
+    is_ego = np.asarray([True, False, False, True, False, False])
+    assert _node_ids(kinds, ids, is_ego, names).tolist() == ["ego", "car_7", "truck_8", "ego", "car_7", "truck_7"]

@@ -18,6 +18,7 @@ from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speed
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import INT_NULL, FrameColumns
+from roadscene2vec.util.codes import first_seen_codes
 
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
 _POLE_M = 0.5
@@ -64,9 +65,8 @@ def _rows(ptr: np.ndarray, groups: np.ndarray) -> np.ndarray:
 
 def _codes(values: np.ndarray) -> tuple[np.ndarray, int]:
     """int64 code of each value of an object array (equal values, equal codes) and the number of codes."""
-    items = values.tolist()
-    index = {value: code for code, value in enumerate(dict.fromkeys(items))}  # C-level loops only
-    return np.array(list(map(index.__getitem__, items)), dtype=np.int64).reshape(-1), len(index)
+    codes, distinct = first_seen_codes(values)
+    return codes, len(distinct)
 
 
 def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str | None) -> np.ndarray:
@@ -98,6 +98,20 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     return out
 
 
+def _node_ids(kinds: np.ndarray, actor_ids: np.ndarray, is_ego: np.ndarray, names: np.ndarray) -> np.ndarray:
+    """object ``[A]`` node names: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
+
+    Each distinct (kind, id) pair is joined once: an actor keeps its id over a clip's frames,
+    and joining strings row by row cost as much as the rest of the batch.
+    """
+    id_codes, distinct = first_seen_codes(actor_ids)
+    pairs, inverse = np.unique(kinds * max(len(distinct), 1) + id_codes, return_inverse=True)
+    kind_of, id_of = np.divmod(pairs, max(len(distinct), 1))
+    joined = np.empty(pairs.shape[0], dtype=object)
+    joined[:] = [names[k] + "_" + distinct[a] for k, a in zip(kind_of.tolist(), id_of.tolist(), strict=True)]
+    return np.where(is_ego, "ego", joined[inverse.reshape(-1)])
+
+
 def _blinker(signals: np.ndarray) -> np.ndarray:
     """``[A, 3]`` int8 signals (-1 unknown, 0 off, 1 on) -> float64 ``[A]``: +1 left only, -1 right only, else 0."""
     left, right = signals[:, 0] == 1, signals[:, 1] == 1
@@ -123,8 +137,7 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     ego_mask[columns.ego_rows] = True
     lane = columns.lane_index[keep]
     pos, size = columns.position_m[keep], columns.size_m[keep]
-    parts = [(actor_frame, 0, keep, kinds[keep],
-              np.where(ego_mask[keep], "ego", names[kinds[keep]] + "_" + columns.actor_id[keep]),
+    parts = [(actor_frame, 0, keep, kinds[keep], _node_ids(kinds[keep], columns.actor_id[keep], ego_mask[keep], names),
               np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
                                np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
                                _blinker(columns.signals[keep])]))]  # fmt: skip

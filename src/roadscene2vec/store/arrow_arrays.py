@@ -18,6 +18,7 @@ import numpy as np
 import pyarrow as pa
 
 from roadscene2vec.errors import ValidationError
+from roadscene2vec.util.codes import first_seen_codes
 
 _NUMPY = {pa.int8(): np.int8, pa.int32(): np.int32, pa.int64(): np.int64, pa.float32(): np.float32,
           pa.float64(): np.float64}  # fmt: skip
@@ -96,11 +97,8 @@ def encode_strings(values: Sequence[str] | np.ndarray) -> pa.DictionaryArray:
 
     The same array as ``pa.array(list(values), pa.string()).dictionary_encode()``.
     """
-    items = values.tolist() if isinstance(values, np.ndarray) else list(values)
-    # C-level loops only (dict.fromkeys, map): a Python loop per value cost 3x more here.
-    index = {value: code for code, value in enumerate(dict.fromkeys(items))}
-    codes = np.array(list(map(index.__getitem__, items)), dtype=np.int32).reshape(-1)
-    return pa.DictionaryArray.from_arrays(numeric(codes, pa.int32()), strings(list(index)))
+    codes, distinct = first_seen_codes(values)
+    return pa.DictionaryArray.from_arrays(numeric(codes.astype(np.int32), pa.int32()), strings(distinct))
 
 
 # -- Arrow -> numpy ---------------------------------------------------------------------------

@@ -1,0 +1,27 @@
+"""`first_seen_codes`: codes in first-appearance order, whichever of its two ways it takes."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from roadscene2vec.util.codes import first_seen_codes
+
+
+def test_known_answer():
+    codes, distinct = first_seen_codes(np.array(["b", "a", "b", "c", "a"], dtype=object))
+    assert codes.tolist() == [0, 1, 0, 2, 1] and distinct == ["b", "a", "c"]
+    codes, distinct = first_seen_codes([])
+    assert codes.tolist() == [] and distinct == []
+
+
+@given(st.lists(st.sampled_from(["", "x", "y", "lane", "ü", "a_b"]) | st.text(max_size=3), max_size=60))
+def test_codes_index_the_distinct_values_in_first_seen_order(items):
+    array = np.empty(len(items), dtype=object)
+    array[:] = items
+    for values in (array, items):  # few distinct values take the comparison path, many the dict path
+        codes, distinct = first_seen_codes(values)
+        assert codes.dtype == np.int64
+        assert [distinct[c] for c in codes.tolist()] == items
+        assert distinct == list(dict.fromkeys(items))
