@@ -110,3 +110,15 @@ def test_every_emitted_relation_needs_a_colour():
     del data["relation_colors"]["Near"]
     with pytest.raises(ConfigError, match=r"(?s)mine.yaml: .*field 'relation_colors'.*missing \['Near'\]"):
         validate_config(data, source="mine.yaml")
+
+
+def test_presets_parse_once_into_the_safe_loaders_tree_and_are_handed_out_as_copies():
+    import yaml
+
+    from roadscene2vec.extract.loader import PRESETS, _preset_text, _preset_tree, preset_data
+
+    for name in PRESETS:
+        assert _preset_tree(name) == yaml.safe_load(_preset_text(name)), name  # libyaml or not, one tree
+    first = preset_data("default")
+    first["proximity"].clear()
+    assert preset_data("default")["proximity"]  # the cached tree is not shared

@@ -33,11 +33,23 @@ def _preset_text(name: str) -> str:
     return resources.files("roadscene2vec.extract.presets").joinpath(f"{name}.yaml").read_text("utf-8")
 
 
+@functools.cache
+def _preset_tree(name: str) -> dict[str, Any]:
+    """The parsed preset file, once per process (callers deep-copy it).
+
+    Parsing the default preset with PyYAML's pure-Python loader took 12 ms, and a run loads a
+    config (and so its preset) more than once; libyaml's safe loader, when PyYAML has it, reads
+    the same trusted file into the same tree in a fraction of that.
+    """
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    return yaml.load(_preset_text(name), Loader=loader)  # noqa: S506 (a safe loader)
+
+
 def preset_data(name: str) -> dict[str, Any]:
     """The raw mapping of preset ``name`` with its base preset merged in (a fresh copy)."""
     if name not in PRESETS:
         raise ConfigError(f"preset: expected one of {list(PRESETS)}, found {name!r}")
-    data = copy.deepcopy(yaml.safe_load(_preset_text(name)))
+    data = copy.deepcopy(_preset_tree(name))
     base = data.pop("base", None)
     return merge(preset_data(base), data) if base else data
 

@@ -68,6 +68,16 @@ def _dictionary_columns(schema: pa.Schema) -> list[str]:
     return [field.name for field in schema if not pa.types.is_floating(field.type)]
 
 
+#: Columns with min/max statistics in part files: the keys a query filters on (DuckDB and pyarrow
+#: skip a part whose clip ids or frame numbers are out of range). Statistics of every column cost
+#: a quarter of the write time of the graph tables and serve no reader.
+STATISTICS_COLUMNS = ("clip_id", "frame_index")
+
+
+def _statistics_columns(schema: pa.Schema) -> list[str]:
+    return [name for name in STATISTICS_COLUMNS if name in schema.names]
+
+
 class StoreLockedError(ConfigError):
     """Another writer holds the store's lock."""
 
@@ -227,7 +237,8 @@ class StoreWriter:
             table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
             with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
                 pq.write_table(table, tmp, compression="zstd", compression_level=ZSTD_LEVEL,
-                               use_dictionary=_dictionary_columns(table.schema))  # fmt: skip
+                               use_dictionary=_dictionary_columns(table.schema),
+                               write_statistics=_statistics_columns(table.schema))  # fmt: skip
         if raw_files is not None:
             for name in RAW_TABLES:
                 (self.root / name).mkdir(exist_ok=True)

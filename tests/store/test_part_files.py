@@ -1,0 +1,26 @@
+"""How part files are written: statistics on the key columns only (what queries filter on)."""
+
+from __future__ import annotations
+
+import pyarrow.parquet as pq
+
+from fixtures.store_synthetic import synthetic_clips
+from roadscene2vec.store.writer import STATISTICS_COLUMNS
+
+
+def test_part_files_keep_statistics_of_the_key_columns_only(tmp_path, open_writer):
+    clips = synthetic_clips(3, num_frames=4, num_cars=2)
+    with open_writer(tmp_path / "s") as writer:
+        writer.write(clips)
+    for table in ("frames", "nodes", "edges", "clips"):
+        meta = pq.ParquetFile(next((tmp_path / "s" / table).glob("part-*.parquet"))).metadata
+        group = meta.row_group(0)
+        with_stats = {group.column(i).path_in_schema for i in range(group.num_columns)
+                      if group.column(i).is_stats_set and group.column(i).statistics.has_min_max}  # fmt: skip
+        names = {group.column(i).path_in_schema for i in range(group.num_columns)}
+        assert with_stats == set(STATISTICS_COLUMNS) & names, table
+    path = next((tmp_path / "s" / "frames").glob("part-*.parquet"))
+    group = pq.ParquetFile(path).metadata.row_group(0)
+    index = [group.column(i) for i in range(group.num_columns) if group.column(i).path_in_schema == "frame_index"][0]
+    numbers = pq.ParquetFile(path).read(columns=["frame_index"])["frame_index"].to_pylist()
+    assert (index.statistics.min, index.statistics.max) == (min(numbers), max(numbers))
