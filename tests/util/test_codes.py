@@ -25,3 +25,15 @@ def test_codes_index_the_distinct_values_in_first_seen_order(items):
         assert codes.dtype == np.int64
         assert [distinct[c] for c in codes.tolist()] == items
         assert distinct == list(dict.fromkeys(items))
+
+
+def test_values_beyond_the_probe_and_non_strings_take_the_dict_path():
+    items = ["a"] * 3000 + ["b", "c", "d", "e", "f", "a"]  # the first rows show one value, five more follow
+    array = np.empty(len(items), dtype=object)
+    array[:] = items
+    codes, distinct = first_seen_codes(array)
+    assert distinct == ["a", "b", "c", "d", "e", "f"] and codes[-7:].tolist() == [0, 1, 2, 3, 4, 5, 0]
+    mixed = np.empty(3, dtype=object)
+    mixed[:] = [1, "1", 1]
+    codes, distinct = first_seen_codes(mixed)
+    assert codes.tolist() == [0, 1, 0] and distinct == [1, "1"]

@@ -15,6 +15,8 @@ import numpy as np
 
 #: Up to this many distinct values, codes come from one ``values == value`` pass per value.
 _FEW = 4
+#: Rows looked at first to tell a column of few values from one of many.
+_PROBE = 2048
 
 
 def first_seen_codes(values: np.ndarray | Sequence[Any]) -> tuple[np.ndarray, list[Any]]:
@@ -27,14 +29,36 @@ def first_seen_codes(values: np.ndarray | Sequence[Any]) -> tuple[np.ndarray, li
         ``(codes, distinct)``: int64 ``[n]`` with ``distinct[codes[i]] == values[i]``, and the
         distinct values in the order they first appear (equal values, equal codes).
     """
+    if isinstance(values, np.ndarray) and values.dtype == object and values.ndim == 1:
+        few = _few_codes(values)
+        if few is not None:
+            return few
     items = values.tolist() if isinstance(values, np.ndarray) else list(values)
     distinct = list(dict.fromkeys(items))  # C-level loops only: a Python loop per value cost 3x more
-    n = len(items)
-    few = len(distinct) <= _FEW and all(type(v) is str for v in distinct)  # str: == agrees with dict keys
-    if few and isinstance(values, np.ndarray) and values.dtype == object and values.ndim == 1:
-        codes = np.zeros(n, dtype=np.int64)
-        for code, value in enumerate(distinct[1:], start=1):
-            codes[values == value] = code
-        return codes, distinct
     index = {value: code for code, value in enumerate(distinct)}
-    return np.fromiter(map(index.__getitem__, items), dtype=np.int64, count=n), distinct
+    return np.fromiter(map(index.__getitem__, items), dtype=np.int64, count=len(items)), distinct
+
+
+def _few_codes(values: np.ndarray) -> tuple[np.ndarray, list[Any]] | None:
+    """The codes of an object array of at most :data:`_FEW` distinct strings (else ``None``).
+
+    One comparison pass per distinct value, each value taken at the first row not coded yet, so
+    the values come in first-seen order without hashing every row. Strings only: for them ``==``
+    is the equality the dict path uses (not so for NaN).
+    """
+    if len(dict.fromkeys(values[:_PROBE].tolist())) > _FEW:
+        return None  # many values already among the first rows: the passes would be wasted
+    codes = np.full(values.shape[0], -1, dtype=np.int64)
+    distinct: list[Any] = []
+    start = 0
+    while len(distinct) < _FEW:
+        left = np.flatnonzero(codes[start:] < 0)
+        if left.size == 0:
+            return codes, distinct
+        start += int(left[0])
+        value = values[start]
+        if type(value) is not str:
+            return None
+        codes[(values == value) & (codes < 0)] = len(distinct)
+        distinct.append(value)
+    return (codes, distinct) if not (codes < 0).any() else None
