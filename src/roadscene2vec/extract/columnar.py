@@ -8,7 +8,8 @@ once per distinct ``(kind, display name)`` pair.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+__all__ = ["batch_from_columns", "concat_columns", "select_frames"]
+
 from typing import cast
 
 import numpy as np
@@ -17,7 +18,7 @@ from roadscene2vec.extract.actor_types import ActorTyper
 from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speeds, static_slots, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
-from roadscene2vec.types.columns import INT_NULL, FrameColumns
+from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_columns
 from roadscene2vec.util.codes import first_seen_codes
 
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
@@ -208,26 +209,3 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
         ego_invading_lane=invading.astype(np.int64), carla=carla,
         length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
     )  # fmt: skip
-
-
-#: Offsets fields of :class:`FrameColumns` (``ptr[-1]``: the rows they count).
-_PTRS = frozenset({"actor_ptr", "light_ptr", "sign_ptr", "lane_ptr", "waypoint_ptr"})
-
-
-def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
-    """The frames of several :class:`FrameColumns` one after the other (offsets rebased).
-
-    Frame numbers may repeat across parts (each clip counts its own): the result is an
-    extraction input for frame-independent rules, split again by frame counts, not a clip.
-    """
-    if len(parts) == 1:
-        return parts[0]
-    values: dict[str, np.ndarray] = {}
-    for name in FrameColumns.__slots__:
-        arrays = [getattr(p, name) for p in parts]
-        if name in _PTRS:
-            shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
-            values[name] = np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
-        else:
-            values[name] = np.concatenate(arrays)
-    return FrameColumns(**values)

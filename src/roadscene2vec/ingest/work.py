@@ -29,7 +29,7 @@ from roadscene2vec.ingest.reader import (
     default_read_clip,
 )
 from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, check_columns
-from roadscene2vec.sources.original.columnar import read_clip_columns
+from roadscene2vec.sources.original.columnar import read_clip_columns, read_clips_columns
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks, split_graphs
 from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
@@ -253,11 +253,17 @@ def process_folders(
     outcomes: list[ExtractionOutcome | None] = [None] * len(folders)
     errors: dict[int, Exception] = {}
     clips: list[tuple[int, ColumnarClip]] = []
+    # The common case in one go (each folder read, the whole-array checks once for all); any
+    # folder out of it, and the folders are read one by one for their own outcomes.
+    together = read_clips_columns([Path(f) for f in folders], limits)
     for i, folder in enumerate(folders):
         path = Path(folder)
         try:
-            clip = read_clip_columns(path)
-            check_columns(clip.columns, path, limits)
+            if together is not None:
+                clip = together[i]
+            else:
+                clip = read_clip_columns(path)
+                check_columns(clip.columns, path, limits)
         except Exception as exc:  # any failure on untrusted input is this clip's (module docstring)
             if not skip_errors:
                 errors[i] = exc
@@ -268,9 +274,9 @@ def process_folders(
             outcomes[i] = ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
         else:
             clips.append((i, clip))
-    together = extract_columnar_many([c for _, c in clips], config, source_paths=[folders[i] for i, _ in clips])
-    if together is not None:
-        for (i, _), outcome in zip(clips, together, strict=True):
+    extracted = extract_columnar_many([c for _, c in clips], config, source_paths=[folders[i] for i, _ in clips])
+    if extracted is not None:
+        for (i, _), outcome in zip(clips, extracted, strict=True):
             outcomes[i] = outcome
     else:
         for i, clip in clips:

@@ -9,6 +9,7 @@ sidecar and the object reader are held to the same rules.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -105,6 +106,48 @@ def check_columns(columns: FrameColumns, folder: str | Path, limits: ReadLimits 
                                 path=clip_json if clip_json.is_file() else where)  # fmt: skip
     for name in ("actor_id", "name", "kind", "light_id", "light_name", "sign_id", "sign_name"):
         _encodable(name, getattr(columns, name), where)
+
+
+def within_limits(columns: FrameColumns, frames_per_clip: Sequence[int], limits: ReadLimits = DEFAULT_LIMITS) -> bool:
+    """Whether every clip of a concatenation passes :func:`check_columns` (one pass over all of them).
+
+    Every limit holds value by value or frame by frame (timestamps: within each clip), so the
+    concatenation of clips passes exactly when each clip does; ``False`` says only that one of
+    them does not: check them one by one for the error naming the clip, frame and column.
+
+    Args:
+        columns: The clips' columns one after the other (``types.columns.concat_columns``).
+        frames_per_clip: Frames of each clip, in order.
+        limits: As for :func:`check_columns`.
+    """
+    if any(n > limits.max_frames for n in frames_per_clip):
+        return False
+    counts = np.diff(columns.actor_ptr)
+    if counts.size and counts.max() > limits.max_actors_per_frame:
+        return False
+    bounded = ((columns.position_m, limits.max_abs_coordinate_m), (columns.velocity_mps, limits.max_abs_speed_mps),
+               (columns.size_m, limits.max_size_m), (columns.heading_rad, limits.max_abs_angle_rad),
+               (columns.pitch_rad, limits.max_abs_angle_rad), (columns.roll_rad, limits.max_abs_angle_rad),
+               (columns.light_position_m, limits.max_abs_coordinate_m),
+               (columns.sign_position_m, limits.max_abs_coordinate_m),
+               (columns.wp_position_m, limits.max_abs_coordinate_m), (columns.wp_width_m, limits.max_size_m))  # fmt: skip
+    for values, bound in bounded:
+        if not (np.abs(np.asarray(values, dtype=np.float64)) <= bound).all():  # NaN fails, as in _bounded
+            return False
+    lanes = np.asarray(columns.lane_index)
+    if not (np.abs(np.where(lanes != INT_NULL, lanes, 0).astype(np.float64)) <= limits.max_abs_lane_index).all():
+        return False
+    stamps = np.asarray(columns.timestamp_s, dtype=np.float64)
+    within = np.ones(max(stamps.size - 1, 0), dtype=bool)
+    within[np.cumsum(np.asarray(frames_per_clip, dtype=np.int64))[:-1] - 1] = False  # a step into the next clip
+    if not np.isfinite(stamps).all() or (np.diff(stamps)[within] < 0).any():
+        return False
+    try:
+        for name in ("actor_id", "name", "kind", "light_id", "light_name", "sign_id", "sign_name"):
+            "".join(getattr(columns, name).tolist()).encode("utf-8")
+    except (TypeError, UnicodeEncodeError):
+        return False
+    return True
 
 
 def _bounded(name: str, values: np.ndarray, frame_of: np.ndarray, bound: float, columns: FrameColumns,

@@ -296,6 +296,29 @@ def _from_frames(frames: Sequence[Frame]) -> FrameColumns:
     )  # fmt: skip
 
 
+#: Offsets fields of :class:`FrameColumns` (``ptr[-1]``: the rows they count).
+_PTRS = frozenset({"actor_ptr", "light_ptr", "sign_ptr", "lane_ptr", "waypoint_ptr"})
+
+
+def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
+    """The frames of several :class:`FrameColumns` one after the other (offsets rebased).
+
+    Frame numbers may repeat across parts (each clip counts its own): the result is an
+    extraction input for frame-independent rules, split again by frame counts, not a clip.
+    """
+    if len(parts) == 1:
+        return parts[0]
+    values: dict[str, np.ndarray] = {}
+    for name in FrameColumns.__slots__:
+        arrays = [getattr(p, name) for p in parts]
+        if name in _PTRS:
+            shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
+            values[name] = np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
+        else:
+            values[name] = np.concatenate(arrays)
+    return FrameColumns(**values)
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class ColumnarClip:
     """A clip whose frames are :class:`FrameColumns` (what :class:`~roadscene2vec.types.Clip`

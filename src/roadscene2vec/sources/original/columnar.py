@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from itertools import chain
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,7 @@ from typing import Any
 import msgspec
 import numpy as np
 
+from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, within_limits
 from roadscene2vec.sources.original import _structs as s
 from roadscene2vec.sources.original import labels as label_files
 from roadscene2vec.sources.original._fields import Where
@@ -70,7 +72,9 @@ from roadscene2vec.types.columns import (
     ROLE_CURRENT,
     ColumnarClip,
     FrameColumns,
+    concat_columns,
 )
+from roadscene2vec.util.codes import first_seen_codes
 
 ORIGINAL_FRAME_PERIOD_S = 0.05
 _FRAME_KEY = re.compile(r"[0-9]{1,18}\Z")  # ASCII frame numbers that fit int64 (as _fields.FRAME_KEY)
@@ -102,7 +106,50 @@ def read_clip_columns(folder: Path, *, risky_threshold: float | None = None) -> 
         return ColumnarClip.from_clip(read_clip(folder, risky_threshold=risky_threshold))
 
 
+def read_clips_columns(folders: Sequence[Path], limits: ReadLimits = DEFAULT_LIMITS) -> list[ColumnarClip] | None:
+    """Read several clip folders, with the whole-array checks run once over all of them.
+
+    :func:`read_clip_columns` then :func:`~roadscene2vec.sources.limits.check_columns`, folder
+    by folder, checks every clip's arrays on their own: at 100 clips that was a third of the
+    reading. The checks hold value by value, or frame by frame, so a concatenation of clips
+    passes them exactly when every clip does; here they run once over the clips read from their
+    exact-values sidecars (clips read from JSON were checked while parsing).
+
+    Returns:
+        The clips, equal to what the one-by-one path gives, or ``None`` as soon as anything is
+        not the common case (a folder for the object reader, a refused check, any error): the
+        caller then reads the folders one by one, which gives each folder its own outcome and
+        precise error.
+    """
+    clips: list[ColumnarClip] = []
+    deferred: list[FrameColumns] = []
+    try:
+        for folder in folders:
+            clip, unchecked = _read_fast(Path(folder), None, defer_checks=True)  # unchecked: its sidecar's arrays
+            clips.append(clip)
+            if unchecked:
+                deferred.append(clip.columns)
+        if not clips:
+            return clips
+        every = concat_columns([clip.columns for clip in clips])
+        if deferred:
+            c = every if len(deferred) == len(clips) else concat_columns(deferred)
+            _validate(c, _known(c.acceleration_mps2), _known(c.angular_velocity_radps), ~np.isnan(c.sign_value))
+        if not within_limits(every, [clip.num_frames for clip in clips], limits):
+            return None
+    except Exception:  # anything unusual: the one-by-one path decides (see Returns)
+        return None
+    return clips
+
+
 def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
+    """The fast path alone (raises ``_Refused`` and kin for what it does not take)."""
+    return _read_fast(folder, risky_threshold)[0]
+
+
+def _read_fast(folder: Path, risky_threshold: float | None, *, defer_checks: bool = False) -> tuple[ColumnarClip, bool]:
+    """The clip, and whether the whole-array checks of its sidecar's arrays are left to the caller
+    (``defer_checks``; clips read from JSON are always checked)."""
     if not folder.is_dir() or CLIP_ID_PATTERN.match(folder.name) is None:
         raise _Refused
     metadata = label_files.read_metadata(folder)  # read once: is_trimmed would read it again
@@ -114,7 +161,8 @@ def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
     if (json_files and txt_files) or len(json_files) > 1 or not (json_files or txt_files):
         raise _Refused
     period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
-    columns, data = _from_sidecar(folder, json_files, record, period)
+    columns, data = _from_sidecar(folder, json_files, record, period, check=not defer_checks)
+    unchecked = columns is not None and defer_checks
     if columns is None:
         frames = _decode_files(json_files or txt_files, data)
         numbers = sorted(frames)
@@ -127,7 +175,7 @@ def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
         raise _Refused
     if not (isinstance(period, float) and math.isfinite(period) and period > 0):
         raise _Refused
-    return ColumnarClip(folder.name, columns, period, labels, metadata, label_files.read_ignore(folder))
+    return ColumnarClip(folder.name, columns, period, labels, metadata, label_files.read_ignore(folder)), unchecked
 
 
 def _stamps(numbers: list[int], record: ClipSidecar | None, period: float) -> list[float]:
@@ -138,8 +186,11 @@ def _stamps(numbers: list[int], record: ClipSidecar | None, period: float) -> li
 
 
 def _from_sidecar(folder: Path, json_files: list[Path], record: ClipSidecar | None,
-                  period: float) -> tuple[FrameColumns | None, bytes | None]:  # fmt: skip
-    """The columns of ``rs2v/frames.safetensors`` when it matches the one scene JSON (and its bytes)."""
+                  period: float, *, check: bool = True) -> tuple[FrameColumns | None, bytes | None]:  # fmt: skip
+    """The columns of ``rs2v/frames.safetensors`` when it matches the one scene JSON (and its bytes).
+
+    ``check=False`` leaves the whole-array checks (:func:`_validate`) to the caller.
+    """
     if len(json_files) != 1:
         return None, None
     data = json_files[0].read_bytes()
@@ -150,8 +201,9 @@ def _from_sidecar(folder: Path, json_files: list[Path], record: ClipSidecar | No
         return None, data
     numbers = arrays["frame_index"].tolist()
     columns = FrameColumns(timestamp_s=np.asarray(_stamps(numbers, record, period), dtype=np.float64), **arrays)
-    _validate(columns, _known(columns.acceleration_mps2), _known(columns.angular_velocity_radps),
-              ~np.isnan(columns.sign_value))  # fmt: skip
+    if check:
+        _validate(columns, _known(columns.acceleration_mps2), _known(columns.angular_velocity_radps),
+                  ~np.isnan(columns.sign_value))  # fmt: skip
     return columns, data
 
 
@@ -341,11 +393,14 @@ def _validate(c: FrameColumns, accel_known: list[bool], omega_known: list[bool],
         raise _Refused
     if ((ego_lane[known] < 0) | (ego_lane[known] >= lanes[known])).any():
         raise _Refused  # the ego's lane outside its layout
-    if not (set(c.kind) <= _KINDS and set(c.light_state) <= _STATES and set(c.sign_kind) <= _SIGN_KINDS):
-        raise _Refused
+    for values, known in ((c.kind, _KINDS), (c.light_state, _STATES), (c.sign_kind, _SIGN_KINDS)):
+        if not set(first_seen_codes(values)[1]) <= known:
+            raise _Refused
     for ids, ptr in ((c.actor_id, c.actor_ptr), (c.light_id, c.light_ptr), (c.sign_id, c.sign_ptr)):
-        frame_of = np.repeat(np.arange(c.num_frames), np.diff(ptr))
-        if len(set(zip(frame_of.tolist(), ids.tolist(), strict=True))) != len(ids) or "" in set(ids):
+        # Ids unique within each frame: (frame, id code) pairs all distinct (no tuple per row).
+        codes, distinct = first_seen_codes(ids)
+        pairs = np.repeat(np.arange(c.num_frames, dtype=np.int64), np.diff(ptr)) * max(len(distinct), 1) + codes
+        if np.unique(pairs).size != len(ids) or "" in distinct:
             raise _Refused
 
 
