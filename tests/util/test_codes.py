@@ -37,3 +37,13 @@ def test_values_beyond_the_probe_and_non_strings_take_the_dict_path():
     mixed[:] = [1, "1", 1]
     codes, distinct = first_seen_codes(mixed)
     assert codes.tolist() == [0, 1, 0] and distinct == [1, "1"]
+
+
+@given(st.lists(st.integers(0, 40), max_size=200))
+def test_compact_codes_is_unique_with_inverse(values):
+    from roadscene2vec.util.codes import compact_codes
+
+    codes = np.asarray(values, dtype=np.int64)
+    present, inverse = compact_codes(codes, 41)
+    expected, expected_inverse = np.unique(codes, return_inverse=True)
+    assert present.tolist() == expected.tolist() and inverse.tolist() == expected_inverse.reshape(-1).tolist()

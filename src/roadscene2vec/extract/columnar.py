@@ -19,7 +19,7 @@ from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speed
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_columns
-from roadscene2vec.util.codes import first_seen_codes
+from roadscene2vec.util.codes import compact_codes, first_seen_codes
 
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
 _POLE_M = 0.5
@@ -79,14 +79,15 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
     # One code per distinct (kind, name) pair: each column coded alone, then the pairs of codes.
     # No Python loop per row (or tuple per row): that was half of this function's time.
-    kind_codes, _ = _codes(columns.kind)
+    kind_codes, num_kinds = _codes(columns.kind)
     name_codes, num_names = _codes(columns.name)
-    _, codes = np.unique(kind_codes * num_names + name_codes, return_inverse=True)
-    codes = codes.reshape(-1)
-    num_codes = int(codes.max()) + 1 if codes.size else 0
+    num_codes = num_kinds * num_names  # a small space: the pair codes index it directly (no sort)
+    codes = kind_codes * num_names + name_codes
     rows = np.flatnonzero(~is_ego)
-    seen, first_at = np.unique(codes[rows], return_index=True)
-    first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))
+    first_row = np.full(num_codes, rows.shape[0] and int(rows[-1]) + 1, dtype=np.int64)
+    np.minimum.at(first_row, codes[rows], rows)  # each pair's first non-ego row
+    seen = np.flatnonzero(first_row <= (int(rows[-1]) if rows.size else -1))
+    first = dict(zip(seen.tolist(), first_row[seen].tolist(), strict=True))
     table = np.full(num_codes + 1, -1, dtype=np.int64)
     for code, row in sorted(first.items(), key=lambda item: item[1]):  # in file order: the first failure raises
         # Actor converts the kind's value string (and refuses a bad one) in __post_init__.
@@ -106,8 +107,13 @@ def _node_ids(kinds: np.ndarray, actor_ids: np.ndarray, is_ego: np.ndarray, name
     and joining strings row by row cost as much as the rest of the batch.
     """
     id_codes, distinct = first_seen_codes(actor_ids)
-    pairs, inverse = np.unique(kinds * max(len(distinct), 1) + id_codes, return_inverse=True)
-    kind_of, id_of = np.divmod(pairs, max(len(distinct), 1))
+    width = max(len(distinct), 1)
+    space = (int(kinds.max()) + 1 if kinds.size else 0) * width
+    if space <= 4 * kinds.shape[0] + 4096:
+        pairs, inverse = compact_codes(kinds * width + id_codes, space)
+    else:  # many distinct ids: a sort costs less than a table of the whole space
+        pairs, inverse = np.unique(kinds * width + id_codes, return_inverse=True)
+    kind_of, id_of = np.divmod(pairs, width)
     joined = np.empty(pairs.shape[0], dtype=object)
     joined[:] = [names[k] + "_" + distinct[a] for k, a in zip(kind_of.tolist(), id_of.tolist(), strict=True)]
     return np.where(is_ego, "ego", joined[inverse.reshape(-1)])

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 #: Up to this many distinct values, codes come from one ``values == value`` pass per value.
-_FEW = 4
+_FEW = 8
 #: Rows looked at first to tell a column of few values from one of many.
 _PROBE = 2048
 
@@ -62,3 +62,21 @@ def _few_codes(values: np.ndarray) -> tuple[np.ndarray, list[Any]] | None:
         codes[(values == value) & (codes < 0)] = len(distinct)
         distinct.append(value)
     return (codes, distinct) if not (codes < 0).any() else None
+
+
+def compact_codes(codes: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(codes, return_inverse=True)`` for integer codes in ``[0, size)``, without sorting.
+
+    Args:
+        codes: int ``[n]`` codes, each ``0 <= code < size`` (``size``: a small code space, such as
+            kinds x names; the work is ``O(n + size)``).
+        size: The code space.
+
+    Returns:
+        ``(present, inverse)``: the distinct codes ascending (int64), and each code's position
+        among them (int64 ``[n]``).
+    """
+    seen = np.zeros(size, dtype=bool)
+    seen[codes] = True
+    rank = np.cumsum(seen) - 1
+    return np.flatnonzero(seen).astype(np.int64), rank[codes].astype(np.int64)
