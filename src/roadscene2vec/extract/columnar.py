@@ -144,47 +144,56 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     ego_mask[columns.ego_rows] = True
     lane = columns.lane_index[keep]
     pos, size = columns.position_m[keep], columns.size_m[keep]
-    parts = [(actor_frame, 0, keep, kinds[keep], _node_ids(kinds[keep], columns.actor_id[keep], ego_mask[keep], names),
+    parts = [(actor_frame, kinds[keep], _node_ids(kinds[keep], columns.actor_id[keep], ego_mask[keep], names),
               np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
                                np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
                                _blinker(columns.signals[keep])]))]  # fmt: skip
-    for kind, ptr, ids, position, heading, group in (
-        (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad, 1),
-        (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad, 2),
+    for kind, ptr, ids, position, heading in (
+        (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad),
+        (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad),
     ):
         if kind is None or ids.shape[0] == 0:
             continue
         n = ids.shape[0]
         fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M, 0.0], (n, 1))
-        parts.append((np.repeat(np.arange(F), np.diff(ptr)), group, np.arange(n), np.full(n, kind, np.int64),
-                      names[kind] + "_" + ids, np.column_stack([position, heading, fixed])))  # fmt: skip
-    frame = np.concatenate([p[0] for p in parts])
-    order = np.lexsort((np.concatenate([p[2] for p in parts]),
-                        np.concatenate([np.full(p[0].shape[0], p[1]) for p in parts]), frame))  # fmt: skip
-    frame = frame[order]
-    counts = np.bincount(frame, minlength=F).astype(np.int64)
-    ids = np.concatenate([p[4] for p in parts])[order]
-    kinds = np.concatenate([p[3] for p in parts])[order]
-    num = np.concatenate([p[5] for p in parts])[order].T
-    return _assemble_columns(columns, config, ids, kinds, num, counts, clip_id)
+        parts.append((np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), names[kind] + "_" + ids,
+                      np.column_stack([position, heading, fixed])))  # fmt: skip
+    # Slots per frame: the actors (ego first), then lights, then signs, each in row order. Every
+    # part's rows are frame-sorted, so a row's slot is its part's offset in the frame plus its
+    # rank among the part's rows of that frame: scattered straight into the padded arrays, with
+    # no sort of all rows and no reordered copies of them.
+    counts = np.zeros(F, dtype=np.int64)
+    slots = []
+    for part_frame, *_ in parts:
+        per_frame = np.bincount(part_frame, minlength=F)
+        rank = np.arange(part_frame.shape[0]) - (np.cumsum(per_frame) - per_frame)[part_frame]
+        slots.append(counts[part_frame] + rank)
+        counts += per_frame
+    frame_of = np.concatenate([p[0] for p in parts])
+    slot_of = np.concatenate(slots)
+    kinds = np.concatenate([p[1] for p in parts])
+    ids = np.concatenate([p[2] for p in parts])
+    num = np.concatenate([p[3] for p in parts]).T
+    return _assemble_columns(columns, config, frame_of, slot_of, ids, kinds, num, counts, clip_id)
 
 
-def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.ndarray, kinds: np.ndarray,
-                      num: np.ndarray, counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
+def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of: np.ndarray, slot_of: np.ndarray,
+                      ids: np.ndarray, kinds: np.ndarray, num: np.ndarray, counts: np.ndarray,
+                      clip_id: str | None) -> FrameBatch:  # fmt: skip
+    """The batch of entity rows placed at ``(frame_of, slot_of)`` (int ``[N]``), ``counts`` slots per frame."""
     F = columns.num_frames
     M = int(counts.max()) if F else 1
-    frame_of = np.repeat(np.arange(F), counts)
-    slot_of = np.arange(ids.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+    at = frame_of * M + slot_of  # flat positions: one index array for every padded field
 
     def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
         out: np.ndarray = np.full((F, M), fill, dtype=dtype)
-        out[frame_of, slot_of] = values
+        out.reshape(-1)[at] = values
         return out
 
     valid = padded(np.ones(ids.shape[0], bool), False, bool)
     kind = padded(kinds.astype(np.int64), -1, np.int64)
     node_id = np.full((F, M), "", dtype=object)
-    node_id[frame_of, slot_of] = ids
+    node_id.reshape(-1)[at] = ids
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
