@@ -14,7 +14,7 @@ import numpy as np
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract.arrays import FrameBatch
-from roadscene2vec.extract.assemble import Edges, assemble, interleave, node_values
+from roadscene2vec.extract.assemble import Edges, interleave, node_values
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.relations import (
     assign_lanes,
@@ -26,7 +26,7 @@ from roadscene2vec.extract.relations.lanes import LaneAssignment
 from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET, dense_close_pairs, sparse_close_pairs
 from roadscene2vec.extract.relations.timing import extent_along_axes, path_pairs, timing_relations
 from roadscene2vec.extract.tables import RuleTables
-from roadscene2vec.types.graph import GraphBatch
+from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
 
 #: Frames per block of pair tensors: keeps the temporaries near the CPU caches.
 CHUNK_FRAMES = 512
@@ -209,28 +209,47 @@ class DefaultRules:
     # ------------------------------------------------------------------ nodes
 
     def _nodes(self, batch: FrameBatch, lanes: LaneAssignment, edges: Edges) -> GraphBatch:
+        """The graphs: per frame the entity slots, then its lanes (``lane_0`` ...), then ``road``.
+
+        Node arrays are filled straight at their positions (what ``assemble`` gives from padded
+        ``[F, M + L + 1]`` blocks and a mask, without the blocks: lane and road nodes have no
+        position, so their values are NaN).
+        """
         F, M = batch.valid.shape
         L = int(lanes.count.max()) if F else 0
         if L > len(self.lane_names):
             self.lane_names = np.asarray([f"lane_{k}" for k in range(L)], dtype=object)
-        C = M + L + 1
         lane_kind, road_kind = self.kinds
-        ids = np.empty((F, C), dtype=object)
-        ids[:, :M] = batch.node_id
-        ids[:, M:M + L] = self.lane_names[None, :L]
-        ids[:, -1] = "road"
-        kinds = np.empty((F, C), dtype=np.int64)
-        kinds[:, :M] = batch.kind
-        kinds[:, M:M + L] = lane_kind
-        kinds[:, -1] = road_kind
-        mask = np.ones((F, C), dtype=bool)
-        mask[:, :M] = batch.valid
-        mask[:, M:M + L] = np.arange(L)[None, :] < lanes.count[:, None]
+        entities = batch.valid.sum(axis=1)
+        per_frame = entities + lanes.count + 1
+        node_ptr = np.concatenate([[0], np.cumsum(per_frame)]).astype(np.int64)
+        N = int(node_ptr[-1])
+        start = node_ptr[:-1]
+        valid = batch.valid
+        f = np.repeat(np.arange(F), entities)  # the valid slots row-major: frame by frame, slot by slot
+        at_entity = start[f] + np.arange(f.shape[0]) - (np.cumsum(entities) - entities)[f]
+        lane_frame = np.repeat(np.arange(F), lanes.count)
+        lane_slot = np.arange(lane_frame.shape[0]) - np.repeat(np.cumsum(lanes.count) - lanes.count, lanes.count)
+        at_lane = start[lane_frame] + entities[lane_frame] + lane_slot
+        at_road = node_ptr[1:] - 1
+        ids = np.empty(N, dtype=object)
+        ids[at_entity] = batch.node_id[valid]
+        ids[at_lane] = self.lane_names[lane_slot]
+        ids[at_road] = "road"
+        kinds = np.empty(N, dtype=np.int64)
+        kinds[at_entity] = batch.kind[valid]
+        kinds[at_lane] = lane_kind
+        kinds[at_road] = road_kind
         values = {}
         for name, column in node_values(batch.xy_ego_m, batch.heading_ego_rad, batch.v_ego_mps).items():
-            padded = np.full((F, C), np.nan, dtype=np.float32)
-            padded[:, :M] = column
-            values[name] = padded
-        return assemble(batch.frame_index, ids, kinds, mask, values, edges, sorted_by_frame=True)
-
-
+            out = np.full(N, np.nan, dtype=np.float32)
+            out[at_entity] = column[valid]
+            values[name] = out
+        counts = np.bincount(edges.frame, minlength=F) if edges.frame.size else np.zeros(F, dtype=np.int64)
+        return GraphBatch(
+            frame_index=np.asarray(batch.frame_index, dtype=np.int64), node_ptr=node_ptr, node_ids=tuple(ids.tolist()),
+            node_kind=kinds, node_values={name: values[name] for name in NODE_COLUMNS},
+            edge_ptr=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+            edge_index=np.stack([edges.source, edges.target]).astype(np.int64, copy=False).reshape(2, -1),
+            edge_type=edges.relation.astype(np.int64, copy=False),
+        )  # fmt: skip

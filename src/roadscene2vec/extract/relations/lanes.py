@@ -58,11 +58,13 @@ def assign_lanes(batch: FrameBatch, config: ExtractionConfig, tables: RuleTables
         near = np.hypot(x, y) < config.metres(lanes.straddle_max_distance or 0.0)
     else:
         near = np.zeros(x.shape, dtype=bool)
-    free = _without_layout(batch, config, y, body, eligible, near)
-    if batch.lane_center_y_m.shape[1] == 0:
-        return free
-    laid = _with_layout(batch, lanes.straddle, y, body, eligible, near)
     has = batch.lane_count > 0
+    if batch.lane_center_y_m.shape[1] == 0 or not has.any():
+        return _without_layout(batch, config, y, body, eligible, near)
+    laid = _with_layout(batch, lanes.straddle, y, body, eligible, near)
+    if has.all():  # every frame has its layout (ground truth): the inferred lanes would be discarded
+        return laid
+    free = _without_layout(batch, config, y, body, eligible, near)
     return LaneAssignment(
         primary=np.where(has[:, None], laid.primary, free.primary),
         second=np.where(has[:, None], laid.second, free.second),
