@@ -8,7 +8,7 @@ once per distinct ``(kind, display name)`` pair.
 
 from __future__ import annotations
 
-__all__ = ["batch_from_columns", "concat_columns", "select_frames"]
+__all__ = ["BATCH_FIELDS", "batch_from_columns", "concat_columns", "select_frames"]
 
 from typing import cast
 
@@ -21,6 +21,14 @@ from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_columns
 from roadscene2vec.util.codes import compact_codes, first_seen_codes
 
+#: The :class:`FrameColumns` fields :func:`batch_from_columns` reads (the others may be left out
+#: of a columns object built only to be extracted; tested by filling them with garbage).
+BATCH_FIELDS = frozenset({
+    "frame_index", "invading_lane", "has_layout", "ego_lane_index", "actor_ptr", "actor_id", "kind", "name",
+    "position_m", "heading_rad", "velocity_mps", "size_m", "lane_index", "signals", "light_ptr", "light_id",
+    "light_position_m", "light_heading_rad", "sign_ptr", "sign_id", "sign_position_m", "sign_heading_rad",
+    "lane_ptr", "waypoint_ptr", "wp_position_m", "wp_width_m",
+})  # fmt: skip
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
 _POLE_M = 0.5
 

@@ -24,27 +24,32 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from roadscene2vec.extract import ExtractionConfig
-from roadscene2vec.extract.columnar import batch_from_columns, select_frames
+from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns, select_frames
 from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
 from roadscene2vec.store.prepared import PreparedPart
-from roadscene2vec.store.raw import RAW_TABLES, part_columns
+from roadscene2vec.store.raw import RAW_TABLES, part_columns, raw_columns
 from roadscene2vec.store.records import ClipRecord
 from roadscene2vec.store.schema import part_file_name
 from roadscene2vec.store.tables import check_graphs, part_tables
 from roadscene2vec.types.columns import FrameColumns
 
-__all__ = ["extract_whole_part", "kept_positions", "read_raw_tables"]
+__all__ = ["EXTRACTION_FIELDS", "extract_whole_part", "kept_positions", "read_raw_tables"]
 
 
-def read_raw_tables(root: Path, part: int) -> dict[str, pa.Table]:
-    """The five raw-frames tables of one part of the store ``root``.
+#: The frame columns a re-extraction reads: what the batch is built from, and the frames' times.
+EXTRACTION_FIELDS = BATCH_FIELDS | {"timestamp_s"}
+
+
+def read_raw_tables(root: Path, part: int, columns: dict[str, list[str]] | None = None) -> dict[str, pa.Table]:
+    """The five raw-frames tables of one part of the store ``root`` (``columns``: table -> the columns to read).
 
     ``ParquetFile``, not ``pq.read_table`` (which imports pyarrow.dataset and pandas, ~1 s per
     run); one thread: the files are small, and a thread pool only adds hand-offs on a busy core.
     """
     name = part_file_name(part)
-    return {t: pq.ParquetFile(root / t / name).read(use_threads=False) for t in RAW_TABLES}
+    return {t: pq.ParquetFile(root / t / name).read(columns=None if columns is None else columns[t], use_threads=False)
+            for t in RAW_TABLES}  # fmt: skip
 
 
 def kept_positions(frames_per_clip: np.ndarray, frames_limit: int | None) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +107,9 @@ def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: E
     """
     try:
         records = _records(root, part, clip_ids)
-        found = part_columns(read_raw_tables(root, part), clip_ids)
+        # Only the columns the extraction reads: the raw tables themselves are copied, not rebuilt.
+        tables = read_raw_tables(root, part, raw_columns(EXTRACTION_FIELDS))
+        found = part_columns(tables, clip_ids, fields=EXTRACTION_FIELDS)
         if found is None:
             return None
         columns, frames_per_clip = found

@@ -24,7 +24,7 @@ Missing values are Parquet nulls. :func:`raw_tables` and :func:`columns_of_part`
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 import pyarrow as pa
@@ -207,13 +207,32 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
     return out
 
 
-def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str]) -> tuple[FrameColumns, np.ndarray] | None:
+def raw_columns(fields: Collection[str]) -> dict[str, list[str]]:
+    """The raw tables' columns that :func:`part_columns` needs for the ``FrameColumns`` ``fields``.
+
+    Table -> column names: the keys of every row (clip, frame, and a waypoint's lane) and the
+    columns of the fields asked for (all components of a vector field).
+    """
+    out = {}
+    for table, layout in _LAYOUT.items():
+        keys = ["clip_id", "frame_index"] + (["lane"] if table == "raw_waypoints" else [])
+        out[table] = keys + [c for c, field, _, _ in layout if field in fields and c not in keys]
+    return out
+
+
+def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
+                 fields: Collection[str] | None = None) -> tuple[FrameColumns, np.ndarray] | None:  # fmt: skip
     """All frames of a part's clips as one :class:`FrameColumns`, the clips one after the other.
 
     The re-extraction of a whole part extracts this at once instead of clip by clip: no
     per-clip slicing, offsets or concatenation (``columns_of_part`` then ``concat_columns`` give
     the same arrays; tested). Frame numbers repeat across clips, so the result is an extraction
     input split again by the frame counts, not one clip.
+
+    ``fields`` (default: all) limits the conversion to those ``FrameColumns`` fields, e.g. what
+    an extraction reads; the tables need only their :func:`raw_columns`. Every other field is a
+    read-only placeholder of the right shape and dtype (NaN, :data:`INT_NULL`, ``""``, -1 or
+    ``False``, as for a missing value) that costs no memory: such columns serve that use only.
 
     Returns:
         ``(columns, frames_per_clip)`` (int64 ``[C]``), or ``None`` when the tables are not
@@ -224,8 +243,9 @@ def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str]) -> tuple[
     frames = tables["raw_frames"]
     if frames.num_rows == 0 or not clip_ids:
         return None
+    fields = None if fields is None else {*fields, "frame_index"}
     try:
-        part = {table: _part_fields(tables[table], layout) for table, layout in _LAYOUT.items()}
+        part = {table: _part_fields(tables[table], layout, fields) for table, layout in _LAYOUT.items()}
         clip_pos = {table: _clip_positions(tables[table], clip_ids) for table in RAW_TABLES}
     except ValueError:
         return None
@@ -298,11 +318,26 @@ def _frame_positions(table: pa.Table, clip: np.ndarray | None, keys: np.ndarray,
     return pos
 
 
-def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...]) -> dict[str, np.ndarray]:
-    """``FrameColumns`` field -> its array over all rows of one raw table of a part."""
+#: Placeholder value of a field not converted, by column kind (a missing value's code).
+_MISSING: dict[str, tuple[object, type]] = {"f": (np.nan, np.float64), "n": (np.nan, np.float64),
+                                            "i": (INT_NULL, np.int64), "s": ("", object), "g": (-1, np.int8),
+                                            "r": (0, np.int8), "b": (False, bool)}  # fmt: skip
+
+
+def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...],
+                 fields: Collection[str] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+    """``FrameColumns`` field -> its array over all rows of one raw table of a part (placeholders
+    for the fields not in ``fields``, see :func:`part_columns`)."""
     values: dict[str, np.ndarray] = {}
     grouped: dict[str, list[np.ndarray]] = {}
     for column, field, component, kind in layout:
+        if fields is not None and field not in fields:
+            if field not in values:
+                value, dtype = _MISSING[kind]
+                width = sum(1 for _, f, _, _ in layout if f == field)
+                shape = (table.num_rows, width) if component is not None else (table.num_rows,)
+                values[field] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
+            continue
         array = _numpy(table.column(column), kind)
         if component is None:
             values[field] = array
