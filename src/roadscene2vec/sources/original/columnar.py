@@ -54,7 +54,7 @@ from roadscene2vec.sources.original.lanes import (
     _MARKING_BY_NAME,
 )
 from roadscene2vec.sources.original.names import DEFAULT_SIZE_M, actor_kind_from_name, sign_kind_from_name
-from roadscene2vec.sources.original.reader import SCENE_RAW, _frame_files, _labels, read_clip
+from roadscene2vec.sources.original.reader import SCENE_RAW, _labels, _scene_files, read_clip
 from roadscene2vec.sources.original.sidecar import ClipSidecar, read_clip_sidecar
 from roadscene2vec.sources.original.trim import trim_range
 from roadscene2vec.types import (
@@ -157,7 +157,7 @@ def _read_fast(folder: Path, risky_threshold: float | None, *, defer_checks: boo
         raise _Refused  # a trimmed clip goes to the object reader, which applies the trim
     record = read_clip_sidecar(folder)
     scene = folder / SCENE_RAW
-    json_files, txt_files = _frame_files(scene, ".json"), _frame_files(scene, ".txt")
+    json_files, txt_files = _scene_files(scene)
     if (json_files and txt_files) or len(json_files) > 1 or not (json_files or txt_files):
         raise _Refused
     period = record.frame_period_s if record is not None else ORIGINAL_FRAME_PERIOD_S
@@ -400,8 +400,18 @@ def _validate(c: FrameColumns, accel_known: list[bool], omega_known: list[bool],
         # Ids unique within each frame: (frame, id code) pairs all distinct (no tuple per row).
         codes, distinct = first_seen_codes(ids)
         pairs = np.repeat(np.arange(c.num_frames, dtype=np.int64), np.diff(ptr)) * max(len(distinct), 1) + codes
-        if np.unique(pairs).size != len(ids) or "" in distinct:
+        if not _all_distinct(pairs) or "" in distinct:
             raise _Refused
+
+
+def _all_distinct(values: np.ndarray) -> bool:
+    """Whether the 1-D ``values`` are pairwise distinct.
+
+    A sort and one comparison, not ``np.unique(values).size``: that call imports ``numpy.ma``
+    the first time (17 ms, a twentieth of a first ingest of 100 clips) to check for a mask.
+    """
+    ordered = np.sort(values)
+    return not (ordered[1:] == ordered[:-1]).any()
 
 
 def _ints(values: list[int | None]) -> np.ndarray:
