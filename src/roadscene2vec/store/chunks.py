@@ -11,6 +11,7 @@ one pass (tested), with memory bounded by the budget.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
+from itertools import chain
 
 import numpy as np
 
@@ -58,7 +59,7 @@ def concat_graphs(batches: Sequence[GraphBatch]) -> GraphBatch:
     return GraphBatch(
         frame_index=np.concatenate([b.frame_index for b in batches]).astype(np.int64),
         node_ptr=ptr("node_ptr").astype(np.int64),
-        node_ids=tuple(i for b in batches for i in b.node_ids),
+        node_ids=tuple(chain.from_iterable(b.node_ids for b in batches)),  # C-level: no Python step per node
         node_kind=np.concatenate([b.node_kind for b in batches]),
         node_values={k: np.concatenate([np.asarray(b.node_values[k]) for b in batches]) for k in NODE_COLUMNS},
         edge_ptr=ptr("edge_ptr").astype(np.int64),
