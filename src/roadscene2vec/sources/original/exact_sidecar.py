@@ -179,11 +179,11 @@ def _load(data: bytes | bytearray) -> tuple[_Header, dict[str, np.ndarray]]:
     """Header and tensors of a sidecar file (``ValueError`` and kin when malformed).
 
     The tensors are views into ``data`` (writable when it is a ``bytearray``), not copies: the
-    safetensors library's loader copied each of the 46 tensors of a clip out of the file, which
-    cost twice as much as the rest of the sidecar read.
-    The file is checked as that loader checks it: a header within bounds, known dtypes, each
-    tensor's byte range its shape times its item size, and the ranges tiling the data exactly
-    (no gap, no overlap, nothing after the last); the bytes are never interpreted otherwise.
+    safetensors library's loader copies each of the 46 tensors of a clip out of the file (100
+    sidecars of 212 KB: 15.9 ms with it, 10.9 ms as views; min of 25, 2026-12-24). The file is
+    checked as that loader checks it: a header within bounds, known dtypes, each tensor's byte
+    range its shape times its item size, and the ranges tiling the data exactly (no gap, no
+    overlap, nothing after the last); the bytes are never interpreted otherwise.
     """
     if len(data) < 8:
         raise ValueError("shorter than a safetensors header")
