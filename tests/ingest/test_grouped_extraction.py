@@ -12,8 +12,9 @@ from fixtures.store_synthetic import synthetic_scene_clip
 from roadscene2vec.extract import load_extraction_config
 from roadscene2vec.ingest.work import extract_columnar, extract_columnar_many, process_folders
 from roadscene2vec.sources import write_clip
-from roadscene2vec.sources.original.columnar import read_clip_columns
+from roadscene2vec.sources.original.columnar import read_clip_columns, read_clips_concatenated
 from roadscene2vec.store.chunks import concat_graphs, split_graphs
+from roadscene2vec.types.columns import FrameColumns, concat_columns
 from roadscene2vec.types.graph import NODE_COLUMNS
 
 
@@ -94,3 +95,22 @@ def test_a_bad_folder_in_a_group_stops_it_there_without_skip(tmp_path, dataset):
     assert [o.folder for o in outcomes] == folders[:3]  # the folders after it are not read
     assert all(o.clip is not None for o in outcomes[:2])
     assert type(outcomes[2].error).__name__ == "SourceFormatError"
+
+
+@pytest.mark.parametrize("frames_limit", [None, 7])
+def test_the_readers_concatenation_gives_the_same_outcomes(tmp_path, dataset, frames_limit):
+    path = tmp_path / "limit.yaml"  # a limit that drops frames of the longer clips: the concatenation is not used
+    path.write_text("{}\n" if frames_limit is None else f"frames_limit: {frames_limit}\n")
+    config = load_extraction_config(path)
+    assert config.frames_limit == frames_limit
+    folders = _folders(dataset)
+    clips, every = read_clips_concatenated(folders)
+    for name in FrameColumns.__slots__:  # the reader's concatenation is concat_columns of the clips
+        np.testing.assert_array_equal(getattr(every, name), getattr(concat_columns([c.columns for c in clips]), name))
+    paths = [str(f) for f in folders]
+    given = extract_columnar_many(clips, config, source_paths=paths, concatenated=every)
+    built = extract_columnar_many(clips, config, source_paths=paths)
+    assert given is not None and built is not None
+    for a, b in zip(given, built, strict=True):
+        _same_graphs(a.clip.graphs, b.clip.graphs)
+        assert a.clip.record == b.clip.record

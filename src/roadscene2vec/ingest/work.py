@@ -29,12 +29,12 @@ from roadscene2vec.ingest.reader import (
     default_read_clip,
 )
 from roadscene2vec.sources.limits import DEFAULT_LIMITS, ReadLimits, check_columns
-from roadscene2vec.sources.original.columnar import read_clip_columns, read_clips_columns
+from roadscene2vec.sources.original.columnar import read_clip_columns, read_clips_concatenated
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks, split_graphs
 from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.tables import check_graphs
-from roadscene2vec.types.columns import ColumnarClip
+from roadscene2vec.types.columns import ColumnarClip, FrameColumns
 
 __all__ = ["IGNORED_REASON", "ExtractionOutcome", "default_extractor", "default_read_clip", "extract_columnar",
            "extract_columnar_many", "graph_extractor", "process_folder", "process_folders"]
@@ -159,13 +159,18 @@ def extract_columnar(clip: ColumnarClip, config: ExtractionConfig, *, source_pat
 
 
 def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfig, *, source_paths: Sequence[str],
-                          pair_budget: int = DEFAULT_PAIR_BUDGET) -> list[ExtractionOutcome] | None:  # fmt: skip
+                          pair_budget: int = DEFAULT_PAIR_BUDGET,
+                          concatenated: FrameColumns | None = None) -> list[ExtractionOutcome] | None:  # fmt: skip
     """Extract several clips in one pass: their kept frames concatenated into one batch.
 
     The rules treat frames independently (as :func:`extract_columnar`'s frame chunks rely on),
     so each clip's graphs equal those of :func:`extract_columnar` (tested); building one batch
     instead of one per clip removes most of the per-clip cost of extraction. Frame chunks keep the
     padded pairs of a chunk within ``pair_budget``.
+
+    ``concatenated``: the clips' columns one after the other, when the caller has built them
+    (``concat_columns`` of every clip's columns, in order); used when every frame is kept,
+    instead of building the same arrays again.
 
     Returns:
         One outcome per clip (graphs, or a "no frames" skip), or ``None`` when anything fails:
@@ -177,7 +182,9 @@ def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfi
         extractor = graph_extractor(config)
         kept = [select_frames(c.columns, np.asarray(subsample(range(c.columns.num_frames), config.frames_limit),
                                                     dtype=np.int64)) for c in clips]  # fmt: skip
-        columns = concat_columns(kept)
+        # select_frames returns a clip's own columns when it keeps every frame.
+        every_frame = all(k is c.columns for k, c in zip(kept, clips, strict=True))
+        columns = concatenated if concatenated is not None and every_frame else concat_columns(kept)
 
         def extract(chunk):
             return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config))
@@ -255,7 +262,8 @@ def process_folders(
     clips: list[tuple[int, ColumnarClip]] = []
     # The common case in one go (each folder read, the whole-array checks once for all); any
     # folder out of it, and the folders are read one by one for their own outcomes.
-    together = read_clips_columns([Path(f) for f in folders], limits)
+    found = read_clips_concatenated([Path(f) for f in folders], limits)
+    together, every = (None, None) if found is None else found
     for i, folder in enumerate(folders):
         path = Path(folder)
         try:
@@ -274,7 +282,10 @@ def process_folders(
             outcomes[i] = ExtractionOutcome(folder, skip=SkipRecord(clip.clip_id, folder, IGNORED_REASON))
         else:
             clips.append((i, clip))
-    extracted = extract_columnar_many([c for _, c in clips], config, source_paths=[folders[i] for i, _ in clips])
+    # The reader's concatenation holds every folder's clip: only usable when none was left out.
+    whole = every if together is not None and len(clips) == len(folders) else None
+    extracted = extract_columnar_many([c for _, c in clips], config, source_paths=[folders[i] for i, _ in clips],
+                                      concatenated=whole)  # fmt: skip
     if extracted is not None:
         for (i, _), outcome in zip(clips, extracted, strict=True):
             outcomes[i] = outcome

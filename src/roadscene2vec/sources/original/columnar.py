@@ -121,6 +121,17 @@ def read_clips_columns(folders: Sequence[Path], limits: ReadLimits = DEFAULT_LIM
         caller then reads the folders one by one, which gives each folder its own outcome and
         precise error.
     """
+    found = read_clips_concatenated(folders, limits)
+    return None if found is None else found[0]
+
+
+def read_clips_concatenated(folders: Sequence[Path],
+                            limits: ReadLimits = DEFAULT_LIMITS) -> tuple[list[ColumnarClip], FrameColumns | None] | None:  # fmt: skip
+    """:func:`read_clips_columns`, and the clips' columns one after the other (``concat_columns``).
+
+    The checks need that concatenation anyway; an extraction of all the clips' frames can take
+    it instead of building it again (``None`` for no folders).
+    """
     clips: list[ColumnarClip] = []
     deferred: list[FrameColumns] = []
     try:
@@ -130,16 +141,16 @@ def read_clips_columns(folders: Sequence[Path], limits: ReadLimits = DEFAULT_LIM
             if unchecked:
                 deferred.append(clip.columns)
         if not clips:
-            return clips
+            return clips, None
         every = concat_columns([clip.columns for clip in clips])
         if deferred:
             c = every if len(deferred) == len(clips) else concat_columns(deferred)
             _validate(c, _known(c.acceleration_mps2), _known(c.angular_velocity_radps), ~np.isnan(c.sign_value))
         if not within_limits(every, [clip.num_frames for clip in clips], limits):
             return None
-    except Exception:  # anything unusual: the one-by-one path decides (see Returns)
+    except Exception:  # anything unusual: the one-by-one path decides (see read_clips_columns)
         return None
-    return clips
+    return clips, every
 
 
 def _fast(folder: Path, risky_threshold: float | None) -> ColumnarClip:
