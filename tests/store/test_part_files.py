@@ -5,7 +5,9 @@ from __future__ import annotations
 import pyarrow.parquet as pq
 
 from fixtures.store_synthetic import synthetic_clips
+from roadscene2vec.store import writer as store_writer
 from roadscene2vec.store.writer import STATISTICS_COLUMNS
+from roadscene2vec.util.atomic import file_sha256
 
 
 def test_part_files_keep_statistics_of_the_key_columns_only(tmp_path, open_writer):
@@ -24,3 +26,18 @@ def test_part_files_keep_statistics_of_the_key_columns_only(tmp_path, open_write
     index = [group.column(i) for i in range(group.num_columns) if group.column(i).path_in_schema == "frame_index"][0]
     numbers = pq.ParquetFile(path).read(columns=["frame_index"])["frame_index"].to_pylist()
     assert (index.statistics.min, index.statistics.max) == (min(numbers), max(numbers))
+
+
+def test_part_files_encoded_in_memory_equal_those_written_to_disk(tmp_path, open_writer, monkeypatch):
+    clips = synthetic_clips(3, num_frames=4, num_cars=2)
+    with open_writer(tmp_path / "memory") as writer:
+        memory = writer.write(clips)
+    monkeypatch.setattr(store_writer, "IN_MEMORY_TABLE_BYTES", -1)  # every table through the file writer
+    with open_writer(tmp_path / "disk") as writer:
+        disk = writer.write(clips)
+    assert memory.sha256 == disk.sha256  # the same bytes, hashed in memory or from the file
+    for table, digest in memory.sha256.items():
+        (path,) = (tmp_path / "memory" / table).glob("part-*.parquet")
+        assert file_sha256(path) == digest, table
+        (other,) = (tmp_path / "disk" / table).glob("part-*.parquet")
+        assert path.read_bytes() == other.read_bytes(), table

@@ -15,6 +15,7 @@ A lock (an ``flock`` on ``.writer.lock``, :mod:`.lock`) keeps a second writer ou
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 from collections import Counter
@@ -76,6 +77,32 @@ STATISTICS_COLUMNS = ("clip_id", "frame_index")
 
 def _statistics_columns(schema: pa.Schema) -> list[str]:
     return [name for name in STATISTICS_COLUMNS if name in schema.names]
+
+
+#: Tables up to this size in memory [bytes] are encoded into memory, hashed there and written in
+#: one call; larger ones are written to their file by the Parquet writer and hashed from it.
+IN_MEMORY_TABLE_BYTES = 64 * 2**20
+
+
+def _write_part_file(table: pa.Table, path: Path) -> str:
+    """Write ``table`` as the Parquet file ``path`` (atomically); returns the file's SHA-256 (hex).
+
+    A part's tables are small (a 32-clip part's largest, 3 MB): encoded into memory, their bytes
+    are hashed without reading the file back, and the writer skips the per-file setup of
+    pyarrow's file system layer (0.5 against 0.2 ms for an empty table; a part has 9 files).
+    """
+    options = {"compression": "zstd", "compression_level": ZSTD_LEVEL, "use_dictionary": _dictionary_columns(table.schema),
+               "write_statistics": _statistics_columns(table.schema)}  # fmt: skip
+    if table.nbytes > IN_MEMORY_TABLE_BYTES:  # memory stays bounded: no second copy of a big table
+        with atomic.atomic_path(path) as tmp:
+            pq.write_table(table, tmp, **options)
+        return atomic.file_sha256(path)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, **options)
+    data = sink.getvalue()
+    with atomic.atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        handle.write(data)
+    return hashlib.sha256(data).hexdigest()
 
 
 class StoreLockedError(ConfigError):
@@ -231,19 +258,18 @@ class StoreWriter:
         tables = prepared.tables
         names = TABLES + (RAW_TABLES if raw_files is None and prepared.has_raw else ())
         part = self.manifest.next_part
+        sha256 = {}
         for name in names:
             (self.root / name).mkdir(exist_ok=True)
             meta = {META_SCHEMA_VERSION: str(SCHEMA_VERSION).encode(), META_TABLE: name.encode()}
             table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
-            with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
-                pq.write_table(table, tmp, compression="zstd", compression_level=ZSTD_LEVEL,
-                               use_dictionary=_dictionary_columns(table.schema),
-                               write_statistics=_statistics_columns(table.schema))  # fmt: skip
+            sha256[name] = _write_part_file(table, self._file(name, part, hidden=True))
         if raw_files is not None:
             for name in RAW_TABLES:
                 (self.root / name).mkdir(exist_ok=True)
                 with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
                     shutil.copyfile(raw_files[name], tmp)
+                sha256[name] = atomic.file_sha256(self._file(name, part, hidden=True))
             names = names + RAW_TABLES
         record = PartRecord(
             part=part,
@@ -253,7 +279,7 @@ class StoreWriter:
             num_edges=tables["edges"].num_rows,
             written_utc=utc_now(),
             raw=RAW_TABLES[0] in names,
-            sha256={name: atomic.file_sha256(self._file(name, part, hidden=True)) for name in names},
+            sha256={name: sha256[name] for name in names},
         )
         for clip_id in ids:
             self._skipped.pop(clip_id, None)
