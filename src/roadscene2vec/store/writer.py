@@ -87,9 +87,10 @@ IN_MEMORY_TABLE_BYTES = 64 * 2**20
 def _write_part_file(table: pa.Table, path: Path) -> str:
     """Write ``table`` as the Parquet file ``path`` (atomically); returns the file's SHA-256 (hex).
 
-    A part's tables are small (a 32-clip part's largest, 3 MB): encoded into memory, their bytes
-    are hashed without reading the file back, and the writer skips the per-file setup of
-    pyarrow's file system layer (0.5 against 0.2 ms for an empty table; a part has 9 files).
+    A part's tables are small (of 32 highway clips, the largest holds 4.5 MB and encodes to
+    1.1 MB): encoded into memory, their bytes are hashed without reading the file back, and the
+    writer skips the per-file setup of pyarrow's file system layer (0.5 against 0.2 ms CPU for an
+    empty table; a part has 9 files).
     """
     options = {"compression": "zstd", "compression_level": ZSTD_LEVEL, "use_dictionary": _dictionary_columns(table.schema),
                "write_statistics": _statistics_columns(table.schema)}  # fmt: skip
