@@ -8,7 +8,8 @@ once per distinct ``(kind, display name)`` pair.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+__all__ = ["BATCH_FIELDS", "batch_from_columns", "concat_columns", "select_frames"]
+
 from typing import cast
 
 import numpy as np
@@ -17,8 +18,17 @@ from roadscene2vec.extract.actor_types import ActorTyper
 from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speeds, static_slots, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
-from roadscene2vec.types.columns import INT_NULL, FrameColumns
+from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_columns
+from roadscene2vec.util.codes import compact_codes, first_seen_codes
 
+#: The :class:`FrameColumns` fields :func:`batch_from_columns` reads (the others may be left out
+#: of a columns object built only to be extracted; tested by filling them with garbage).
+BATCH_FIELDS = frozenset({
+    "frame_index", "invading_lane", "has_layout", "ego_lane_index", "actor_ptr", "actor_id", "kind", "name",
+    "position_m", "heading_rad", "velocity_mps", "size_m", "lane_index", "signals", "light_ptr", "light_id",
+    "light_position_m", "light_heading_rad", "sign_ptr", "sign_id", "sign_position_m", "sign_heading_rad",
+    "lane_ptr", "waypoint_ptr", "wp_position_m", "wp_width_m",
+})  # fmt: skip
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
 _POLE_M = 0.5
 
@@ -64,9 +74,8 @@ def _rows(ptr: np.ndarray, groups: np.ndarray) -> np.ndarray:
 
 def _codes(values: np.ndarray) -> tuple[np.ndarray, int]:
     """int64 code of each value of an object array (equal values, equal codes) and the number of codes."""
-    items = values.tolist()
-    index = {value: code for code, value in enumerate(dict.fromkeys(items))}  # C-level loops only
-    return np.array(list(map(index.__getitem__, items)), dtype=np.int64).reshape(-1), len(index)
+    codes, distinct = first_seen_codes(values)
+    return codes, len(distinct)
 
 
 def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str | None) -> np.ndarray:
@@ -78,14 +87,15 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
     # One code per distinct (kind, name) pair: each column coded alone, then the pairs of codes.
     # No Python loop per row (or tuple per row): that was half of this function's time.
-    kind_codes, _ = _codes(columns.kind)
+    kind_codes, num_kinds = _codes(columns.kind)
     name_codes, num_names = _codes(columns.name)
-    _, codes = np.unique(kind_codes * num_names + name_codes, return_inverse=True)
-    codes = codes.reshape(-1)
-    num_codes = int(codes.max()) + 1 if codes.size else 0
+    num_codes = num_kinds * num_names  # a small space: the pair codes index it directly (no sort)
+    codes = kind_codes * num_names + name_codes
     rows = np.flatnonzero(~is_ego)
-    seen, first_at = np.unique(codes[rows], return_index=True)
-    first = dict(zip(seen.tolist(), rows[first_at].tolist(), strict=True))
+    first_row = np.full(num_codes, rows.shape[0] and int(rows[-1]) + 1, dtype=np.int64)
+    np.minimum.at(first_row, codes[rows], rows)  # each pair's first non-ego row
+    seen = np.flatnonzero(first_row <= (int(rows[-1]) if rows.size else -1))
+    first = dict(zip(seen.tolist(), first_row[seen].tolist(), strict=True))
     table = np.full(num_codes + 1, -1, dtype=np.int64)
     for code, row in sorted(first.items(), key=lambda item: item[1]):  # in file order: the first failure raises
         # Actor converts the kind's value string (and refuses a bad one) in __post_init__.
@@ -96,6 +106,25 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     out = table[codes]
     out[is_ego] = -2
     return out
+
+
+def _node_ids(kinds: np.ndarray, actor_ids: np.ndarray, is_ego: np.ndarray, names: np.ndarray) -> np.ndarray:
+    """object ``[A]`` node names: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
+
+    Each distinct (kind, id) pair is joined once: an actor keeps its id over a clip's frames,
+    and joining strings row by row cost as much as the rest of the batch.
+    """
+    id_codes, distinct = first_seen_codes(actor_ids)
+    width = max(len(distinct), 1)
+    space = (int(kinds.max()) + 1 if kinds.size else 0) * width
+    if space <= 4 * kinds.shape[0] + 4096:
+        pairs, inverse = compact_codes(kinds * width + id_codes, space)
+    else:  # many distinct ids: a sort costs less than a table of the whole space
+        pairs, inverse = np.unique(kinds * width + id_codes, return_inverse=True)
+    kind_of, id_of = np.divmod(pairs, width)
+    joined = np.empty(pairs.shape[0], dtype=object)
+    joined[:] = [names[k] + "_" + distinct[a] for k, a in zip(kind_of.tolist(), id_of.tolist(), strict=True)]
+    return np.where(is_ego, "ego", joined[inverse.reshape(-1)])
 
 
 def _blinker(signals: np.ndarray) -> np.ndarray:
@@ -123,48 +152,56 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     ego_mask[columns.ego_rows] = True
     lane = columns.lane_index[keep]
     pos, size = columns.position_m[keep], columns.size_m[keep]
-    parts = [(actor_frame, 0, keep, kinds[keep],
-              np.where(ego_mask[keep], "ego", names[kinds[keep]] + "_" + columns.actor_id[keep]),
+    parts = [(actor_frame, kinds[keep], _node_ids(kinds[keep], columns.actor_id[keep], ego_mask[keep], names),
               np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
                                np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
                                _blinker(columns.signals[keep])]))]  # fmt: skip
-    for kind, ptr, ids, position, heading, group in (
-        (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad, 1),
-        (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad, 2),
+    for kind, ptr, ids, position, heading in (
+        (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad),
+        (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad),
     ):
         if kind is None or ids.shape[0] == 0:
             continue
         n = ids.shape[0]
         fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M, 0.0], (n, 1))
-        parts.append((np.repeat(np.arange(F), np.diff(ptr)), group, np.arange(n), np.full(n, kind, np.int64),
-                      names[kind] + "_" + ids, np.column_stack([position, heading, fixed])))  # fmt: skip
-    frame = np.concatenate([p[0] for p in parts])
-    order = np.lexsort((np.concatenate([p[2] for p in parts]),
-                        np.concatenate([np.full(p[0].shape[0], p[1]) for p in parts]), frame))  # fmt: skip
-    frame = frame[order]
-    counts = np.bincount(frame, minlength=F).astype(np.int64)
-    ids = np.concatenate([p[4] for p in parts])[order]
-    kinds = np.concatenate([p[3] for p in parts])[order]
-    num = np.concatenate([p[5] for p in parts])[order].T
-    return _assemble_columns(columns, config, ids, kinds, num, counts, clip_id)
+        parts.append((np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), names[kind] + "_" + ids,
+                      np.column_stack([position, heading, fixed])))  # fmt: skip
+    # Slots per frame: the actors (ego first), then lights, then signs, each in row order. Every
+    # part's rows are frame-sorted, so a row's slot is its part's offset in the frame plus its
+    # rank among the part's rows of that frame: scattered straight into the padded arrays, with
+    # no sort of all rows and no reordered copies of them.
+    counts = np.zeros(F, dtype=np.int64)
+    slots = []
+    for part_frame, *_ in parts:
+        per_frame = np.bincount(part_frame, minlength=F)
+        rank = np.arange(part_frame.shape[0]) - (np.cumsum(per_frame) - per_frame)[part_frame]
+        slots.append(counts[part_frame] + rank)
+        counts += per_frame
+    frame_of = np.concatenate([p[0] for p in parts])
+    slot_of = np.concatenate(slots)
+    kinds = np.concatenate([p[1] for p in parts])
+    ids = np.concatenate([p[2] for p in parts])
+    num = np.concatenate([p[3] for p in parts]).T
+    return _assemble_columns(columns, config, frame_of, slot_of, ids, kinds, num, counts, clip_id)
 
 
-def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.ndarray, kinds: np.ndarray,
-                      num: np.ndarray, counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
+def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of: np.ndarray, slot_of: np.ndarray,
+                      ids: np.ndarray, kinds: np.ndarray, num: np.ndarray, counts: np.ndarray,
+                      clip_id: str | None) -> FrameBatch:  # fmt: skip
+    """The batch of entity rows placed at ``(frame_of, slot_of)`` (int ``[N]``), ``counts`` slots per frame."""
     F = columns.num_frames
     M = int(counts.max()) if F else 1
-    frame_of = np.repeat(np.arange(F), counts)
-    slot_of = np.arange(ids.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+    at = frame_of * M + slot_of  # flat positions: one index array for every padded field
 
     def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
         out: np.ndarray = np.full((F, M), fill, dtype=dtype)
-        out[frame_of, slot_of] = values
+        out.reshape(-1)[at] = values
         return out
 
     valid = padded(np.ones(ids.shape[0], bool), False, bool)
     kind = padded(kinds.astype(np.int64), -1, np.int64)
     node_id = np.full((F, M), "", dtype=object)
-    node_id[frame_of, slot_of] = ids
+    node_id.reshape(-1)[at] = ids
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
@@ -195,26 +232,3 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, ids: np.n
         ego_invading_lane=invading.astype(np.int64), carla=carla,
         length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
     )  # fmt: skip
-
-
-#: Offsets fields of :class:`FrameColumns` (``ptr[-1]``: the rows they count).
-_PTRS = frozenset({"actor_ptr", "light_ptr", "sign_ptr", "lane_ptr", "waypoint_ptr"})
-
-
-def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
-    """The frames of several :class:`FrameColumns` one after the other (offsets rebased).
-
-    Frame numbers may repeat across parts (each clip counts its own): the result is an
-    extraction input for frame-independent rules, split again by frame counts, not a clip.
-    """
-    if len(parts) == 1:
-        return parts[0]
-    values: dict[str, np.ndarray] = {}
-    for name in FrameColumns.__slots__:
-        arrays = [getattr(p, name) for p in parts]
-        if name in _PTRS:
-            shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
-            values[name] = np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
-        else:
-            values[name] = np.concatenate(arrays)
-    return FrameColumns(**values)

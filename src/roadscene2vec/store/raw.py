@@ -24,7 +24,7 @@ Missing values are Parquet nulls. :func:`raw_tables` and :func:`columns_of_part`
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 import pyarrow as pa
@@ -207,11 +207,137 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
     return out
 
 
-def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...]) -> dict[str, np.ndarray]:
-    """``FrameColumns`` field -> its array over all rows of one raw table of a part."""
+def raw_columns(fields: Collection[str]) -> dict[str, list[str]]:
+    """The raw tables' columns that :func:`part_columns` needs for the ``FrameColumns`` ``fields``.
+
+    Table -> column names: the keys of every row (clip, frame, and a waypoint's lane) and the
+    columns of the fields asked for (all components of a vector field).
+    """
+    out = {}
+    for table, layout in _LAYOUT.items():
+        keys = ["clip_id", "frame_index"] + (["lane"] if table == "raw_waypoints" else [])
+        out[table] = keys + [c for c, field, _, _ in layout if field in fields and c not in keys]
+    return out
+
+
+def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
+                 fields: Collection[str] | None = None) -> tuple[FrameColumns, np.ndarray] | None:  # fmt: skip
+    """All frames of a part's clips as one :class:`FrameColumns`, the clips one after the other.
+
+    The re-extraction of a whole part extracts this at once instead of clip by clip: no
+    per-clip slicing, offsets or concatenation (``columns_of_part`` then ``concat_columns`` give
+    the same arrays; tested). Frame numbers repeat across clips, so the result is an extraction
+    input split again by the frame counts, not one clip.
+
+    ``fields`` (default: all) limits the conversion to those ``FrameColumns`` fields, e.g. what
+    an extraction reads; the tables need only their :func:`raw_columns`. Every other field is a
+    read-only placeholder of the right shape and dtype (NaN, :data:`INT_NULL`, ``""``, -1 or
+    ``False``, as for a missing value) that costs no memory: such columns serve that use only.
+
+    Returns:
+        ``(columns, frames_per_clip)`` (int64 ``[C]``), or ``None`` when the tables are not
+        exactly ``clip_ids``' rows, each clip in one run, in that order, with frames increasing
+        (or a column cannot be converted): :func:`columns_of_part` then reads them clip by clip
+        and raises its precise error.
+    """
+    frames = tables["raw_frames"]
+    if frames.num_rows == 0 or not clip_ids:
+        return None
+    fields = None if fields is None else {*fields, "frame_index"}
+    try:
+        part = {table: _part_fields(tables[table], layout, fields) for table, layout in _LAYOUT.items()}
+        clip_pos = {table: _clip_positions(tables[table], clip_ids) for table in RAW_TABLES}
+    except ValueError:
+        return None
+    values = {name: array for fields in part.values() for name, array in fields.items()}
+    numbers = values["frame_index"].astype(np.int64, copy=False)
+    frame_clip = clip_pos["raw_frames"]
+    if frame_clip is None or np.any(np.diff(frame_clip) < 0):
+        return None
+    frames_per_clip = np.bincount(frame_clip, minlength=len(clip_ids)).astype(np.int64)
+    if np.any(frames_per_clip == 0):
+        return None  # a clip without frames: columns_of_part names it
+    first = np.cumsum(frames_per_clip) - frames_per_clip
+    within = np.ones(max(numbers.size - 1, 0), dtype=bool)
+    within[first[1:] - 1] = False  # a step from one clip's last frame to the next clip's first
+    if np.any(np.diff(numbers)[within] <= 0):
+        return None  # frames must increase strictly within a clip
+    # One increasing key over the part: a clip's frame numbers shifted past the previous clips'.
+    low, high = numbers[first], numbers[first + frames_per_clip - 1]
+    spans = [int(h) - int(lo) + 1 for lo, h in zip(low.tolist(), high.tolist(), strict=True)]
+    if sum(spans) >= 2**62:
+        return None  # frame numbers too spread for one int64 key: clip by clip instead
+    base = np.cumsum([0, *spans[:-1]]).astype(np.int64)
+    keys = numbers - low[frame_clip] + base[frame_clip]
+    positions = {}
+    for table in RAW_TABLES[1:]:
+        pos = _frame_positions(tables[table], clip_pos[table], keys, low, high, base)
+        if pos is None:
+            return None
+        positions[table] = pos
+    F = numbers.size
+    for table, ptr_name in (("raw_actors", "actor_ptr"), ("raw_lights", "light_ptr"), ("raw_signs", "sign_ptr")):
+        values[ptr_name] = np.concatenate([[0], np.cumsum(np.bincount(positions[table], minlength=F))]).astype(np.int64)
+    wp_frame = positions["raw_waypoints"]
+    wp_lane = arrow.to_numpy(tables["raw_waypoints"].column("lane")).astype(np.int64)
+    new_lane = np.r_[True, (wp_frame[1:] != wp_frame[:-1]) | (wp_lane[1:] != wp_lane[:-1])][: wp_frame.size]
+    starts = np.flatnonzero(new_lane)
+    values["waypoint_ptr"] = np.r_[starts, wp_frame.size].astype(np.int64)
+    values["lane_ptr"] = np.concatenate([[0], np.cumsum(np.bincount(wp_frame[starts], minlength=F))]).astype(np.int64)
+    return FrameColumns(**values), frames_per_clip
+
+
+def _clip_positions(table: pa.Table, clip_ids: Sequence[str]) -> np.ndarray | None:
+    """int64 ``[rows]``: position in ``clip_ids`` of each row's clip (``None``: a clip not listed)."""
+    ids = arrow.one_chunk(table.column("clip_id"))
+    if not isinstance(ids, pa.DictionaryArray):
+        ids = arrow.encode_strings(arrow.decode_strings(ids))
+    if ids.null_count:
+        return None
+    order = {clip_id: k for k, clip_id in enumerate(clip_ids)}
+    lookup = np.asarray([order.get(name, -1) for name in ids.dictionary.to_pylist()], dtype=np.int64)
+    codes = arrow.to_numpy(ids.indices).astype(np.int64)
+    if codes.size and (codes.min() < 0 or codes.max() >= lookup.size):
+        return None
+    pos = lookup[codes]
+    return None if np.any(pos < 0) else pos
+
+
+def _frame_positions(table: pa.Table, clip: np.ndarray | None, keys: np.ndarray, low: np.ndarray, high: np.ndarray,
+                     base: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """int64 ``[rows]``: the part-wide frame of each row, non-decreasing (``None``: no such frame, or out of order)."""
+    if clip is None:
+        return None
+    numbers = arrow.to_numpy(table.column("frame_index")).astype(np.int64)
+    if table.column("frame_index").null_count or np.any((numbers < low[clip]) | (numbers > high[clip])):
+        return None
+    row_keys = numbers - low[clip] + base[clip]
+    pos = np.searchsorted(keys, row_keys)
+    if np.any(pos >= keys.size) or np.any(keys[np.minimum(pos, keys.size - 1)] != row_keys) or np.any(np.diff(pos) < 0):
+        return None
+    return pos
+
+
+#: Placeholder value of a field not converted, by column kind (a missing value's code).
+_MISSING: dict[str, tuple[object, type]] = {"f": (np.nan, np.float64), "n": (np.nan, np.float64),
+                                            "i": (INT_NULL, np.int64), "s": ("", object), "g": (-1, np.int8),
+                                            "r": (0, np.int8), "b": (False, bool)}  # fmt: skip
+
+
+def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...],
+                 fields: Collection[str] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+    """``FrameColumns`` field -> its array over all rows of one raw table of a part (placeholders
+    for the fields not in ``fields``, see :func:`part_columns`)."""
     values: dict[str, np.ndarray] = {}
     grouped: dict[str, list[np.ndarray]] = {}
     for column, field, component, kind in layout:
+        if fields is not None and field not in fields:
+            if field not in values:
+                value, dtype = _MISSING[kind]
+                width = sum(1 for _, f, _, _ in layout if f == field)
+                shape = (table.num_rows, width) if component is not None else (table.num_rows,)
+                values[field] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
+            continue
         array = _numpy(table.column(column), kind)
         if component is None:
             values[field] = array
