@@ -235,3 +235,13 @@ def test_malformed_tensor_tables_are_refused(entries, body):
 def test_header_longer_than_the_file_is_refused():
     with pytest.raises(ValueError, match="header of"):
         sidecar._load((1000).to_bytes(8, "little") + b"{}")
+
+
+def test_names_equal_to_the_counted_keys_do_not_refuse_the_fast_path(tmp_path):
+    # Found by hypothesis: an ego named "velocity_abs" made the record count one too many, so the
+    # JSON fast path refused a good file (the counted keys now include their colon).
+    frames = (Frame(frame_index=0, timestamp_s=0.0, ego=Actor("0", "car", (0.0, 0.0, 0.0), 0.0, name="velocity_abs"),
+                    actors=(Actor("7", "truck", (20.0, 3.5, 0.0), 0.0, name="rs2v"),)),)
+    folder = write_clip(Clip("0", frames, 1.0, Labels(None, 0, 1.0, None, None)), tmp_path / "data", replace=True)
+    columns = _json_path(folder, tmp_path).columns
+    assert columns.to_frames() == read_clip(folder).frames == frames

@@ -144,5 +144,9 @@ class FrameRecord(Struct):
 
 #: Decoder of one frame file: frame number (string) -> frame.
 CLIP_DECODER = msgspec.json.Decoder(dict[str, FrameRecord])
-#: Bytes of the key that every record holds exactly once.
-RECORD_KEY = b'"velocity_abs"'
+#: Bytes of the key that every record holds exactly once, with its colon: a string *value* equal
+#: to the key (a vehicle named "velocity_abs") is then not counted. A file written with a space
+#: before the colon counts too few and goes to the one-by-one reader, as any doubt does.
+RECORD_KEY = b'"velocity_abs":'
+#: Bytes of the key of a record's exact-values object (counted the same way).
+EXACT_KEY = b'"rs2v":'

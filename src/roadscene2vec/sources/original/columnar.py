@@ -241,7 +241,7 @@ def _decode_files(files: list[Path], data: bytes | None) -> dict[int, s.FrameRec
                      *frame.trafficlights.values(), *frame.signs.values()]  # fmt: skip
             records += len(items)
             exact += sum(item.rs2v is not msgspec.UNSET for item in items)
-        if data.count(s.RECORD_KEY) != records or data.count(b'"rs2v"') != exact:
+        if data.count(s.RECORD_KEY) != records or data.count(s.EXACT_KEY) != exact:
             raise _Refused  # a repeated frame number or id (the decoder kept one of them)
     if not frames:
         raise _Refused
