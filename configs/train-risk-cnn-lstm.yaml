@@ -20,6 +20,8 @@ model:
     encoder: deep       # deep (4 conv blocks, global max pool) | original
     batch_norm: true    # the original's bnorm (here over the feature channels)
     # in_channels is taken from the dataset (3 colour, 1 grey)
+    # augment: [hflip, shift]  # training-time clip mirroring/shifts; with epochs 60 and patience 15
+    #                          # a little better on 4 of 5 splits at twice the time (README)
 data:
   val_fraction: 0.15
   test_fraction: 0.15
