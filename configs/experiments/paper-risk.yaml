@@ -6,9 +6,8 @@
 # Graphs: preset "risk-path" (the ablation in configs/experiments/ablation-extraction.yaml chose
 # "risk"; "risk-path" measures its TTC and headway as the risk labeller does), one-hot node kinds
 # as in the paper; MRGCN/MRGIN with configs/train-risk.yaml's head. The image baselines run on the
-# 271-clip set (the 1043-clip set is generated without camera images: rendering and training the
-# CNNs on it takes hours on 2 cores; to run them there, set its `images: true` and drop the
-# grid.exclude entries).
+# 271-clip set (the 1043-clip set is generated without camera images, so that the graph models'
+# part takes minutes; paper-risk-cnn-1043.yaml runs the CNN+LSTM on that set with images).
 #   rs2v experiment -c configs/experiments/paper-risk.yaml -o runs/paper-risk --workers 2
 name: paper-risk
 description: Risk assessment (sequence classification), paper protocol, generated highway lane changes.
