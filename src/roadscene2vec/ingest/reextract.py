@@ -33,7 +33,7 @@ from roadscene2vec.ingest.work import (
 )
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
-from roadscene2vec.store.prepared import prepare_part
+from roadscene2vec.store.prepared import PreparedPart, prepare_part
 from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
 from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
@@ -113,11 +113,7 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
     if len(clip_ids) == len(part.clip_ids):  # the whole part: one pass, no per-clip work
         whole = extract_whole_part(source, part.part, clip_ids, config, graph_extractor(config))
         if whole is not None:
-            buffer.flush()  # keep clip order
-            name = part_file_name(part.part)
-            record = writer.write(whole, raw_files={t: source / t / name for t in RAW_TABLES})
-            assert record is not None  # a part has clips
-            buffer.count(record)
+            _write_with_copied_raw(buffer, source, part.part, whole)
             for clip_id in clip_ids:
                 done += 1
                 if progress is not None:
@@ -140,15 +136,20 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
         except Exception:  # a clip that cannot be converted: the general path below reports it
             graphs_only = None
         if graphs_only is not None:
-            buffer.flush()  # keep clip order
-            name = part_file_name(part.part)
-            record = writer.write(graphs_only, raw_files={t: source / t / name for t in RAW_TABLES})
-            assert record is not None  # graphs_only is not empty
-            buffer.count(record)
+            _write_with_copied_raw(buffer, source, part.part, graphs_only)
             return done
     for outcome in outcomes:
         buffer.take(outcome)
     return done
+
+
+def _write_with_copied_raw(buffer: ClipBuffer, source: Path, part: int, prepared: PreparedPart) -> None:
+    """Write one output part of ``prepared`` graphs whose raw-frames tables are copies of source part ``part``'s."""
+    buffer.flush()  # keep clip order
+    name = part_file_name(part)
+    record = buffer.writer.write(prepared, raw_files={t: source / t / name for t in RAW_TABLES})
+    assert record is not None  # a whole part has clips
+    buffer.count(record)
 
 
 def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[ColumnarClip, str]]:
