@@ -280,7 +280,7 @@ class StoreWriter:
             num_edges=tables["edges"].num_rows,
             written_utc=utc_now(),
             raw=RAW_TABLES[0] in names,
-            sha256={name: sha256[name] for name in names},
+            sha256=sha256,
         )
         for clip_id in ids:
             self._skipped.pop(clip_id, None)
