@@ -27,8 +27,6 @@ columns as int32 codes into a vocabulary. The safetensors metadata has one entry
 from __future__ import annotations
 
 import hashlib
-import math
-import os
 from pathlib import Path
 
 import msgspec
@@ -113,7 +111,7 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
     """
     path = Path(folder) / "rs2v" / EXACT_SIDECAR
     try:
-        data = _read_writable(path)
+        data = path.read_bytes()
     except OSError:
         return None
     try:
@@ -127,16 +125,6 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
         return _columns(tensors, meta.strings)
     except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
         return None
-
-
-def _read_writable(path: Path) -> bytearray:
-    """The file's bytes in a ``bytearray``: the columns are views into it, writable like any
-    freshly built array (read into it, not copied from ``bytes``)."""
-    with open(path, "rb") as handle:
-        data = bytearray(os.fstat(handle.fileno()).st_size)
-        if handle.readinto(data) != len(data) or handle.read(1):
-            raise OSError(f"{path}: changed size while read")
-    return data
 
 
 class _Header(msgspec.Struct):
@@ -160,60 +148,21 @@ def _digest_matches(meta: _Header, scene_bytes: bytes) -> bool:
     return False
 
 
-#: safetensors dtype names of the columns' dtypes -> numpy (little-endian, as the format stores them).
-_DTYPES = {"I8": np.dtype("<i1"), "I32": np.dtype("<i4"), "I64": np.dtype("<i8"), "F64": np.dtype("<f8"),
-           "BOOL": np.dtype("bool")}  # fmt: skip
-#: Largest header [bytes] accepted (the safetensors library's own limit).
-_MAX_HEADER_BYTES = 100_000_000
+def _load(data: bytes) -> tuple[_Header, dict[str, np.ndarray]]:
+    """Header and tensors of a sidecar file (``ValueError`` and kin when malformed)."""
+    from safetensors import SafetensorError
+    from safetensors.numpy import load
 
-
-class _Tensor(msgspec.Struct, forbid_unknown_fields=True):
-    """One tensor's entry in a safetensors header (offsets [bytes] from the end of the header)."""
-
-    dtype: str
-    shape: list[int]
-    data_offsets: tuple[int, int]
-
-
-def _load(data: bytes | bytearray) -> tuple[_Header, dict[str, np.ndarray]]:
-    """Header and tensors of a sidecar file (``ValueError`` and kin when malformed).
-
-    The tensors are views into ``data`` (writable when it is a ``bytearray``), not copies: the
-    safetensors library's loader copies each of the 46 tensors of a clip out of the file (100
-    sidecars of 212 KB: 15.9 ms with it, 10.9 ms as views; min of 25, 2026-12-24). The file is
-    checked as that loader checks it: a header within bounds, known dtypes, each tensor's byte
-    range its shape times its item size, and the ranges tiling the data exactly (no gap, no
-    overlap, nothing after the last); the bytes are never interpreted otherwise.
-    """
     if len(data) < 8:
         raise ValueError("shorter than a safetensors header")
     size = int.from_bytes(data[:8], "little")
-    if size > min(_MAX_HEADER_BYTES, len(data) - 8):
-        raise ValueError(f"header of {size} bytes in a file of {len(data)}")
     entries = msgspec.json.decode(data[8 : 8 + size], type=dict[str, msgspec.Raw])
-    metadata = msgspec.json.decode(entries.pop("__metadata__", b"{}"), type=dict[str, str])
+    metadata = msgspec.json.decode(entries.get("__metadata__", b"{}"), type=dict[str, str])
     header = msgspec.json.decode(metadata.get(_META_KEY, "{}"), type=_Header)
-    start, end = 8 + size, len(data)
-    tensors: dict[str, np.ndarray] = {}
-    ranges = []
-    for name, raw in entries.items():
-        entry = msgspec.json.decode(raw, type=_Tensor)
-        dtype = _DTYPES[entry.dtype]  # KeyError: a dtype the sidecar never holds
-        if any(n < 0 for n in entry.shape):
-            raise ValueError(f"{name}: negative shape {entry.shape}")
-        count = math.prod(entry.shape)
-        begin, stop = entry.data_offsets
-        if stop - begin != count * dtype.itemsize or begin < 0:
-            raise ValueError(f"{name}: {stop - begin} bytes for shape {entry.shape} of {entry.dtype}")
-        ranges.append((begin, stop))
-        tensors[name] = np.frombuffer(data, dtype=dtype, count=count, offset=start + begin).reshape(entry.shape)
-    covered = 0
-    for begin, stop in sorted(ranges):
-        if begin != covered:
-            raise ValueError("tensor data with a gap or an overlap")
-        covered = stop
-    if start + covered != end:
-        raise ValueError(f"tensor data covers {covered} of {end - start} bytes")
+    try:
+        tensors = load(data)
+    except SafetensorError as exc:
+        raise ValueError(str(exc)) from None
     return header, tensors
 
 
