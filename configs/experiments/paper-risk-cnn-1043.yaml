@@ -2,7 +2,7 @@
 # without camera images (so that its graph models' part stays within minutes). Same generator
 # spec and seed as paper-transfer.yaml's sumo-1043 (the same clips, with images); the same
 # protocol, frames and training settings as the 271-clip CNN+LSTM cell. On 2 cores: generating
-# the clips with images about 10 minutes, each of the 5 runs 13-20 minutes (2 workers).
+# the clips with images about 10 minutes, each of the 5 runs 8-19 minutes (2 workers).
 #   rs2v experiment -c configs/experiments/paper-risk-cnn-1043.yaml -o runs/paper-risk-cnn-1043 --workers 2
 name: paper-risk-cnn-1043
 description: Risk assessment, paper protocol, the CNN+LSTM baseline on 1043 generated highway lane changes.

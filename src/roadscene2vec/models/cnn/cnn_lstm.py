@@ -32,7 +32,7 @@ def deep_encoder(in_channels: int, batch_norm: bool) -> nn.Sequential:
     the image: ``[G, ch, H, W]`` -> ``[G, 64]`` (non-negative).
 
     The global max asks "is there a close car anywhere in this frame?" - what risk hinges on - and
-    keeps the parameter count small (about 70,000), which matters with a few hundred training clips.
+    keeps the parameter count small (61,000 with batch-norm on colour frames), which matters with a few hundred training clips.
     No dense layer follows: with ``lstm_input_dim=64`` the vectors go to the LSTM as they are (a
     projection to 50 and a ReLU in between learnt much more slowly on the generated risk set).
     Inputs should be at least 16 pixels each way (four halvings).
