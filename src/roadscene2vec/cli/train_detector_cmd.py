@@ -19,48 +19,6 @@ def register(app: typer.Typer) -> None:
     ))
 
 
-def clip_folders(root: Path) -> list[Path]:
-    """Clip folders (``<integer>[_<suffix>]``) of a dataset, by clip number."""
-    from roadscene2vec.types import CLIP_ID_PATTERN
-
-    if not root.is_dir():
-        raise FileNotFoundError(f"{root}: no such dataset folder")
-    found = [p for p in root.iterdir() if p.is_dir() and CLIP_ID_PATTERN.match(p.name)]
-    return sorted(found, key=lambda p: (_number(p.name), p.name))
-
-
-def _number(name: str) -> int:
-    """Sequence number of a clip folder name already matched by ``CLIP_ID_PATTERN``."""
-    from roadscene2vec.types import CLIP_ID_PATTERN
-
-    match = CLIP_ID_PATTERN.match(name)
-    assert match is not None
-    return int(match.group("number"))
-
-
-def _samples(input_root, simulate, scenario, examples, every, val_fraction, seed):
-    """(train, validation) samples; validation = the last clips (whole clips, no leakage)."""
-    from roadscene2vec.detect.data import example_samples, samples_from_clips, simulated_samples
-
-    train, val = [], []
-    if input_root is not None:
-        folders = clip_folders(input_root)
-        held = int(round(len(folders) * val_fraction)) if len(folders) > 1 else 0
-        train += list(samples_from_clips(folders[:len(folders) - held], every=every))
-        val += list(samples_from_clips(folders[len(folders) - held:], every=every))
-    if simulate:
-        held = int(round(simulate * val_fraction)) if simulate > 1 else 0
-        sim = list(simulated_samples(simulate, scenario=scenario, seed=seed, every=every))
-        per_clip = max(len(sim) // simulate, 1)
-        cut = len(sim) - held * per_clip
-        train, val = train + sim[:cut], val + sim[cut:]
-    if examples:
-        ex = example_samples(examples, seed=seed + 1)
-        cut = len(ex) - int(round(len(ex) * val_fraction))
-        train, val = train + ex[:cut], val + ex[cut:]
-    return train, val
-
-
 def train_detector(
     out: Annotated[Path, typer.Option("--out", "-o", help="detector.json to write (or a folder for it).")],
     input_root: Annotated[Path | None, typer.Option("--input", "-i", help="Generated dataset (clip folders with rs2v/boxes.json).")] = None,
@@ -102,72 +60,38 @@ def train_detector(
     from roadscene2vec.errors import RoadScene2VecError
 
     err = Console(stderr=True, soft_wrap=True)
-    if input_root is None and not simulate and not examples:
-        err.print("[red]error:[/red] no training data: give --input DATASET, --simulate N or --examples N")
-        raise typer.Exit(code=2)
     try:
         import torch
 
-        from roadscene2vec.detect.detectors import InferenceOptions, save_detector
-        from roadscene2vec.detect.detectors.torchvision_detector import TorchvisionDetector
-        from roadscene2vec.detect.evaluation import best_threshold, detection_scores
-        from roadscene2vec.detect.training import DetectorTrainConfig, smoothed
-        from roadscene2vec.detect.training import train_detector as fit
+        from roadscene2vec.detect.recipe import DetectorRecipe, recipe_samples, train_from_recipe
+        from roadscene2vec.detect.training import smoothed
 
+        recipe = DetectorRecipe(input_root=input_root, simulate=simulate, scenario=scenario, examples=examples,
+                                every=every, val_fraction=val_fraction, steps=steps, batch_size=batch_size,
+                                learning_rate=learning_rate, arch=arch, seed=seed, device=device,
+                                score_threshold=score_threshold, init=init)  # fmt: skip
         if threads:
             torch.set_num_threads(threads)
-        config = DetectorTrainConfig(arch=arch, steps=steps, batch_size=batch_size, learning_rate=learning_rate,
-                                     seed=seed, device=device)
         with err.status("rendering / reading training images"):
-            train, val = _samples(input_root, simulate, scenario, examples, every, val_fraction, seed)
+            train, val = recipe_samples(recipe)
         err.print(f"{len(train)} training images ({sum(len(s.labels) for s in train)} boxes), {len(val)} held out")
         progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                             TimeRemainingColumn(), console=err, transient=True)
         target = out / "detector.json" if out.suffix != ".json" else out
-        init_state = None
-        if init is not None:
-            from roadscene2vec.detect.detectors import load_detector
-
-            start = load_detector(init)
-            if start.spec != config.model_spec():
-                raise typer.BadParameter(f"{init} was built with another architecture: {start.spec}", param_hint="--init")
-            init_state = start.model.state_dict()
-
-        def snapshot(model, step: int, losses: list[float]) -> None:
-            save_detector(model, config.model_spec(), target, training={"partial": True, "step": step,
-                                                                       "losses": [round(v, 5) for v in losses]})
-
         with progress:
             task = progress.add_task("training", total=steps)
 
             def report(step: int, total: int, loss: float) -> None:
                 progress.update(task, completed=step, description=f"training  loss {loss:.3f}")
 
-            result = fit(train, config, progress=report, init_state=init_state, checkpoint=snapshot,
-                         checkpoint_every=checkpoint_every)
-        scores, recommended = {}, None
-        if val:
-            detector = TorchvisionDetector(result.model, result.spec, [None, *config.class_names[1:]],
-                                           InferenceOptions(0.3, device), "trained")
-            found = detector.detect_images([s.image for s in val])
-            recommended, _ = best_threshold(val, found)
-            score_threshold = recommended if score_threshold is None else score_threshold
-            scores = detection_scores(val, [d.select(d.scores >= score_threshold) for d in found])
-        score_threshold = 0.5 if score_threshold is None else score_threshold
-        curve = smoothed(result.losses, 50)
-        training = {
-            "config": {k: getattr(config, k) for k in ("arch", "steps", "batch_size", "learning_rate", "seed")},
-            "images": len(train), "held_out_images": len(val), "seconds": round(result.seconds, 1),
-            "losses": [round(v, 5) for v in result.losses], "held_out": scores,
-            "recommended_score_threshold": recommended, "held_out_threshold": score_threshold,
-            "init": None if init is None else str(init),
-            "data": {"input": None if input_root is None else str(input_root), "simulate": simulate,
-                     "scenario": scenario, "examples": examples, "every": every},
-        }
-        path = save_detector(result.model, result.spec, target, training=_finite(training))
+            outcome = train_from_recipe(recipe, target, samples=(train, val), progress=report,
+                                        checkpoint_every=checkpoint_every)  # fmt: skip
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None
+    path, scores, recommended = outcome.path, outcome.held_out, outcome.recommended_score_threshold
+    score_threshold = outcome.score_threshold
+    curve = smoothed(outcome.losses, 50)
     console = Console()
     table = Table(title=f"detector {path}", title_justify="left")
     table.add_column("step", justify="right")
@@ -183,20 +107,9 @@ def train_detector(
         for kind, row in scores.items():
             held.add_row(kind, _pct(row["precision"]), _pct(row["recall"]), str(int(row["boxes"])))
         console.print(held)
-    console.print(f"trained {steps} steps in {result.seconds:.0f} s on {len(train)} images"
+    console.print(f"trained {steps} steps in {outcome.seconds:.0f} s on {outcome.train_images} images"
                   + (f"; recommended score threshold {recommended} (best held-out F1)" if recommended is not None else ""))
 
 
 def _pct(value: float) -> str:
     return "-" if value != value else f"{100 * value:.1f} %"
-
-
-def _finite(value):
-    """``value`` with NaN floats replaced by ``None`` (JSON has no NaN)."""
-    if isinstance(value, float):
-        return None if value != value else value
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
