@@ -1,8 +1,11 @@
 # Transfer without adaptation (the paper's transfer table, on generated data): train on the source's
 # split-i training part, score the selected checkpoint on all of the target (original = the
 # source's split-i test part). Pairs: SUMO -> highway-env, 271 -> 1043 clips, highway -> urban, and
-# ground-truth graphs -> graphs built from the dash-cam images with the oracle detector (same clips:
-# scored on the split's test clips only). Only the transfer sources are trained (grid.cells: []).
+# ground-truth graphs -> graphs built from the dash-cam images, with the oracle detector and with a
+# detector the runner trains on other simulated clips (same clips: scored on the split's test clips
+# only). Only the transfer sources are trained (grid.cells: []). Training the detector takes about
+# an hour on 2 cores and extracting the 271 clips with it about 40 minutes; leave the last pair
+# out with --cells or by commenting it to skip them.
 #   rs2v experiment configs/experiments/paper-transfer.yaml --out runs/paper-transfer --workers 2
 name: paper-transfer
 description: Transfer learning (original / transfer accuracy and AUC), paper protocol.
@@ -22,8 +25,11 @@ datasets:
 extraction:  # the risk preset paper-risk.yaml uses (the earlier runs of this file used `risk`)
   risk-path: {rules: risk-path}
   risk-path-oracle: {rules: risk-path, source: images, detector: oracle}
-  # With a detector trained by `rs2v train-detector --out detector/`:
-  # risk-path-detector: {rules: risk-path, source: images, detector: ../../detector}
+  risk-path-detector: {rules: risk-path, source: images, detector: "trained:sumo-highway"}
+detectors:
+  # = rs2v train-detector --simulate 40 --examples 100 --steps 1500 (the recipe of `make fidelity`):
+  # 40 SUMO highway clips simulated from seed 0 (not clips of the datasets above) and 100 example scenes.
+  sumo-highway: {simulate: 40, scenario: highway-lanechange, examples: 100, steps: 1500, seed: 0}
 models:
   mrgcn: {train_config: ../train-risk.yaml}
   cnn_lstm:
@@ -42,4 +48,5 @@ transfer:
   - {train: sumo-271/risk-path, test: sumo-1043/risk-path}         # 271 -> 1043 clips
   - {train: sumo-271/risk-path, test: urban-271/risk-path}         # highway -> urban
   - {train: sumo-271/risk-path, test: sumo-271/risk-path-oracle}   # ground-truth graphs -> image graphs (oracle boxes)
+  - {train: sumo-271/risk-path, test: sumo-271/risk-path-detector} # ... (the trained detector's boxes)
 overrides: [logging.tensorboard=false]

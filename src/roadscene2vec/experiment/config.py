@@ -5,7 +5,9 @@ Layout (see ``configs/experiments/tiny.yaml``)::
     name: paper-risk
     datasets:   {NAME: {generate: {...GenerateConfig fields}} | {path: DATASET} | {store: STORE}}
     extraction: {VARIANT: {rules: default, config: FILE, overrides: {dotted.key: value},
-                           kinematic_features: true, source: ground_truth | images, detector: oracle}}
+                           kinematic_features: true, source: ground_truth | images,
+                           detector: oracle | trained:NAME | FOLDER}}
+    detectors:  {NAME: {simulate: 40, examples: 100, steps: 1500, seed: 0, ...}}  # trained by the runner
     models:     {NAME: {train_config: FILE, overrides: [dotted=value, ...], frames: {size: 64x64}}}
     tasks:      {risk: {kind: sequence_classification, models: [...], overrides: [...],
                         model_overrides: {MODEL: [...]}}}
@@ -82,7 +84,8 @@ class ExtractionSpec(_Section):
         kinematic_features: Ego-relative kinematic node features on top of the one-hot kinds.
         source: ``ground_truth`` (the clips' scene files) or ``images`` (camera images through
             ``detector``).
-        detector: With ``source: images``: ``oracle``, ``precomputed:FILE``, a detector folder, ...
+        detector: With ``source: images``: ``oracle``, ``trained:NAME`` (an entry of ``detectors``,
+            trained by the runner), ``precomputed:FILE``, a detector folder, ...
         bev: With ``source: images``: a BEV file (default: each clip's camera model).
         score_threshold: With ``source: images``: minimum detection confidence.
         lanes: With ``source: images``: ``auto``, ``offsets`` or ``markings``.
@@ -110,6 +113,49 @@ class ExtractionSpec(_Section):
         if self.source == "images" and self.detector is None:
             raise ValueError("source: images needs a detector (oracle for generated clips, or a detector folder)")
         return self
+
+
+class DetectorSpec(_Section):
+    """A detector the runner trains (``rs2v train-detector`` with the same settings), named by
+    ``detector: trained:NAME`` in image extraction variants.
+
+    Attributes:
+        dataset: Train on the images of this experiment dataset (its clips need camera images).
+        simulate: Also simulate and render this many SUMO clips in memory.
+        scenario: Scenario of ``simulate``.
+        examples: Also render this many hand-built example scenes.
+        every: Use every ``every``-th frame of each clip.
+        val_fraction: Clips (and scenes) held out to choose the score threshold.
+        steps: Optimiser steps.
+        batch_size: Images per step.
+        learning_rate: Peak AdamW learning rate.
+        arch: Torchvision architecture.
+        seed: Seed of the simulated clips, initialisation, sampling and augmentation.
+        score_threshold: Detection threshold of the held-out scores (``null``: the best F1).
+    """
+
+    dataset: Name | None = None
+    simulate: int = Field(0, ge=0)
+    scenario: str = "highway-lanechange"
+    examples: int = Field(0, ge=0)
+    every: int = Field(4, ge=1)
+    val_fraction: float = Field(0.1, ge=0.0, le=0.5)
+    steps: int = Field(2000, ge=1)
+    batch_size: int = Field(4, ge=1)
+    learning_rate: float = Field(1e-3, gt=0.0)
+    arch: str = "fasterrcnn_mobilenet_v3_large_fpn"
+    seed: int = Field(0, ge=0)
+    score_threshold: float | None = Field(None, ge=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _some_data(self) -> DetectorSpec:
+        if self.dataset is None and not self.simulate and not self.examples:
+            raise ValueError("no training data: give dataset, simulate or examples")
+        return self
+
+
+#: Prefix of an extraction variant's ``detector`` that names a ``detectors`` entry.
+TRAINED_PREFIX = "trained:"
 
 
 class FramesSpec(_Section):
@@ -272,6 +318,7 @@ class ExperimentConfig(_Section):
     grid: GridSpec = GridSpec()
     protocol: Annotated[PaperProtocol | KFoldProtocol, Field(discriminator="kind")] = PaperProtocol()
     transfer: tuple[TransferSpec, ...] = ()
+    detectors: dict[Name, DetectorSpec] = Field(default_factory=dict)
     overrides: tuple[str, ...] = ()
     run_reports: bool = False
 
@@ -291,6 +338,16 @@ class ExperimentConfig(_Section):
                     value = getattr(cell, field)
                     if value is not None:
                         _known(f"{where}[{i}].{field}", (value,), known)
+        for name, variant in self.extraction.items():
+            detector = variant.detector or ""
+            if detector.startswith(TRAINED_PREFIX):
+                _known(f"extraction.{name}.detector", (detector[len(TRAINED_PREFIX):],), self.detectors)
+        for name, detector in self.detectors.items():
+            if detector.dataset is not None:
+                _known(f"detectors.{name}.dataset", (detector.dataset,), self.datasets)
+                if self.datasets[detector.dataset].kind == "store":
+                    raise ValueError(f"detectors.{name}.dataset: {detector.dataset!r} is a store; "
+                                     "a detector trains on clip folders with camera images")
         for i, pair in enumerate(self.transfer):
             for side in ("train", "test"):
                 dataset, variant = getattr(pair, side).split("/")

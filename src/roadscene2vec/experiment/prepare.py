@@ -1,7 +1,8 @@
 """Make the data of an experiment once, in the main process: datasets, stores, frame tensors.
 
-``DIR/datasets/<dataset>/`` (generated), ``DIR/stores/<dataset>/<variant>/`` (extracted) and
-``DIR/frames/<dataset>/<frames key>/`` (preprocessed for the image models). Generation and
+``DIR/datasets/<dataset>/`` (generated), ``DIR/detectors/<name>/`` (trained for image variants
+with ``detector: trained:NAME``, see :mod:`.detectors`), ``DIR/stores/<dataset>/<variant>/``
+(extracted) and ``DIR/frames/<dataset>/<frames key>/`` (preprocessed for the image models). Generation and
 extraction resume by themselves (finished clips are kept); preprocessed frames are reused when
 their manifest lists the same clips with the same settings, and redone otherwise.
 """
@@ -85,19 +86,27 @@ def prepare_dataset(file: ExperimentFile, name: str, out: Path, *, workers: int 
     return DatasetData(name, config.out_dir, None, provenance.dataset_sha256(config.out_dir), notes)
 
 
-def _image_setup(file: ExperimentFile, variant: str, config: Any, workers: int) -> tuple[dict | None, dict]:
+def _image_setup(file: ExperimentFile, variant: str, config: Any, workers: int, out: Path,
+                 bar: BarFactory | None) -> tuple[dict | None, dict]:  # fmt: skip
     """``(work_kwargs, source_info)`` of ``extract_dataset`` for the variant's source."""
     spec = file.config.extraction[variant]
     if spec.source == "ground_truth":
         return None, {"kind": "scenes"}
     from functools import partial
 
+    from roadscene2vec.experiment.detectors import prepare_detector, trained_name
     from roadscene2vec.images.pipeline import ImageSource, read_image_clip
 
     field = f"extraction.{variant}"
     detector = str(spec.detector)
     prefix, sep, rest = detector.partition(":")
-    if sep and prefix in ("precomputed", "yolo"):
+    trained = trained_name(detector)
+    if trained is not None:  # trained here, once (or reused)
+        source_data = file.config.detectors[trained].dataset
+        data = None if source_data is None else prepare_dataset(file, source_data, out, workers=workers, bar=bar)
+        detector = str(prepare_detector(file, trained, out, dataset_folder=None if data is None else data.folder,
+                                        dataset_sha256=None if data is None else data.sha256, bar=bar))  # fmt: skip
+    elif sep and prefix in ("precomputed", "yolo"):
         detector = f"{prefix}:{file.resolve_path(rest, field + '.detector')}"
     elif not sep and detector != "oracle":
         detector = str(file.resolve_path(detector, field + ".detector"))
@@ -125,7 +134,7 @@ def prepare_store(file: ExperimentFile, dataset: DatasetData, variant: str, out:
     assert dataset.folder is not None
     spec = file.config.extraction[variant]
     config = extraction_config(file, variant)
-    work_kwargs, source_info = _image_setup(file, variant, config, workers)
+    work_kwargs, source_info = _image_setup(file, variant, config, workers, out, bar)
     options = ExtractOptions(workers=workers, scheduler=scheduler, on_error="skip",
                              kinematic_features=spec.kinematic_features)
     folders = list_clip_folders(dataset.folder)
