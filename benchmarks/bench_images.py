@@ -37,7 +37,7 @@ def rendered_frames(count: int, seed: int) -> list[np.ndarray]:
 
 def dataset_frames(root: Path, count: int) -> list[np.ndarray]:
     """The first ``count`` images of a generated dataset."""
-    from roadscene2vec.cli.train_detector_cmd import clip_folders
+    from roadscene2vec.detect.recipe import clip_folders
     from roadscene2vec.images.pipeline import list_image_frames
 
     frames = [f for folder in clip_folders(root) for f in list_image_frames(folder)][:count]

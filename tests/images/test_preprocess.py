@@ -63,7 +63,7 @@ def test_cli_writes_tensors_and_labels(dataset_root, tmp_path):
 
 
 def test_dataset_labels_padding_and_normalisation(dataset_root, tmp_path):
-    from roadscene2vec.cli.train_detector_cmd import clip_folders
+    from roadscene2vec.detect.recipe import clip_folders
     from roadscene2vec.images.preprocess import preprocess_dataset
 
     out = tmp_path / "pre"

@@ -120,8 +120,8 @@ def fidelity(
     err = Console(stderr=True, soft_wrap=True)
     reports = []
     try:
-        from roadscene2vec.cli.train_detector_cmd import clip_folders
         from roadscene2vec.detect.detectors import DetectorOptions, build_detector
+        from roadscene2vec.detect.recipe import clip_folders
         from roadscene2vec.extract import GraphExtractor, load_extraction_config
         from roadscene2vec.fidelity.run import FidelityOptions, fidelity_of_clips
         from roadscene2vec.images.bev_loader import load_bev

@@ -37,7 +37,7 @@ def preprocess(
 
     err = Console(stderr=True, soft_wrap=True)
     try:
-        from roadscene2vec.cli.train_detector_cmd import clip_folders
+        from roadscene2vec.detect.recipe import clip_folders
         from roadscene2vec.images.preprocess import PreprocessConfig, preprocess_dataset
 
         try:

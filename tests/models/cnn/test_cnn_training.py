@@ -12,7 +12,7 @@ pytestmark = [pytest.mark.torch, pytest.mark.slow]
 
 @pytest.fixture(scope="module")
 def image_data(tmp_path_factory):
-    from roadscene2vec.cli.train_detector_cmd import clip_folders
+    from roadscene2vec.detect.recipe import clip_folders
     from roadscene2vec.images.preprocess import PreprocessConfig, preprocess_dataset
 
     root = tmp_path_factory.mktemp("clips")
