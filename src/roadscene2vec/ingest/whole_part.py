@@ -29,8 +29,7 @@ from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
 from roadscene2vec.store.prepared import PreparedPart
 from roadscene2vec.store.raw import RAW_TABLES, part_columns, raw_columns
-from roadscene2vec.store.records import ClipRecord
-from roadscene2vec.store.schema import part_file_name
+from roadscene2vec.store.schema import CLIPS_SCHEMA, part_file_name
 from roadscene2vec.store.tables import check_graphs, part_tables
 from roadscene2vec.types.columns import FrameColumns
 
@@ -72,22 +71,29 @@ def kept_positions(frames_per_clip: np.ndarray, frames_limit: int | None) -> tup
     return np.concatenate(kept or [np.zeros(0, np.int64)]), np.asarray([k.size for k in kept], dtype=np.int64)
 
 
-def _records(root: Path, part: int, clip_ids: Sequence[str]) -> list[ClipRecord]:
-    """The source's ``clips`` rows of ``clip_ids``, in that order (``KeyError`` for one missing)."""
+def _clips_table(root: Path, part: int, clip_ids: Sequence[str]) -> pa.Table | None:
+    """The source part's ``clips`` table, when it holds exactly ``clip_ids`` in that order in the current schema.
+
+    Its rows are the output's but for the frame counts: a clip keeps its identity, labels and
+    metadata (the metadata JSON is copied as written, not decoded and encoded again).
+    """
     table = pq.ParquetFile(root / "clips" / part_file_name(part)).read(use_threads=False)
-    rows = {r["clip_id"]: r for r in table.to_pylist()}
-    return [ClipRecord.from_row(rows[clip_id]) for clip_id in clip_ids]
+    if not table.schema.remove_metadata().equals(CLIPS_SCHEMA) or table.column("clip_id").to_pylist() != list(clip_ids):
+        return None  # an older schema, or another order: the general path rebuilds the rows
+    ids = table.column("clip_id").to_pylist()
+    # As ExtractedClip.from_columns derives them from the clip id.
+    numbers = [int(clip_id.split("_", 1)[0]) for clip_id in ids]
+    actions = [clip_id.split("_", 1)[1] if "_" in clip_id else "" for clip_id in ids]
+    if table.column("sequence_number").to_pylist() != numbers or table.column("action").to_pylist() != actions:
+        return None
+    return table.replace_schema_metadata(None)
 
 
-def _record(source: ClipRecord, num_frames: int) -> ClipRecord:
-    """The output row of a clip: as ``ExtractedClip.from_columns`` makes it from the source row."""
-    clip_id = source.clip_id
-    return ClipRecord(
-        clip_id=clip_id, sequence_number=int(clip_id.split("_", 1)[0]),
-        action=clip_id.split("_", 1)[1] if "_" in clip_id else "", num_frames=num_frames,
-        frame_period_s=source.frame_period_s, labels=source.labels, ignored=source.ignored,
-        source_path=str(source.source_path), metadata=dict(source.metadata),
-    )  # fmt: skip
+def _with_frames(table: pa.Table, kept: np.ndarray) -> pa.Table:
+    """``table`` (a ``clips`` table) with ``num_frames`` set to ``kept`` (one count per row)."""
+    index = table.schema.get_field_index("num_frames")
+    field = table.schema.field(index)
+    return table.set_column(index, field, pa.array(np.asarray(kept, dtype=np.int64), type=field.type))
 
 
 def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: ExtractionConfig, extractor,
@@ -106,7 +112,9 @@ def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: E
         when anything is unusual (see the module docstring).
     """
     try:
-        records = _records(root, part, clip_ids)
+        clips = _clips_table(root, part, clip_ids)
+        if clips is None:
+            return None
         # Only the columns the extraction reads: the raw tables themselves are copied, not rebuilt.
         tables = read_raw_tables(root, part, raw_columns(EXTRACTION_FIELDS))
         found = part_columns(tables, clip_ids, fields=EXTRACTION_FIELDS)
@@ -122,11 +130,10 @@ def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: E
         stamps = np.asarray(columns.timestamp_s, dtype=np.float64)
         if not np.isfinite(stamps).all() or np.any(kept == 0):
             return None  # ExtractedClip refuses these: the general path names the clip
-        out = [_record(r, int(n)) for r, n in zip(records, kept.tolist(), strict=True)]
-        tables = part_tables(out, graphs, kept, stamps, config.node_kinds, config.relations)
+        tables = part_tables(_with_frames(clips, kept), graphs, kept, stamps, config.node_kinds, config.relations)
     except Exception:  # any failure: the general path extracts clip by clip and reports it
         return None
-    return PreparedPart(tuple(r.clip_id for r in out), tuple(r.source_path for r in out), tables)
+    return PreparedPart(tuple(clip_ids), tuple(str(p) for p in clips.column("source_path").to_pylist()), tables)
 
 
 def _extract(columns: FrameColumns, config: ExtractionConfig, extractor, pair_budget: int):

@@ -112,12 +112,13 @@ def _no_graphs() -> GraphBatch:
                       edge_index=np.zeros((2, 0), np.int64), edge_type=ints)  # fmt: skip
 
 
-def part_tables(records: Sequence[ClipRecord], graphs: GraphBatch, frames_per_clip: np.ndarray,
+def part_tables(records: Sequence[ClipRecord] | pa.Table, graphs: GraphBatch, frames_per_clip: np.ndarray,
                 timestamps_s: np.ndarray, node_kinds: Sequence[str], relations: Sequence[str]) -> dict[str, pa.Table]:  # fmt: skip
     """The four tables of one part from the graphs of all its clips in one batch (checked already).
 
     Args:
-        records: The clips' rows, in write order.
+        records: The clips' rows, in write order, or their ``clips`` table already built
+            (re-extraction takes the source's, with the new frame counts).
         graphs: Every frame of the clips, clip after clip (``check_graphs`` passed on it).
         frames_per_clip: int ``[C]`` frames of each clip in ``graphs``.
         timestamps_s: float64 ``[F]`` time of each frame since its clip's start [s].
@@ -126,11 +127,14 @@ def part_tables(records: Sequence[ClipRecord], graphs: GraphBatch, frames_per_cl
     Returns:
         The tables :func:`build_tables` gives for the same clips.
     """
-    clip_ids = [r.clip_id for r in records]
+    if isinstance(records, pa.Table):
+        clips_table, clip_ids = records, records.column("clip_id").to_pylist()
+    else:
+        clips_table, clip_ids = records_table(records), [r.clip_id for r in records]
     num_frames = np.asarray(frames_per_clip, dtype=np.int64)
     node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
     nodes_per_frame, edges_per_frame = np.diff(node_ptr), np.diff(edge_ptr)
-    frame_clip = np.repeat(np.arange(len(records)), num_frames)
+    frame_clip = np.repeat(np.arange(len(clip_ids)), num_frames)
     frame_index = np.asarray(graphs.frame_index, dtype=np.int64)
     clip_of_frame = arrow.dictionary(frame_clip, clip_ids)
     position = np.arange(frame_index.shape[0]) - np.repeat(np.cumsum(num_frames) - num_frames, num_frames)
@@ -178,4 +182,4 @@ def part_tables(records: Sequence[ClipRecord], graphs: GraphBatch, frames_per_cl
         ],
         schema=EDGES_SCHEMA,
     )
-    return {"clips": records_table(records), "frames": frames_table, "nodes": nodes_table, "edges": edges_table}
+    return {"clips": clips_table, "frames": frames_table, "nodes": nodes_table, "edges": edges_table}
