@@ -39,7 +39,7 @@ ALLOWED: dict[str, set[str]] = {
     "train": {"models", "tensorize", "store", "extract", "ingest", "images", "pretrained"},
     "explain": {"store", "tensorize", "train", "viz"},
     "app": {"store", "sources", "explain", "images", "detect"},
-    "experiment": {"generate", "extract", "ingest", "store", "train", "images", "models"},
+    "experiment": {"generate", "extract", "ingest", "store", "train", "images", "detect", "models"},
     "api": {"*"},
     "cli": {"*"},
     "demo": {"*"},
