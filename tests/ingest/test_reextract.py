@@ -114,3 +114,24 @@ def test_whole_parts_copy_their_raw_tables_and_partial_ones_convert_them(tmp_pat
     assert copied.read_bytes() == source.read_bytes()  # the second part, whole: copied as it is
     assert all(p.raw for p in SceneGraphStore.open(out).manifest.parts)
     assert _table(out, "edges", None) == [r for r in _table(first, "edges", None) if r["clip_id"] != dropped]
+
+
+def test_ingest_and_reextraction_do_not_import_pandas(tmp_path):
+    # pyarrow's pa.array imports pandas on first use (~0.4 s, more than re-extracting 100 clips takes).
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom pathlib import Path\n"
+            "from fixtures.store_synthetic import synthetic_scene_clip\n"
+            "from roadscene2vec.sources import write_clip\n"
+            "from roadscene2vec.extract import load_extraction_config\n"
+            "from roadscene2vec.ingest import ExtractOptions, extract_dataset\n"
+            "from roadscene2vec.ingest.reextract import reextract_store\n"
+            "root = Path(sys.argv[1])\n"
+            "for i in range(3):\n    write_clip(synthetic_scene_clip(i, num_frames=5, num_cars=3), root / 'data')\n"
+            "extract_dataset(root / 'data', root / 'a', load_extraction_config())\n"
+            "report = reextract_store(root / 'a', root / 'b', load_extraction_config(preset='metres'))\n"
+            "print(report.written, 'pandas' in sys.modules)\n")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True,
+                          cwd=str(Path(__file__).parents[1]))  # fmt: skip
+    assert done.stdout.strip() == "3 False"

@@ -26,6 +26,7 @@ import pyarrow.parquet as pq
 from roadscene2vec.extract import ExtractionConfig
 from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns, select_frames
 from roadscene2vec.extract.subsample import subsample
+from roadscene2vec.store import arrow_arrays as arrow
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
 from roadscene2vec.store.prepared import PreparedPart
 from roadscene2vec.store.raw import RAW_TABLES, part_columns, raw_columns
@@ -93,7 +94,8 @@ def _with_frames(table: pa.Table, kept: np.ndarray) -> pa.Table:
     """``table`` (a ``clips`` table) with ``num_frames`` set to ``kept`` (one count per row)."""
     index = table.schema.get_field_index("num_frames")
     field = table.schema.field(index)
-    return table.set_column(index, field, pa.array(np.asarray(kept, dtype=np.int64), type=field.type))
+    # Through the buffers, not pa.array: that imports pandas on first use (~0.4 s, store.arrow_arrays).
+    return table.set_column(index, field, arrow.numeric(np.asarray(kept, dtype=np.int32), field.type))
 
 
 def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: ExtractionConfig, extractor,
