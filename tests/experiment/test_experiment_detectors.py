@@ -49,6 +49,21 @@ def test_references_to_detectors_are_checked(tmp_path, stores):
     assert "detectors.tiny.stepz" in message
 
 
+def test_dry_run_lists_the_detectors_to_train(tmp_path, stores):
+    from typer.testing import CliRunner
+
+    from roadscene2vec.cli.main import app
+
+    tree = store_config(stores, datasets={**store_config(stores)["datasets"], "d": {"path": str(tmp_path)}},
+                        extraction={**_images_variant(), "gt": {}}, detectors={"tiny": TINY, "unused": TINY},
+                        transfer=[{"train": "a/store", "test": "d/v"}])  # fmt: skip
+    path = write_yaml(tmp_path / "exp.yaml", tree)
+    result = CliRunner().invoke(app, ["experiment", str(path), "--out", str(tmp_path / "out"), "--dry-run"])
+    assert result.exit_code == 0, result.output
+    assert "detector tiny: trained before the stores that use it" in result.output
+    assert "(2 steps; 3 example scenes)" in result.output and "unused" not in result.output
+
+
 def _file(tmp_path, stores, **detector):
     tree = store_config(stores, datasets={"d": {"path": str(tmp_path / "data")}}, extraction=_images_variant(),
                         detectors={"tiny": {**TINY, **detector}})  # fmt: skip

@@ -101,8 +101,23 @@ def _dry_run(config: Path, console, cells: list[str] | None = None, splits: int 
         console.print(f"  {cell.cell_id}", highlight=False)
     for transfer in grid.transfers:
         console.print(f"  transfer {transfer.cell_id}", highlight=False)
+    for name, spec in _detectors_needed(file, grid).items():
+        data = ", ".join(text for value, text in ((spec.dataset, f"dataset {spec.dataset}"),
+                                                  (spec.simulate, f"{spec.simulate} simulated clips"),
+                                                  (spec.examples, f"{spec.examples} example scenes")) if value)  # fmt: skip
+        console.print(f"  detector {name}: trained before the stores that use it, unless OUT/detectors/{name} "
+                      f"holds it finished ({spec.steps} steps; {data})", highlight=False)  # fmt: skip
     for note in grid.notes:
         console.print(f"[yellow]note:[/yellow] {note}", highlight=False)
+
+
+def _detectors_needed(file, grid) -> dict:
+    """The ``detectors`` entries that the image variants of the planned cells and transfers name."""
+    from roadscene2vec.experiment.detectors import trained_name
+
+    variants = {c.variant for c in grid.cells} | {t.target_variant for t in grid.transfers}
+    names = [trained_name(file.config.extraction[v].detector) for v in variants if v in file.config.extraction]
+    return {n: file.config.detectors[n] for n in sorted({n for n in names if n is not None})}
 
 
 def _run(config: Path, out: Path, workers: int, scheduler: str | None, console, cells: list[str] | None = None,
