@@ -113,3 +113,26 @@ def test_an_image_variant_extracts_with_the_detector_the_runner_trained(tmp_path
     # The store records the trained detector and its hash, not the oracle.
     assert source["kind"] == "images" and source["detector"] == str(trained) and len(source["detector_sha256"]) == 64
     assert read_manifest(store.path).counts()["clips"] == 2
+
+
+@pytest.mark.slow
+@pytest.mark.torch
+def test_a_detector_trains_on_an_experiment_dataset_prepared_once(tmp_path, stores, monkeypatch):
+    import roadscene2vec.experiment.prepare as prepare
+
+    data = tmp_path / "data"
+    write_generated_clip(data, 1, traffic_frames(num_frames=3, seed=5, num_vehicles=5))
+    write_generated_clip(data, 2, traffic_frames(num_frames=2, seed=6, num_vehicles=4))
+    file = _file(tmp_path, stores, dataset="d", examples=0)
+    prepared = {"d": DatasetData("d", data, None, "sha-d")}
+
+    def again(*args, **kwargs):
+        raise AssertionError("the detector's dataset was prepared a second time")
+
+    monkeypatch.setattr(prepare, "prepare_dataset", again)
+    out = tmp_path / "out"
+    prepare_store(file, prepared["d"], "v", out, datasets=prepared)
+    recipe = json.loads((detector_path(out, "tiny").parent / RECIPE_FILE).read_text())
+    assert recipe["dataset"] == "d" and recipe["dataset_sha256"] == "sha-d" and recipe["examples"] == 0
+    meta = json.loads(detector_path(out, "tiny").read_text())
+    assert meta["training"]["data"]["input"] == str(data) and meta["training"]["images"] > 0

@@ -29,6 +29,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator, model_validator
 
+from roadscene2vec.detect.recipe import DEFAULT_ARCH
 from roadscene2vec.train.config import TaskName
 from roadscene2vec.types.task import TASK_ALIASES, TASK_NAMES
 
@@ -117,7 +118,9 @@ class ExtractionSpec(_Section):
 
 class DetectorSpec(_Section):
     """A detector the runner trains (``rs2v train-detector`` with the same settings), named by
-    ``detector: trained:NAME`` in image extraction variants.
+    ``detector: trained:NAME`` in image extraction variants. Besides ``dataset``, the fields are
+    those of :class:`roadscene2vec.detect.recipe.DetectorRecipe`, checked here so that a bad
+    value stops the experiment before any work.
 
     Attributes:
         dataset: Train on the images of this experiment dataset (its clips need camera images).
@@ -143,7 +146,7 @@ class DetectorSpec(_Section):
     steps: int = Field(2000, ge=1)
     batch_size: int = Field(4, ge=1)
     learning_rate: float = Field(1e-3, gt=0.0)
-    arch: str = "fasterrcnn_mobilenet_v3_large_fpn"
+    arch: str = DEFAULT_ARCH
     seed: int = Field(0, ge=0)
     score_threshold: float | None = Field(None, ge=0.0, le=1.0)
 

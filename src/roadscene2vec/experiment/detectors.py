@@ -38,6 +38,10 @@ def detector_path(out: Path, name: str) -> Path:
     return out / "detectors" / name / "detector.json"
 
 
+def _silent(description: str, total: int | None) -> Callable[[int, int, str], None]:
+    return lambda done, total, item: None
+
+
 def _finished(path: Path) -> bool:
     """True when ``path`` is a detector file written at the end of a training run (not a snapshot)."""
     try:
@@ -70,10 +74,7 @@ def prepare_detector(file: ExperimentFile, name: str, out: Path, *, dataset_fold
     spec = file.config.detectors[name]
     if spec.dataset is not None and dataset_folder is None:
         raise ConfigError(f"{file.path}: field 'detectors.{name}.dataset': the dataset {spec.dataset!r} was not prepared")
-    recipe = DetectorRecipe(input_root=dataset_folder, simulate=spec.simulate, scenario=spec.scenario,
-                            examples=spec.examples, every=spec.every, val_fraction=spec.val_fraction,
-                            steps=spec.steps, batch_size=spec.batch_size, learning_rate=spec.learning_rate,
-                            arch=spec.arch, seed=spec.seed, score_threshold=spec.score_threshold)  # fmt: skip
+    recipe = DetectorRecipe(input_root=dataset_folder, **spec.model_dump(exclude={"dataset"}))
     # The folder moves with the experiment: the dataset enters by its hash, not by its path.
     wanted = {**recipe.to_json(), "input_root": None, "dataset": spec.dataset, "dataset_sha256": dataset_sha256}
     target = detector_path(out, name)
@@ -91,8 +92,6 @@ def prepare_detector(file: ExperimentFile, name: str, out: Path, *, dataset_fold
         )
     target.parent.mkdir(parents=True, exist_ok=True)
     write_json(recipe_file, wanted)
-    advance = (bar or (lambda description, total: lambda done, total_, item: None))(
-        f"train detector {name}", spec.steps
-    )
+    advance = (bar or _silent)(f"train detector {name}", spec.steps)
     train_from_recipe(recipe, target, progress=lambda step, steps, loss: advance(step, steps, f"loss {loss:.3f}"))
     return target

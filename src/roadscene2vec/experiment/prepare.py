@@ -87,7 +87,7 @@ def prepare_dataset(file: ExperimentFile, name: str, out: Path, *, workers: int 
 
 
 def _image_setup(file: ExperimentFile, variant: str, config: Any, workers: int, out: Path,
-                 bar: BarFactory | None) -> tuple[dict | None, dict]:  # fmt: skip
+                 datasets: dict[str, DatasetData], bar: BarFactory | None) -> tuple[dict | None, dict]:  # fmt: skip
     """``(work_kwargs, source_info)`` of ``extract_dataset`` for the variant's source."""
     spec = file.config.extraction[variant]
     if spec.source == "ground_truth":
@@ -103,7 +103,9 @@ def _image_setup(file: ExperimentFile, variant: str, config: Any, workers: int, 
     trained = trained_name(detector)
     if trained is not None:  # trained here, once (or reused)
         source_data = file.config.detectors[trained].dataset
-        data = None if source_data is None else prepare_dataset(file, source_data, out, workers=workers, bar=bar)
+        if source_data is not None and source_data not in datasets:
+            datasets[source_data] = prepare_dataset(file, source_data, out, workers=workers, bar=bar)
+        data = None if source_data is None else datasets[source_data]
         detector = str(prepare_detector(file, trained, out, dataset_folder=None if data is None else data.folder,
                                         dataset_sha256=None if data is None else data.sha256, bar=bar))  # fmt: skip
     elif sep and prefix in ("precomputed", "yolo"):
@@ -120,8 +122,12 @@ def _image_setup(file: ExperimentFile, variant: str, config: Any, workers: int, 
 
 
 def prepare_store(file: ExperimentFile, dataset: DatasetData, variant: str, out: Path, *, workers: int = 1,
-                  scheduler: str | None = None, bar: BarFactory | None = None) -> StoreData:
+                  scheduler: str | None = None, bar: BarFactory | None = None,
+                  datasets: dict[str, DatasetData] | None = None) -> StoreData:  # fmt: skip
     """Extract (or finish extracting) ``dataset`` with extraction ``variant`` (an existing store as is).
+
+    ``datasets``: the datasets prepared so far, by name; a dataset a trained detector of the
+    variant needs is prepared (and added) only when it is not among them.
 
     With ``scheduler``, the clip folders must be readable at the same path on the Dask workers.
     """
@@ -134,7 +140,7 @@ def prepare_store(file: ExperimentFile, dataset: DatasetData, variant: str, out:
     assert dataset.folder is not None
     spec = file.config.extraction[variant]
     config = extraction_config(file, variant)
-    work_kwargs, source_info = _image_setup(file, variant, config, workers, out, bar)
+    work_kwargs, source_info = _image_setup(file, variant, config, workers, out, {} if datasets is None else datasets, bar)
     options = ExtractOptions(workers=workers, scheduler=scheduler, on_error="skip",
                              kinematic_features=spec.kinematic_features)
     folders = list_clip_folders(dataset.folder)

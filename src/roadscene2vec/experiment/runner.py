@@ -113,7 +113,7 @@ def prepare_data(file: ExperimentFile, grid: Grid, out: Path, *, workers: int = 
     graph_uses += [(t.target_dataset, t.target_variant) for t in grid.transfers if not infos[t.source].images]
     for dataset, variant in dict.fromkeys(graph_uses):
         store = prepare.prepare_store(file, prepared.datasets[dataset], variant, out, workers=workers,
-                                      scheduler=scheduler, bar=bar)
+                                      scheduler=scheduler, bar=bar, datasets=prepared.datasets)
         prepared.stores[(dataset, variant)] = store
         notes += [f"{dataset}/{variant}: {n}" for n in store.notes]
     image_uses = [(c.dataset, c.model) for c in grid.cells if infos[c].images]

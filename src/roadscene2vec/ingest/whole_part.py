@@ -79,9 +79,9 @@ def _clips_table(root: Path, part: int, clip_ids: Sequence[str]) -> pa.Table | N
     metadata (the metadata JSON is copied as written, not decoded and encoded again).
     """
     table = pq.ParquetFile(root / "clips" / part_file_name(part)).read(use_threads=False)
-    if not table.schema.remove_metadata().equals(CLIPS_SCHEMA) or table.column("clip_id").to_pylist() != list(clip_ids):
-        return None  # an older schema, or another order: the general path rebuilds the rows
     ids = table.column("clip_id").to_pylist()
+    if not table.schema.remove_metadata().equals(CLIPS_SCHEMA) or ids != list(clip_ids):
+        return None  # an older schema, or another order: the general path rebuilds the rows
     # As ExtractedClip.from_columns derives them from the clip id.
     numbers = [int(clip_id.split("_", 1)[0]) for clip_id in ids]
     actions = [clip_id.split("_", 1)[1] if "_" in clip_id else "" for clip_id in ids]
