@@ -163,3 +163,25 @@ def test_the_store_package_still_gives_the_moved_names_with_a_warning():
         assert store.extract_dataset is extract_dataset
     with pytest.raises(AttributeError):
         store.no_such_name  # noqa: B018
+
+
+def test_default_part_size_follows_the_source(tmp_path, monkeypatch):
+    """Without chunk_clips, ground-truth scenes are written SCENE_PART_CLIPS clips per part and a
+    custom (slow) extractor SLOW_SOURCE_PART_CLIPS; re-extraction uses the scene size."""
+    import roadscene2vec.ingest.options as opts
+    from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.ingest.reextract import reextract_store
+
+    monkeypatch.setattr(opts, "SCENE_PART_CLIPS", 5)
+    monkeypatch.setattr(opts, "SLOW_SOURCE_PART_CLIPS", 2)
+    root = tmp_path / "data"
+    for i in range(7):
+        write_clip(synthetic_scene_clip(i, num_frames=3), root)
+    scenes = extract_dataset(root, tmp_path / "scenes", load_extraction_config(), ExtractOptions())
+    assert scenes.written == 7 and [len(p.clip_ids) for p in SceneGraphStore(tmp_path / "scenes").manifest.parts] == [5, 2]
+    extract_dataset(root, tmp_path / "toy", ToyConfig(), ExtractOptions(), extractor_factory=toy_extractor)
+    assert [len(p.clip_ids) for p in SceneGraphStore(tmp_path / "toy").manifest.parts] == [2, 2, 2, 1]
+    reextract_store(tmp_path / "scenes", tmp_path / "again", load_extraction_config(preset="metres"), ExtractOptions())
+    assert [len(p.clip_ids) for p in SceneGraphStore(tmp_path / "again").manifest.parts] == [5, 2]
+    given = extract_dataset(root, tmp_path / "given", load_extraction_config(), ExtractOptions(chunk_clips=3))
+    assert given.written == 7 and [len(p.clip_ids) for p in SceneGraphStore(tmp_path / "given").manifest.parts] == [3, 3, 1]

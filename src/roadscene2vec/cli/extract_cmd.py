@@ -62,7 +62,7 @@ def extract(
     limit: Annotated[int | None, typer.Option("--limit", min=1, help="Only the first N clip folders.")] = None,
     include_ignored: Annotated[bool, typer.Option("--include-ignored", help="Keep clips whose ignore.txt is non-zero.")] = False,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Delete an existing store at --out first.")] = False,
-    chunk_clips: Annotated[int, typer.Option("--chunk-clips", min=1, help="Clips per written part file.")] = 32,
+    chunk_clips: Annotated[int | None, typer.Option("--chunk-clips", min=1, help="Clips per written part file.", show_default="128 from scenes or --from-store, 32 from images")] = None,
     kinematic_features: Annotated[
         bool, typer.Option("--kinematic-features", help="Save a feature spec with ego-relative kinematics (without it: one-hot kinds only).")
     ] = False,

@@ -15,6 +15,16 @@ from roadscene2vec.store.records import SkipRecord
 #: ``progress(done, total, clip_id)`` after each folder (``total`` counts only folders to process).
 ProgressFn = Callable[[int, int, str], None]
 
+#: Clips per written part from ground-truth scenes (and in re-extraction) when ``chunk_clips`` is
+#: not given. These clips are extracted at hundreds per second, so a part's fixed cost (nine
+#: Parquet files, their digests, a manifest commit) outweighed its clips at 32 per part: on 100
+#: highway clips, 128 per part cut first-ingest CPU time by 15 % and re-extraction by 27 %
+#: (medians of 6 alternated runs, 2026-12-25). A kill still loses under a second of work.
+SCENE_PART_CLIPS = 128
+#: The same for other sources (camera images through a detector, custom readers): seconds per
+#: clip, so small parts keep what a kill loses (and the memory a part holds) small.
+SLOW_SOURCE_PART_CLIPS = 32
+
 
 class ExtractionFailedError(RoadScene2VecError, RuntimeError):
     """Extracting one clip folder failed with ``on_error="raise"``.
@@ -40,7 +50,9 @@ class ExtractOptions:
             records it in the manifest with the reason and goes on.
         include_ignored: Keep clips whose ``ignore.txt`` is non-zero.
         limit: Only the first ``limit`` clip folders of the dataset (in sequence order).
-        chunk_clips: Clips per written part.
+        chunk_clips: Clips per written part (``None``: :data:`SCENE_PART_CLIPS` for ground-truth
+            scenes and re-extraction, :data:`SLOW_SOURCE_PART_CLIPS` for images and custom
+            readers; see :meth:`part_clips`).
         overwrite: Delete an existing store at the output first.
         kinematic_features: Save a feature spec with kinematic columns (else one-hot only).
         limits: Plausibility and size limits of a clip (coordinates, actors per frame, frames);
@@ -52,7 +64,7 @@ class ExtractOptions:
     on_error: Literal["raise", "skip"] = "raise"
     include_ignored: bool = False
     limit: int | None = None
-    chunk_clips: int = 32
+    chunk_clips: int | None = None
     overwrite: bool = False
     kinematic_features: bool = False
     limits: ReadLimits = DEFAULT_LIMITS
@@ -64,8 +76,14 @@ class ExtractOptions:
             raise ConfigError(f"workers: expected >= 1, found {self.workers}")
         if self.limit is not None and self.limit < 0:
             raise ConfigError(f"limit: expected >= 0, found {self.limit}")
-        if self.chunk_clips < 1:
+        if self.chunk_clips is not None and self.chunk_clips < 1:
             raise ConfigError(f"chunk_clips: expected >= 1, found {self.chunk_clips}")
+
+    def part_clips(self, *, fast_source: bool) -> int:
+        """Clips per written part: ``chunk_clips`` if given, else the default for the source."""
+        if self.chunk_clips is not None:
+            return self.chunk_clips
+        return SCENE_PART_CLIPS if fast_source else SLOW_SOURCE_PART_CLIPS
 
 
 @dataclass(slots=True)

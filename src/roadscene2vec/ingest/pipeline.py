@@ -104,7 +104,10 @@ def extract_dataset(
     )
     report = ExtractReport(store=Path(output), folders=len(listed), recovered=list(writer.recovered))
     skip = options.on_error == "skip"
-    buffer = ClipBuffer(writer, report, chunk_clips=options.chunk_clips, skip_errors=skip)
+    # The ground-truth reader and extractor are fast; a custom one (images) is not.
+    fast = reader is None and extractor_factory is None
+    part_clips = options.part_clips(fast_source=fast)
+    buffer = ClipBuffer(writer, report, chunk_clips=part_clips, skip_errors=skip)
     todo = []
     for folder in (f.resolve() for f in listed):
         known = writer.source_path(folder.name)
@@ -119,7 +122,7 @@ def extract_dataset(
               "limits": options.limits, "read_clip": reader, "extractor_factory": extractor_factory}  # fmt: skip
     # A custom reader or extractor gains nothing from groups (process_folders runs them folder by
     # folder): one folder per work item keeps their interrupt granularity.
-    group_clips = options.chunk_clips if reader is None and extractor_factory is None else 1
+    group_clips = part_clips if fast else 1
     try:
         with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs, group_clips)) as results:
             for done, (folder, outcome) in enumerate(results, start=1):

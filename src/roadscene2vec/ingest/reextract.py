@@ -82,7 +82,8 @@ def reextract_store(
     writer = StoreWriter.open(output, extraction=info, feature_spec=spec, source=origin, overwrite=options.overwrite)
     total = sum(len(p.clip_ids) for p in manifest.parts)
     report = ExtractReport(store=output, folders=total, recovered=list(writer.recovered))
-    buffer = ClipBuffer(writer, report, chunk_clips=options.chunk_clips, skip_errors=options.on_error == "skip")
+    skip = options.on_error == "skip"
+    buffer = ClipBuffer(writer, report, chunk_clips=options.part_clips(fast_source=True), skip_errors=skip)
     done = 0
     try:
         for part in manifest.parts:
