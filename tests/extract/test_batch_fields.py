@@ -18,7 +18,7 @@ from roadscene2vec.extract import GraphExtractor, load_extraction_config
 from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns
 from roadscene2vec.ingest.whole_part import EXTRACTION_FIELDS
 from roadscene2vec.store.raw import part_columns, raw_columns, raw_tables
-from roadscene2vec.types.columns import FrameColumns
+from roadscene2vec.types.columns import ARRAY_FIELDS, FrameColumns
 
 #: Every preset: their rules between them read every field a rule reads.
 CONFIGS = [load_extraction_config(preset=name) for name in ("default", "compat", "metres", "risk")]
@@ -62,7 +62,7 @@ def _outcome(columns: FrameColumns, config, extractor):
 
 
 def test_batch_fields_are_frame_columns_fields():
-    assert BATCH_FIELDS <= set(FrameColumns.__slots__)
+    assert BATCH_FIELDS <= set(ARRAY_FIELDS)
     assert EXTRACTION_FIELDS == BATCH_FIELDS | {"timestamp_s"}
 
 
@@ -71,7 +71,7 @@ def test_batch_fields_are_frame_columns_fields():
 def test_fields_outside_batch_fields_do_not_change_batch_or_graphs(clip, seed):
     columns = FrameColumns.from_frames(clip.frames)
     rng = np.random.default_rng(seed)
-    junk = {name: _garbage(getattr(columns, name), rng) for name in FrameColumns.__slots__ if name not in BATCH_FIELDS}
+    junk = {name: _garbage(getattr(columns, name), rng) for name in ARRAY_FIELDS if name not in BATCH_FIELDS}
     spoiled = dataclasses.replace(columns, **junk)
     for config, extractor in zip(CONFIGS, EXTRACTORS, strict=True):
         expected, found = _outcome(columns, config, extractor), _outcome(spoiled, config, extractor)
@@ -93,7 +93,7 @@ def test_pruned_part_columns_keep_the_fields_asked_for(clips):
     full, frames = part_columns(tables, ids)
     found, found_frames = part_columns(pruned, ids, fields=EXTRACTION_FIELDS)
     assert found_frames.tolist() == frames.tolist()
-    for name in FrameColumns.__slots__:
+    for name in ARRAY_FIELDS:
         mine, theirs = getattr(found, name), getattr(full, name)
         assert mine.shape == theirs.shape and mine.dtype == theirs.dtype, name
         if name in EXTRACTION_FIELDS or name.endswith("_ptr"):
@@ -104,6 +104,6 @@ def test_pruned_part_columns_keep_the_fields_asked_for(clips):
 
 def test_raw_columns_of_every_field_are_the_tables_columns():
     tables = raw_tables([])
-    for name, columns in raw_columns(FrameColumns.__slots__).items():
+    for name, columns in raw_columns(ARRAY_FIELDS).items():
         # everything but a row's position in its frame, which the offsets do not need
         assert sorted(columns) == sorted(c for c in tables[name].column_names if c != "row"), name

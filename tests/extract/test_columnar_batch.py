@@ -49,9 +49,13 @@ def test_columnar_batch_equals_the_frame_batch(clip):
 
 def test_node_ids_join_kind_and_actor_id_once_per_pair():
     from roadscene2vec.extract.columnar import _node_ids
+    from roadscene2vec.util.codes import first_seen_codes
 
     names = np.asarray(["ego", "car", "truck"], dtype=object)
     ids = np.asarray(["ego", "7", "8", "ego", "7", "7"], dtype=object)
     kinds = np.asarray([0, 1, 2, 0, 1, 2])
     is_ego = np.asarray([True, False, False, True, False, False])
-    assert _node_ids(kinds, ids, is_ego, names).tolist() == ["ego", "car_7", "truck_8", "ego", "car_7", "truck_7"]
+    expected = ["ego", "car_7", "truck_8", "ego", "car_7", "truck_7"]
+    assert _node_ids(kinds, first_seen_codes(ids), is_ego, names).tolist() == expected
+    # codes in any numbering (kept codes need not be first-seen) and unused distinct ids
+    assert _node_ids(kinds, (np.asarray([3, 1, 0, 3, 1, 1]), ["8", "7", "unused", "ego"]), is_ego, names).tolist() == expected

@@ -14,7 +14,7 @@ from roadscene2vec.ingest.work import extract_columnar, extract_columnar_many, p
 from roadscene2vec.sources import write_clip
 from roadscene2vec.sources.original.columnar import read_clip_columns, read_clips_concatenated
 from roadscene2vec.store.chunks import concat_graphs, split_graphs
-from roadscene2vec.types.columns import FrameColumns, concat_columns
+from roadscene2vec.types.columns import ARRAY_FIELDS, concat_columns
 from roadscene2vec.types.graph import NODE_COLUMNS
 
 
@@ -105,7 +105,7 @@ def test_the_readers_concatenation_gives_the_same_outcomes(tmp_path, dataset, fr
     assert config.frames_limit == frames_limit
     folders = _folders(dataset)
     clips, every = read_clips_concatenated(folders)
-    for name in FrameColumns.__slots__:  # the reader's concatenation is concat_columns of the clips
+    for name in ARRAY_FIELDS:  # the reader's concatenation is concat_columns of the clips
         np.testing.assert_array_equal(getattr(every, name), getattr(concat_columns([c.columns for c in clips]), name))
     paths = [str(f) for f in folders]
     given = extract_columnar_many(clips, config, source_paths=paths, concatenated=every)

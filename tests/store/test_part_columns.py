@@ -11,11 +11,11 @@ from fixtures import original_strategies as strategies
 from roadscene2vec.extract.columnar import concat_columns
 from roadscene2vec.ingest.whole_part import kept_positions
 from roadscene2vec.store.raw import columns_of_part, part_columns, raw_tables
-from roadscene2vec.types.columns import FrameColumns
+from roadscene2vec.types.columns import ARRAY_FIELDS, FrameColumns
 
 
 def _same_columns(a: FrameColumns, b: FrameColumns) -> None:
-    for name in FrameColumns.__slots__:
+    for name in ARRAY_FIELDS:
         x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
         assert x.shape == y.shape, name
         if x.dtype.kind == "f":

@@ -47,3 +47,57 @@ def test_compact_codes_is_unique_with_inverse(values):
     present, inverse = compact_codes(codes, 41)
     expected, expected_inverse = np.unique(codes, return_inverse=True)
     assert present.tolist() == expected.tolist() and inverse.tolist() == expected_inverse.reshape(-1).tolist()
+
+
+# -- StringCodes: strings kept with the codes a reader had -------------------------------------
+
+_WORDS = st.sampled_from(["", "a", "b", "car", "ü", "lane_1"])
+
+
+@st.composite
+def _coded(draw):
+    """Codes into a vocabulary whose entries may repeat or go unused, in any order."""
+    vocabulary = draw(st.lists(_WORDS, max_size=6))
+    codes = draw(st.lists(st.integers(0, len(vocabulary) - 1), max_size=40)) if vocabulary else []
+    return np.asarray(codes, dtype=np.int32), vocabulary
+
+
+@given(_coded())
+def test_string_codes_are_the_strings_and_their_first_seen_codes(coded):
+    from roadscene2vec.util.codes import StringCodes
+
+    codes, vocabulary = coded
+    kept = StringCodes.build(codes, vocabulary)
+    assert kept.strings.dtype == object and kept.strings.tolist() == [vocabulary[c] for c in codes.tolist()]
+    assert len(set(kept.vocabulary)) == len(kept.vocabulary)  # distinct: equal strings, equal codes
+    assert [kept.vocabulary[c] for c in kept.codes.tolist()] == kept.strings.tolist()
+    found, distinct = kept.first_seen()
+    expected, expected_distinct = first_seen_codes(kept.strings)
+    assert found.tolist() == expected.tolist() and distinct == expected_distinct
+    rows = np.arange(len(codes))[::2]
+    assert kept.take(rows).strings.tolist() == kept.strings[rows].tolist()
+    assert kept.take(rows).first_seen()[1] == first_seen_codes(kept.strings[rows])[1]
+
+
+@given(st.lists(_coded(), max_size=4))
+def test_concatenated_string_codes_are_those_of_the_concatenated_strings(parts):
+    from roadscene2vec.util.codes import StringCodes, concat_first_seen, concat_string_codes
+
+    kept = [StringCodes.build(codes, vocabulary) for codes, vocabulary in parts]
+    strings = np.concatenate([k.strings for k in kept]) if kept else np.zeros(0, dtype=object)
+    merged = concat_string_codes(kept)
+    assert merged.strings.tolist() == strings.tolist()
+    assert [merged.vocabulary[c] for c in merged.codes.tolist()] == strings.tolist()
+    codes, distinct = concat_first_seen(kept)
+    expected, expected_distinct = first_seen_codes(strings)
+    assert codes.tolist() == expected.tolist() and distinct == expected_distinct
+
+
+def test_a_code_outside_the_vocabulary_is_refused():
+    import pytest
+
+    from roadscene2vec.util.codes import StringCodes
+
+    for codes in ([0, 2], [-1]):
+        with pytest.raises(ValueError, match="outside"):
+            StringCodes.build(np.asarray(codes), ["a", "b"])

@@ -18,8 +18,8 @@ from roadscene2vec.extract.actor_types import ActorTyper
 from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speeds, static_slots, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
-from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_columns
-from roadscene2vec.util.codes import compact_codes, first_seen_codes
+from roadscene2vec.types.columns import ARRAY_FIELDS, INT_NULL, FrameColumns, concat_columns
+from roadscene2vec.util.codes import StringCodes, compact_codes
 
 #: The :class:`FrameColumns` fields :func:`batch_from_columns` reads (the others may be left out
 #: of a columns object built only to be extracted; tested by filling them with garbage).
@@ -44,25 +44,31 @@ def select_frames(columns: FrameColumns, positions: np.ndarray) -> FrameColumns:
     lanes = _rows(columns.lane_ptr, positions)
     points = _rows(columns.waypoint_ptr, lanes)
     values = {}
-    for name in FrameColumns.__slots__:
-        array = getattr(columns, name)
+    coded: dict[str, StringCodes] = {}
+    for name in ARRAY_FIELDS:
         if name in ("frame_index", "timestamp_s", "orig_lane", "invading_lane", "has_layout", "ego_lane_index"):
-            values[name] = array[positions]
+            rows = positions
         elif name.endswith("_ptr"):
             continue
         elif name.startswith("light_"):
-            values[name] = array[picked["light"]]
+            rows = picked["light"]
         elif name.startswith("sign_"):
-            values[name] = array[picked["sign"]]
+            rows = picked["sign"]
         elif name.startswith("wp_"):
-            values[name] = array[points]
+            rows = points
         else:
-            values[name] = array[picked["actor"]]
+            rows = picked["actor"]
+        kept = columns.coded(name)
+        if kept is not None:  # the selected rows keep their codes
+            coded[name] = kept.take(rows)
+            values[name] = coded[name].strings
+        else:
+            values[name] = getattr(columns, name)[rows]
     for name, ptr, rows in (("actor_ptr", columns.actor_ptr, positions), ("light_ptr", columns.light_ptr, positions),
                             ("sign_ptr", columns.sign_ptr, positions), ("lane_ptr", columns.lane_ptr, positions),
                             ("waypoint_ptr", columns.waypoint_ptr, lanes)):  # fmt: skip
         values[name] = np.concatenate([[0], np.cumsum(np.diff(ptr)[rows])]).astype(np.int64)
-    return FrameColumns(**values)
+    return FrameColumns(**values, string_codes=coded or None)
 
 
 def _rows(ptr: np.ndarray, groups: np.ndarray) -> np.ndarray:
@@ -72,9 +78,9 @@ def _rows(ptr: np.ndarray, groups: np.ndarray) -> np.ndarray:
     return (starts + np.arange(int(counts.sum()))).astype(np.int64)
 
 
-def _codes(values: np.ndarray) -> tuple[np.ndarray, int]:
-    """int64 code of each value of an object array (equal values, equal codes) and the number of codes."""
-    codes, distinct = first_seen_codes(values)
+def _codes(columns: FrameColumns, name: str) -> tuple[np.ndarray, int]:
+    """int64 code of each value of a string field (equal values, equal codes) and the number of codes."""
+    codes, distinct = columns.first_seen_codes(name)
     return codes, len(distinct)
 
 
@@ -87,8 +93,8 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     frame_of = np.repeat(np.arange(columns.num_frames), np.diff(columns.actor_ptr))
     # One code per distinct (kind, name) pair: each column coded alone, then the pairs of codes.
     # No Python loop per row (or tuple per row): that was half of this function's time.
-    kind_codes, num_kinds = _codes(columns.kind)
-    name_codes, num_names = _codes(columns.name)
+    kind_codes, num_kinds = _codes(columns, "kind")
+    name_codes, num_names = _codes(columns, "name")
     num_codes = num_kinds * num_names  # a small space: the pair codes index it directly (no sort)
     codes = kind_codes * num_names + name_codes
     rows = np.flatnonzero(~is_ego)
@@ -108,13 +114,15 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
     return out
 
 
-def _node_ids(kinds: np.ndarray, actor_ids: np.ndarray, is_ego: np.ndarray, names: np.ndarray) -> np.ndarray:
+def _node_ids(kinds: np.ndarray, actor_ids: tuple[np.ndarray, list[str]], is_ego: np.ndarray,
+              names: np.ndarray) -> np.ndarray:  # fmt: skip
     """object ``[A]`` node names: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
 
+    ``actor_ids``: each row's actor id as ``(codes, distinct ids)`` (equal ids, equal codes).
     Each distinct (kind, id) pair is joined once: an actor keeps its id over a clip's frames,
     and joining strings row by row cost as much as the rest of the batch.
     """
-    id_codes, distinct = first_seen_codes(actor_ids)
+    id_codes, distinct = actor_ids
     width = max(len(distinct), 1)
     space = (int(kinds.max()) + 1 if kinds.size else 0) * width
     if space <= 4 * kinds.shape[0] + 4096:
@@ -152,7 +160,8 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     ego_mask[columns.ego_rows] = True
     lane = columns.lane_index[keep]
     pos, size = columns.position_m[keep], columns.size_m[keep]
-    parts = [(actor_frame, kinds[keep], _node_ids(kinds[keep], columns.actor_id[keep], ego_mask[keep], names),
+    id_codes, distinct_ids = columns.first_seen_codes("actor_id")
+    parts = [(actor_frame, kinds[keep], _node_ids(kinds[keep], (id_codes[keep], distinct_ids), ego_mask[keep], names),
               np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
                                np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
                                _blinker(columns.signals[keep])]))]  # fmt: skip

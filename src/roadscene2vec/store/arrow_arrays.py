@@ -18,7 +18,7 @@ import numpy as np
 import pyarrow as pa
 
 from roadscene2vec.errors import ValidationError
-from roadscene2vec.util.codes import first_seen_codes
+from roadscene2vec.util.codes import StringCodes, first_seen_codes
 
 _NUMPY = {pa.int8(): np.int8, pa.int32(): np.int32, pa.int64(): np.int64, pa.float32(): np.float32,
           pa.float64(): np.float64}  # fmt: skip
@@ -140,6 +140,25 @@ def to_numpy(array: pa.Array | pa.ChunkedArray) -> np.ndarray:
     if data is None:
         return np.zeros(n, dtype=dtype)
     return np.frombuffer(data, dtype=dtype, count=offset + n)[offset:]
+
+
+def coded_strings(array: pa.Array | pa.ChunkedArray) -> StringCodes | None:
+    """The strings of a dictionary array with their codes (``None`` for other arrays).
+
+    Raises:
+        ValueError: A null, or a code outside the dictionary.
+    """
+    array = one_chunk(array)
+    if not isinstance(array, pa.DictionaryArray):
+        return None
+    if array.null_count:
+        raise ValueError("null in a string column")
+    if array.dictionary.null_count:
+        raise ValueError("null in a string column's dictionary")
+    try:
+        return StringCodes.build(to_numpy(array.indices), array.dictionary.to_pylist())
+    except ValueError:
+        raise ValueError("dictionary code outside its dictionary") from None
 
 
 def decode_strings(array: pa.Array | pa.ChunkedArray) -> np.ndarray:

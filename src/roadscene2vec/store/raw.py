@@ -25,6 +25,7 @@ Missing values are Parquet nulls. :func:`raw_tables` and :func:`columns_of_part`
 from __future__ import annotations
 
 from collections.abc import Collection, Sequence
+from typing import cast
 
 import numpy as np
 import pyarrow as pa
@@ -32,6 +33,7 @@ import pyarrow as pa
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.store import arrow_arrays as arrow
 from roadscene2vec.types.columns import INT_NULL, FrameColumns
+from roadscene2vec.util.codes import StringCodes, concat_first_seen
 
 RAW_TABLES: tuple[str, ...] = ("raw_frames", "raw_actors", "raw_lights", "raw_signs", "raw_waypoints")
 
@@ -123,9 +125,13 @@ def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]
         for column, field, component, kind in layout:
             if table == "raw_frames" and column == "frame_index":
                 continue
+            names.append(column)
+            coded = [c.coded(field) for _, c in clips] if kind == "s" else []
+            if coded and all(k is not None for k in coded):  # the readers' codes: no string hashed
+                arrays.append(arrow.dictionary(*concat_first_seen(cast(list[StringCodes], coded))))
+                continue
             parts = [getattr(c, field) if component is None else getattr(c, field)[:, component] for _, c in clips]
             arrays.append(_arrow(np.concatenate(parts) if parts else np.zeros(0), kind))
-            names.append(column)
         tables[table] = pa.Table.from_arrays(arrays, names=names)
     return tables
 
@@ -179,8 +185,9 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
             string column holds nulls.
     """
     slices = {name: _clip_slices(table) for name, table in tables.items()}
+    coded: dict[str, StringCodes] = {}
     try:
-        part = {table: _part_fields(tables[table], layout) for table, layout in _LAYOUT.items()}
+        part = {table: _part_fields(tables[table], layout, coded=coded) for table, layout in _LAYOUT.items()}
     except ValueError as exc:
         raise SourceFormatError(f"damaged raw table: {exc}", path=where) from None
     numbers = {table: arrow.to_numpy(tables[table].column("frame_index")) for table in RAW_TABLES}
@@ -192,6 +199,8 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
             raise SourceFormatError(f"clip {clip_id!r} has no rows in raw_frames; expected its source frames", path=where)
         rows = {table: slices[table].get(clip_id, empty) for table in RAW_TABLES}
         values = {name: array[rows[table]] for table, fields in part.items() for name, array in fields.items()}
+        kept = {name: coded[name].take(rows[table]) for table, fields in part.items() for name in fields if name in coded}
+        values.update((name, codes.strings) for name, codes in kept.items())
         frames = values["frame_index"]
         for table, ptr_name in (("raw_actors", "actor_ptr"), ("raw_lights", "light_ptr"), ("raw_signs", "sign_ptr")):
             of = np.searchsorted(frames, numbers[table][rows[table]])  # frames increase strictly
@@ -203,7 +212,7 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
         values["waypoint_ptr"] = np.r_[starts, wp_frame.size].astype(np.int64)
         lanes_per_frame = np.bincount(wp_frame[starts], minlength=frames.size)
         values["lane_ptr"] = np.concatenate([[0], np.cumsum(lanes_per_frame)]).astype(np.int64)
-        out[clip_id] = FrameColumns(**values)
+        out[clip_id] = FrameColumns(**values, string_codes=kept or None)
     return out
 
 
@@ -244,8 +253,9 @@ def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
     if frames.num_rows == 0 or not clip_ids:
         return None
     fields = None if fields is None else {*fields, "frame_index"}
+    coded: dict[str, StringCodes] = {}
     try:
-        part = {table: _part_fields(tables[table], layout, fields) for table, layout in _LAYOUT.items()}
+        part = {table: _part_fields(tables[table], layout, fields, coded) for table, layout in _LAYOUT.items()}
         clip_pos = {table: _clip_positions(tables[table], clip_ids) for table in RAW_TABLES}
     except ValueError:
         return None
@@ -284,7 +294,7 @@ def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
     starts = np.flatnonzero(new_lane)
     values["waypoint_ptr"] = np.r_[starts, wp_frame.size].astype(np.int64)
     values["lane_ptr"] = np.concatenate([[0], np.cumsum(np.bincount(wp_frame[starts], minlength=F))]).astype(np.int64)
-    return FrameColumns(**values), frames_per_clip
+    return FrameColumns(**values, string_codes=coded or None), frames_per_clip
 
 
 def _clip_positions(table: pa.Table, clip_ids: Sequence[str]) -> np.ndarray | None:
@@ -325,9 +335,11 @@ _MISSING: dict[str, tuple[object, type]] = {"f": (np.nan, np.float64), "n": (np.
 
 
 def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...],
-                 fields: Collection[str] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+                 fields: Collection[str] | None = None,
+                 coded: dict[str, StringCodes] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
     """``FrameColumns`` field -> its array over all rows of one raw table of a part (placeholders
-    for the fields not in ``fields``, see :func:`part_columns`)."""
+    for the fields not in ``fields``, see :func:`part_columns`); ``coded`` receives the codes of
+    the dictionary-coded string columns (the array given for such a field is their ``strings``)."""
     values: dict[str, np.ndarray] = {}
     grouped: dict[str, list[np.ndarray]] = {}
     for column, field, component, kind in layout:
@@ -338,7 +350,12 @@ def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str]
                 shape = (table.num_rows, width) if component is not None else (table.num_rows,)
                 values[field] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
             continue
-        array = _numpy(table.column(column), kind)
+        kept = arrow.coded_strings(table.column(column)) if kind == "s" and coded is not None else None
+        if kept is not None:
+            coded[field] = kept
+            array = kept.strings
+        else:
+            array = _numpy(table.column(column), kind)
         if component is None:
             values[field] = array
         else:

@@ -14,7 +14,7 @@ with ``*_ptr`` offsets ``[F + 1]`` giving each frame's rows. Missing optional va
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any, TypeVar, cast
@@ -26,6 +26,7 @@ from roadscene2vec.types.actor import Actor, Signals
 from roadscene2vec.types.frame import Frame
 from roadscene2vec.types.kinds import ActorKind, LaneMarking, LightState, SignKind
 from roadscene2vec.types.scene import Lane, LaneLayout, Sign, TrafficLight, Waypoint
+from roadscene2vec.util.codes import StringCodes, concat_string_codes, first_seen_codes
 
 _E = TypeVar("_E", bound=Enum)
 
@@ -66,6 +67,11 @@ class FrameColumns:
         wp_role: int8 ``[W]``; ``wp_position_m`` float64 ``[W, 3]``; ``wp_width_m`` ``[W]``;
             ``wp_lane_id``, ``wp_road_id`` int64 ``[W]``; ``wp_lane_type``, ``wp_left_marking``,
             ``wp_right_marking``, ``wp_lane_change`` object ``[W]``; ``wp_is_junction`` bool ``[W]``.
+        string_codes: Optional codes of string fields (field -> :class:`StringCodes` of that
+            very array), kept by readers that have them so that later stages need not hash the
+            strings again; read them through :meth:`first_seen_codes`, which ignores codes that
+            no longer belong to the field's array. Like every array here, the strings are not
+            to be changed in place.
     """
 
     frame_index: np.ndarray
@@ -115,6 +121,17 @@ class FrameColumns:
     wp_right_marking: np.ndarray
     wp_lane_change: np.ndarray
     wp_is_junction: np.ndarray
+    string_codes: Mapping[str, StringCodes] | None = None
+
+    def coded(self, name: str) -> StringCodes | None:
+        """The kept codes of the string field ``name``, if they describe its array (else ``None``)."""
+        coded = self.string_codes.get(name) if self.string_codes else None
+        return coded if coded is not None and coded.strings is getattr(self, name) else None
+
+    def first_seen_codes(self, name: str) -> tuple[np.ndarray, list[str]]:
+        """``util.codes.first_seen_codes`` of the string field ``name``, from its kept codes if any."""
+        coded = self.coded(name)
+        return coded.first_seen() if coded is not None else first_seen_codes(getattr(self, name))
 
     @property
     def num_frames(self) -> int:
@@ -298,6 +315,12 @@ def _from_frames(frames: Sequence[Frame]) -> FrameColumns:
 
 #: Offsets fields of :class:`FrameColumns` (``ptr[-1]``: the rows they count).
 _PTRS = frozenset({"actor_ptr", "light_ptr", "sign_ptr", "lane_ptr", "waypoint_ptr"})
+#: The array fields of :class:`FrameColumns` (every slot but ``string_codes``).
+ARRAY_FIELDS: tuple[str, ...] = tuple(name for name in FrameColumns.__slots__ if name != "string_codes")
+#: Its string fields (object arrays).
+STRING_FIELDS: tuple[str, ...] = ("actor_id", "kind", "name", "light_id", "light_name", "light_state", "sign_id",
+                                  "sign_name", "sign_kind", "wp_lane_type", "wp_left_marking", "wp_right_marking",
+                                  "wp_lane_change")  # fmt: skip
 
 
 def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
@@ -309,14 +332,19 @@ def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
     if len(parts) == 1:
         return parts[0]
     values: dict[str, np.ndarray] = {}
-    for name in FrameColumns.__slots__:
+    for name in ARRAY_FIELDS:
         arrays = [getattr(p, name) for p in parts]
         if name in _PTRS:
             shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
             values[name] = np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
         else:
             values[name] = np.concatenate(arrays)
-    return FrameColumns(**values)
+    coded = {}
+    for name in STRING_FIELDS:  # kept codes survive when every part has them
+        kept = [p.coded(name) for p in parts]
+        if all(k is not None for k in kept):
+            coded[name] = concat_string_codes(cast(list[StringCodes], kept), values[name])
+    return FrameColumns(**values, string_codes=coded or None)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -9,6 +9,8 @@ vectorised comparison per value (measured on 23,000-39,000 strings, 2026-12-24).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -80,3 +82,104 @@ def compact_codes(codes: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]
     seen[codes] = True
     rank = np.cumsum(seen) - 1
     return np.flatnonzero(seen).astype(np.int64), rank[codes].astype(np.int64)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class StringCodes:
+    """An object array of strings together with its codes: ``vocabulary[codes[i]] == strings[i]``.
+
+    Readers that hold strings as codes already (the exact sidecar's int32 codes, dictionary-coded
+    Parquet columns) keep them here, so that the checks, the extraction and the raw tables do not
+    hash every string again: :func:`first_seen_codes` over a 100-clip part's actor ids, kinds,
+    names and lane markings took about a tenth of a first ingest (2026-12-25). Build it with
+    :meth:`build`, which makes the vocabulary's entries distinct (equal strings, equal codes).
+
+    Attributes:
+        strings: object ``[n]`` the strings.
+        codes: int64 ``[n]`` each string's index into ``vocabulary``.
+        vocabulary: Distinct strings (not necessarily all used, not necessarily in first-seen order).
+    """
+
+    strings: np.ndarray
+    codes: np.ndarray
+    vocabulary: tuple[str, ...]
+
+    @staticmethod
+    def build(codes: np.ndarray, vocabulary: Sequence[str]) -> StringCodes:
+        """The strings of ``codes`` into ``vocabulary`` (whose entries may repeat).
+
+        Raises:
+            ValueError: A code outside ``vocabulary``.
+        """
+        codes = np.asarray(codes).astype(np.int64, copy=False)
+        vocab = list(vocabulary)
+        if codes.size and (int(codes.min()) < 0 or int(codes.max()) >= len(vocab)):
+            raise ValueError("string code outside its vocabulary")
+        distinct = list(dict.fromkeys(vocab))
+        if len(distinct) != len(vocab):  # repeated entries: one code per string
+            index = {value: code for code, value in enumerate(distinct)}
+            codes = np.asarray([index[v] for v in vocab], dtype=np.int64)[codes]
+        table = np.empty(len(distinct), dtype=object)
+        table[:] = distinct
+        return StringCodes(table[codes], codes, tuple(distinct))
+
+    def take(self, rows: np.ndarray | slice) -> StringCodes:
+        """The rows ``rows`` (an index array or a slice), with the same vocabulary."""
+        return StringCodes(self.strings[rows], self.codes[rows], self.vocabulary)
+
+    def first_seen(self) -> tuple[np.ndarray, list[str]]:
+        """``first_seen_codes(self.strings)``, from the codes: no string is hashed.
+
+        Codes already numbered in order of first appearance (what our writers produce) are
+        returned as they are; others are renumbered.
+        """
+        return _first_seen(self.codes, self.vocabulary)
+
+
+def concat_string_codes(parts: Sequence[StringCodes], strings: np.ndarray | None = None) -> StringCodes:
+    """The parts one after the other, on one vocabulary (each part's entries in order, first kept).
+
+    Args:
+        parts: The coded arrays.
+        strings: ``np.concatenate`` of the parts' strings, when the caller has it (else made here).
+    """
+    codes, vocabulary = _merged(parts)
+    if strings is None:
+        strings = np.concatenate([p.strings for p in parts]) if parts else np.zeros(0, dtype=object)
+    return StringCodes(strings, codes, vocabulary)
+
+
+def concat_first_seen(parts: Sequence[StringCodes]) -> tuple[np.ndarray, list[str]]:
+    """``first_seen_codes`` of the parts' strings one after the other, from their codes alone."""
+    return _first_seen(*_merged(parts))
+
+
+def _merged(parts: Sequence[StringCodes]) -> tuple[np.ndarray, tuple[str, ...]]:
+    """The parts' codes one after the other, on the union of their vocabularies (first entries first)."""
+    vocabulary = list(dict.fromkeys(chain.from_iterable(p.vocabulary for p in parts)))
+    index = {value: code for code, value in enumerate(vocabulary)}
+    codes = [np.asarray([index[v] for v in p.vocabulary], dtype=np.int64)[p.codes] if p.vocabulary else p.codes
+             for p in parts]  # fmt: skip
+    merged = np.concatenate(codes) if codes else np.zeros(0, dtype=np.int64)
+    return merged.astype(np.int64, copy=False), tuple(vocabulary)
+
+
+def _first_seen(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[np.ndarray, list[str]]:
+    """int64 ``codes`` into ``vocabulary`` (distinct entries) renumbered in order of first appearance,
+    and the strings in that order (see :meth:`StringCodes.first_seen`)."""
+    n = codes.shape[0]
+    if n == 0:
+        return codes, []
+    running = np.maximum.accumulate(codes)
+    # Each code at most one above every code before it: the codes are 0, 1, 2 ... in order of
+    # first appearance, and every code up to the largest is used.
+    if codes[0] == 0 and bool((codes[1:] <= running[:-1] + 1).all()):
+        return codes, list(vocabulary[: int(running[-1]) + 1])
+    size = len(vocabulary)
+    first = np.full(size, n, dtype=np.int64)
+    np.minimum.at(first, codes, np.arange(n, dtype=np.int64))
+    used = np.flatnonzero(first < n)
+    order = used[np.argsort(first[used], kind="stable")]
+    rank = np.full(size, -1, dtype=np.int64)
+    rank[order] = np.arange(order.shape[0], dtype=np.int64)
+    return rank[codes], [vocabulary[i] for i in order.tolist()]

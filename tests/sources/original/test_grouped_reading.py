@@ -15,15 +15,15 @@ from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.sources.limits import ReadLimits, check_columns, within_limits
 from roadscene2vec.sources.original import write_clip
 from roadscene2vec.sources.original.columnar import read_clip_columns, read_clips_columns
-from roadscene2vec.types.columns import FrameColumns, concat_columns
+from roadscene2vec.types.columns import ARRAY_FIELDS, FrameColumns, concat_columns
 
 
 def _same(a, b) -> None:
     assert (a.clip_id, a.frame_period_s, a.labels, a.metadata, a.ignored) == (
         b.clip_id, b.frame_period_s, b.labels, b.metadata, b.ignored)  # fmt: skip
-    for field in dataclasses.fields(FrameColumns):
-        x, y = getattr(a.columns, field.name), getattr(b.columns, field.name)
-        assert x.dtype == y.dtype and x.shape == y.shape, field.name
+    for name in ARRAY_FIELDS:
+        x, y = getattr(a.columns, name), getattr(b.columns, name)
+        assert x.dtype == y.dtype and x.shape == y.shape, name
         assert x.tolist() == y.tolist() if x.dtype == object else np.array_equal(x, y, equal_nan=x.dtype.kind == "f")
 
 

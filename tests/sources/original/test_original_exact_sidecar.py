@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-from dataclasses import fields
 from pathlib import Path
 
 import msgspec
@@ -18,17 +17,17 @@ from roadscene2vec.sources.original import exact_sidecar as sidecar
 from roadscene2vec.sources.original import read_clip, write_clip
 from roadscene2vec.sources.original.columnar import _fast, read_clip_columns
 from roadscene2vec.types import Actor, Clip, Frame, Labels
-from roadscene2vec.types.columns import FrameColumns
+from roadscene2vec.types.columns import ARRAY_FIELDS, FrameColumns
 
 
 def _same_columns(a: FrameColumns, b: FrameColumns) -> None:
-    for field in fields(FrameColumns):
-        x, y = getattr(a, field.name), getattr(b, field.name)
-        assert x.dtype == y.dtype and x.shape == y.shape, field.name
+    for name in ARRAY_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and x.shape == y.shape, name
         if x.dtype == object:
-            assert x.tolist() == y.tolist(), field.name
+            assert x.tolist() == y.tolist(), name
         else:
-            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), field.name
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
 
 
 def _scene(folder: Path) -> Path:
@@ -51,7 +50,7 @@ def _json_path(folder: Path, tmp: Path):
 
 
 def test_layout_covers_every_column():
-    assert set(sidecar._SCHEMA) | {"timestamp_s"} == {f.name for f in fields(FrameColumns)}
+    assert set(sidecar._SCHEMA) | {"timestamp_s"} == set(ARRAY_FIELDS)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -74,7 +74,6 @@ from roadscene2vec.types.columns import (
     FrameColumns,
     concat_columns,
 )
-from roadscene2vec.util.codes import first_seen_codes
 
 ORIGINAL_FRAME_PERIOD_S = 0.05
 _FRAME_KEY = re.compile(r"[0-9]{1,18}\Z")  # ASCII frame numbers that fit int64 (as _fields.FRAME_KEY)
@@ -404,12 +403,12 @@ def _validate(c: FrameColumns, accel_known: list[bool], omega_known: list[bool],
         raise _Refused
     if ((ego_lane[known] < 0) | (ego_lane[known] >= lanes[known])).any():
         raise _Refused  # the ego's lane outside its layout
-    for values, known in ((c.kind, _KINDS), (c.light_state, _STATES), (c.sign_kind, _SIGN_KINDS)):
-        if not set(first_seen_codes(values)[1]) <= known:
+    for name, known in (("kind", _KINDS), ("light_state", _STATES), ("sign_kind", _SIGN_KINDS)):
+        if not set(c.first_seen_codes(name)[1]) <= known:
             raise _Refused
-    for ids, ptr in ((c.actor_id, c.actor_ptr), (c.light_id, c.light_ptr), (c.sign_id, c.sign_ptr)):
+    for name, ptr in (("actor_id", c.actor_ptr), ("light_id", c.light_ptr), ("sign_id", c.sign_ptr)):
         # Ids unique within each frame: (frame, id code) pairs all distinct (no tuple per row).
-        codes, distinct = first_seen_codes(ids)
+        codes, distinct = c.first_seen_codes(name)
         pairs = np.repeat(np.arange(c.num_frames, dtype=np.int64), np.diff(ptr)) * max(len(distinct), 1) + codes
         if not _all_distinct(pairs) or "" in distinct:
             raise _Refused

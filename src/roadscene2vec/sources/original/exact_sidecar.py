@@ -28,12 +28,14 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
+from typing import Any
 
 import msgspec
 import numpy as np
 import xxhash
 
 from roadscene2vec.types.columns import ROLE_BEHIND, ROLE_CURRENT, FrameColumns
+from roadscene2vec.util.codes import StringCodes
 
 #: File name inside ``<clip>/rs2v/``.
 EXACT_SIDECAR = "frames.safetensors"
@@ -95,7 +97,7 @@ def encode_exact_sidecar(columns: FrameColumns, scene_file: str, scene_bytes: by
     return save(tensors, metadata=metadata)
 
 
-def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dict[str, np.ndarray] | None:
+def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dict[str, Any] | None:
     """The columns of ``<folder>/rs2v/frames.safetensors`` if it belongs to the JSON as it is now.
 
     Args:
@@ -104,8 +106,8 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
         scene_bytes: That file's current bytes.
 
     Returns:
-        Every ``FrameColumns`` field except ``timestamp_s`` (strings as object arrays), with
-        consistent shapes and offsets; ``None`` when there is no usable sidecar for this JSON
+        Every ``FrameColumns`` field except ``timestamp_s`` (strings as object arrays, and their
+        codes in ``string_codes``), with consistent shapes and offsets; ``None`` when there is no usable sidecar for this JSON
         (absent, stale, unreadable, newer format, malformed): the caller reads the JSON then.
         Values are not range-checked here (the columnar reader does that for both paths).
     """
@@ -166,8 +168,8 @@ def _load(data: bytes) -> tuple[_Header, dict[str, np.ndarray]]:
     return header, tensors
 
 
-def _columns(tensors: dict[str, np.ndarray], vocab: dict[str, list[str]]) -> dict[str, np.ndarray]:
-    """Typed, shape-checked columns (``ValueError`` on any inconsistency)."""
+def _columns(tensors: dict[str, np.ndarray], vocab: dict[str, list[str]]) -> dict[str, Any]:
+    """Typed, shape-checked columns and ``string_codes`` (``ValueError`` on any inconsistency)."""
     if set(tensors) != set(_SCHEMA) or set(vocab) != set(_STRINGS):
         raise ValueError("columns differ from the layout")
     for name, (dtype, _, width) in _SCHEMA.items():
@@ -192,16 +194,18 @@ def _columns(tensors: dict[str, np.ndarray], vocab: dict[str, list[str]]) -> dic
         raise ValueError("wp_role: unknown role")
     if (roles[tensors["waypoint_ptr"][:-1]] != ROLE_CURRENT).any():
         raise ValueError("a lane whose first waypoint is not its current one")
-    out: dict[str, np.ndarray] = {}
+    out: dict[str, Any] = {}
+    coded: dict[str, StringCodes] = {}
     for name, (dtype, rows, _) in _SCHEMA.items():
         array = tensors[name]
         if array.shape[0] != counts[rows]:
             raise ValueError(f"{name}: {array.shape[0]} rows, expected {counts[rows]}")
         if dtype == _STR:
-            table = np.empty(len(vocab[name]), dtype=object)
-            table[:] = vocab[name]
-            if array.size and (array.min() < 0 or array.max() >= table.shape[0]):
-                raise ValueError(f"{name}: code outside the vocabulary")
-            array = table[array]
+            try:
+                coded[name] = StringCodes.build(array, vocab[name])  # the codes are kept for later stages
+            except ValueError:
+                raise ValueError(f"{name}: code outside the vocabulary") from None
+            array = coded[name].strings
         out[name] = array
+    out["string_codes"] = coded
     return out
