@@ -19,6 +19,9 @@ $(STAMP): pyproject.toml requirements.lock
 	$(PY) -m pip install -q "pip==26.3"
 	$(PY) -m pip install -q -r requirements.lock
 	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	@# An editable install compiles nothing: compile the package's bytecode now, as a wheel
+	@# install does, so that commands do not compile it again where PYTHONDONTWRITEBYTECODE is set.
+	$(PY) -m compileall -q src/roadscene2vec
 	@touch $(STAMP)
 
 $(SYSSTAMP): scripts/system-deps.sh

@@ -4,7 +4,8 @@ Generates highway clips (SUMO, no images; or takes ``--data DIR``), then times, 
 process pinned to one core with one thread:
 
 * ``first ingest``: ``extract_dataset`` (read clip JSON, extract, write the store and its raw
-  tables), and the whole ``rs2v extract`` command including interpreter start-up;
+  tables), and the whole ``rs2v extract`` command including interpreter start-up (with the
+  package's bytecode compiled beforehand, as an installed package has it);
 * ``re-extraction``: ``reextract_store`` from that store's raw tables with another config (the
   default rules with distances in metres);
 * ``original`` (with ``--original PATH``, an export of AICPS/roadscene2vec outside this
@@ -19,6 +20,7 @@ which other processes on a busy machine disturb less), plus the load average. Ru
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import os
 import subprocess
@@ -94,6 +96,12 @@ def main() -> None:
         data = work / "data"
         rs2v = str(Path(sys.executable).with_name("rs2v"))
         _pinned([rs2v, "generate", "--out", str(data), "--clips", str(args.clips), "--no-images", "--seed", "0"])
+    # The package's bytecode compiled first, as a wheel install (or any earlier run of the
+    # package) has it: otherwise, under PYTHONDONTWRITEBYTECODE, every command would compile
+    # our modules from source again and the command's figure would measure the compiler.
+    import roadscene2vec
+
+    compileall.compile_dir(str(Path(roadscene2vec.__file__).parent), quiet=1)
     load = os.getloadavg()
     other = work / "metres.yaml"
     other.write_text("units: metres\n")
