@@ -5,6 +5,7 @@ and exposes ``register(app)``; heavy libraries are imported inside the commands,
 from __future__ import annotations
 
 import importlib
+import os
 import warnings
 
 import typer
@@ -62,6 +63,11 @@ for _name in COMMAND_MODULES:
 
 def main() -> None:
     """Console-script entry point."""
+    # Pydantic looks through every installed distribution's entry points for plugins the first
+    # time a model is built: 25-70 ms CPU of each command's start here (152 distributions), and
+    # again in every worker process. The commands use no pydantic plugin; setting the variable
+    # (e.g. to "", or to the names to leave out) in the environment keeps them.
+    os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
     # PyG still calls torch.jit.script at import; the deprecation notice is noise for CLI users.
     warnings.filterwarnings("ignore", message=r".*torch\.jit\.script.*deprecated", category=FutureWarning)
     app()
