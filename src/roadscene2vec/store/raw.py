@@ -198,9 +198,9 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
         if clip_id not in slices["raw_frames"]:
             raise SourceFormatError(f"clip {clip_id!r} has no rows in raw_frames; expected its source frames", path=where)
         rows = {table: slices[table].get(clip_id, empty) for table in RAW_TABLES}
-        values = {name: array[rows[table]] for table, fields in part.items() for name, array in fields.items()}
         kept = {name: coded[name].take(rows[table]) for table, fields in part.items() for name in fields if name in coded}
-        values.update((name, codes.strings) for name, codes in kept.items())
+        values = {name: kept[name].strings if name in kept else array[rows[table]]
+                  for table, fields in part.items() for name, array in fields.items()}  # fmt: skip
         frames = values["frame_index"]
         for table, ptr_name in (("raw_actors", "actor_ptr"), ("raw_lights", "light_ptr"), ("raw_signs", "sign_ptr")):
             of = np.searchsorted(frames, numbers[table][rows[table]])  # frames increase strictly
