@@ -13,7 +13,8 @@ process pinned to one core with one thread:
   with its default config on the same folders, counting the clips it extracts whole.
 
 Prints seconds, frames/s and the ratios measured in this one run (by wall time, and by CPU time,
-which other processes on a busy machine disturb less), plus the load average. Run:
+which other processes on a busy machine disturb less), plus the load average. Our figures are
+medians of ``--repeat`` fresh-process runs (default 5), the original's one run. Run:
 ``python benchmarks/bench_ingest.py --original /tmp/rs2v-original --original-python /tmp/venv/bin/python``.
 """
 
@@ -23,6 +24,7 @@ import argparse
 import compileall
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -89,6 +91,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, help="existing clip folders (default: generate --clips highway clips)")
     parser.add_argument("--original", type=Path, help="export of the original repository (skip its column if absent)")
     parser.add_argument("--original-python", default=sys.executable, help="interpreter for the original")
+    parser.add_argument("--repeat", type=int, default=5, help="runs of ours, each in a fresh process (medians)")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="rs2v-bench-ingest-"))
     data = args.data
@@ -105,11 +108,23 @@ def main() -> None:
     load = os.getloadavg()
     other = work / "metres.yaml"
     other.write_text("units: metres\n")
-    ours = _last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"), str(other)]).stdout)
-    started = time.perf_counter()
-    _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / "s3")])
-    cli_s = time.perf_counter() - started
+    # Ours takes well under a second, so one run catches the machine's hiccups (the same code
+    # gave 0.33-0.63 s CPU in five runs on a quiet machine): each figure is the median of
+    # --repeat runs, each in a fresh process (every first ingest cold). The original's one run
+    # takes seconds and is not repeated.
+    runs = [_last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"), str(other)]).stdout)
+            for _ in range(args.repeat)]  # fmt: skip
+    ours = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
+    spread = {key: (min(r[key] for r in runs), max(r[key] for r in runs)) for key in ("first_s", "re_s")}
+    commands = []
+    for k in range(args.repeat):
+        started = time.perf_counter()
+        _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
+        commands.append(time.perf_counter() - started)
+    cli_s = statistics.median(commands)
     frames = ours["frames"]
+    print(f"ours: medians of {args.repeat} runs; first ingest {spread['first_s'][0]:.2f}-{spread['first_s'][1]:.2f} s, "
+          f"re-extraction {spread['re_s'][0]:.2f}-{spread['re_s'][1]:.2f} s, command {min(commands):.2f}-{max(commands):.2f} s")
     print(f"clips {ours['clips']}, frames {frames}; load average before the run {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     print(f"ours, first ingest (extract_dataset)     {ours['first_s']:7.2f} s  {frames / ours['first_s']:9.0f} frames/s")
     print(f"ours, rs2v extract command (incl. start) {cli_s:7.2f} s  {frames / cli_s:9.0f} frames/s")
