@@ -351,7 +351,7 @@ def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str]
                 values[field] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
             continue
         kept = arrow.coded_strings(table.column(column)) if kind == "s" and coded is not None else None
-        if kept is not None:
+        if kept is not None and coded is not None:
             coded[field] = kept
             array = kept.strings
         else:

@@ -36,8 +36,6 @@ INT_NULL = int(np.iinfo(np.int64).min)
 #: Waypoint roles within a lane: level with the ego, ahead, behind.
 ROLE_CURRENT, ROLE_AHEAD, ROLE_BEHIND = 0, 1, 2
 
-_ACTOR_INT = ("lane_index", "lane_id", "road_id")
-
 
 @dataclass(frozen=True, slots=True, eq=False)
 class FrameColumns:
@@ -289,7 +287,9 @@ def _from_frames(frames: Sequence[Frame]) -> FrameColumns:
         acceleration_mps2=_floats([a.acceleration_mps2 or _NAN3 for a in flat], 3),
         pitch_rad=_floats([a.pitch_rad for a in flat], 1), roll_rad=_floats([a.roll_rad for a in flat], 1),
         angular_velocity_radps=_floats([a.angular_velocity_radps or _NAN3 for a in flat], 3),
-        **{k: _ints([_code(getattr(a, k)) for a in flat], f"Actor.{k}") for k in _ACTOR_INT},
+        lane_index=_ints([_code(a.lane_index) for a in flat], "Actor.lane_index"),
+        lane_id=_ints([_code(a.lane_id) for a in flat], "Actor.lane_id"),
+        road_id=_ints([_code(a.road_id) for a in flat], "Actor.road_id"),
         signals=np.asarray([(_SIG[a.signals.left_blinker], _SIG[a.signals.right_blinker], _SIG[a.signals.brake])
                             for a in flat], dtype=np.int8).reshape(-1, 3),  # fmt: skip
         light_ptr=_ptr([len(fr.lights) for fr in frames]), light_id=obj(t.light_id for t in lights),
