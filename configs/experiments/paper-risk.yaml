@@ -7,7 +7,7 @@
 # "risk"; "risk-path" measures its TTC and headway as the risk labeller does), one-hot node kinds
 # as in the paper; MRGCN/MRGIN with configs/train-risk.yaml's head. The image baselines run on the
 # 271-clip set (the 1043-clip set is generated without camera images, so that the graph models'
-# part takes minutes; paper-risk-cnn-1043.yaml runs the CNN+LSTM on that set with images).
+# part takes minutes; paper-risk-cnn-1043.yaml runs the CNN+LSTM and ResNet-50 on that set with images).
 #   rs2v experiment -c configs/experiments/paper-risk.yaml -o runs/paper-risk --workers 2
 name: paper-risk
 description: Risk assessment (sequence classification), paper protocol, generated highway lane changes.
