@@ -135,3 +135,33 @@ def test_ingest_and_reextraction_do_not_import_pandas(tmp_path):
     done = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, check=True,
                           cwd=str(Path(__file__).parents[1]))  # fmt: skip
     assert done.stdout.strip() == "3 False"
+
+
+@pytest.mark.parametrize("links", [True, False])
+def test_whole_parts_share_their_raw_files_with_the_source(tmp_path, dataset, monkeypatch, links):
+    """A whole part's raw tables are hard links of the source's (copies where links fail), with the
+    source manifest's digests; the new store stays whole and verified when the source is deleted."""
+    import os
+    import shutil
+
+    from roadscene2vec.store import writer as store_writer
+
+    first, out = tmp_path / "a", tmp_path / "b"
+    _extract("--input", dataset, "--output", first)
+    if not links:
+        def no_link(*args, **kwargs):
+            raise OSError(18, "Invalid cross-device link")
+
+        monkeypatch.setattr(store_writer.os, "link", no_link)
+    _extract("--from-store", first, "--output", out, "--preset", "metres")
+    source, new = SceneGraphStore.open(first), SceneGraphStore.open(out)
+    for a, b in zip(source.manifest.parts, new.manifest.parts, strict=True):
+        for table in ("raw_frames", "raw_actors", "raw_lights", "raw_signs", "raw_waypoints"):
+            shared, own = first / table / f"part-{a.part:06d}.parquet", out / table / f"part-{b.part:06d}.parquet"
+            assert os.path.samefile(shared, own) == links, table
+            assert own.read_bytes() == shared.read_bytes()
+            assert b.sha256[table] == a.sha256[table]
+    shutil.rmtree(first)  # the new store owns its links
+    again = SceneGraphStore.open(out)
+    assert again.verify() == []
+    assert again.graphs(again.clip_ids[0]).num_frames > 0

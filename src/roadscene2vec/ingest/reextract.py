@@ -114,7 +114,7 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
     if len(clip_ids) == len(part.clip_ids):  # the whole part: one pass, no per-clip work
         whole = extract_whole_part(source, part.part, clip_ids, config, graph_extractor(config))
         if whole is not None:
-            _write_with_copied_raw(buffer, source, part.part, whole)
+            _write_with_copied_raw(buffer, source, part, whole)
             for clip_id in clip_ids:
                 done += 1
                 if progress is not None:
@@ -137,18 +137,20 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
         except Exception:  # a clip that cannot be converted: the general path below reports it
             graphs_only = None
         if graphs_only is not None:
-            _write_with_copied_raw(buffer, source, part.part, graphs_only)
+            _write_with_copied_raw(buffer, source, part, graphs_only)
             return done
     for outcome in outcomes:
         buffer.take(outcome)
     return done
 
 
-def _write_with_copied_raw(buffer: ClipBuffer, source: Path, part: int, prepared: PreparedPart) -> None:
-    """Write one output part of ``prepared`` graphs whose raw-frames tables are copies of source part ``part``'s."""
+def _write_with_copied_raw(buffer: ClipBuffer, source: Path, part: PartRecord, prepared: PreparedPart) -> None:
+    """Write one output part of ``prepared`` graphs whose raw-frames tables are source part ``part``'s
+    (hard links where possible, with the digests the source's manifest records)."""
     buffer.flush()  # keep clip order
-    name = part_file_name(part)
-    record = buffer.writer.write(prepared, raw_files={t: source / t / name for t in RAW_TABLES})
+    name = part_file_name(part.part)
+    known = {t: part.sha256[t] for t in RAW_TABLES if t in part.sha256}
+    record = buffer.writer.write(prepared, raw_files={t: source / t / name for t in RAW_TABLES}, raw_sha256=known)
     assert record is not None  # a whole part has clips
     buffer.count(record)
 

@@ -106,6 +106,18 @@ def _write_part_file(table: pa.Table, path: Path) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _link_or_copy(source: Path, target: Path) -> None:
+    """``target`` (created atomically) holds ``source``'s bytes: a hard link, or a copy where the
+    file system refuses one (another device, no links). Linking a part's raw tables costs 0.2 ms
+    against 10 ms to copy and hash them (100 highway clips) and stores them once on disk."""
+    with atomic.atomic_path(target) as tmp:
+        tmp.unlink()
+        try:
+            os.link(source, tmp)
+        except OSError:
+            shutil.copyfile(source, tmp)
+
+
 class StoreLockedError(ConfigError):
     """Another writer holds the store's lock."""
 
@@ -227,7 +239,8 @@ class StoreWriter:
         return prepare_clip(clip, info.node_kinds, info.relations)
 
     def write(self, clips: Sequence[ExtractedClip | PreparedClip] | PreparedPart, *,
-              raw_files: Mapping[str, Path] | None = None) -> PartRecord | None:  # fmt: skip
+              raw_files: Mapping[str, Path] | None = None,
+              raw_sha256: Mapping[str, str] | None = None) -> PartRecord | None:  # fmt: skip
         """Write ``clips`` as one new part and commit it.
 
         Extracted clips are converted in one build (:func:`.prepared.prepare_part`), clips
@@ -235,9 +248,13 @@ class StoreWriter:
         :class:`~.prepared.PreparedPart` is written as it is. One bad clip fails the whole call:
         convert clips one by one (:meth:`prepare`) to contain it.
 
-        ``raw_files`` (raw table name -> Parquet file of another store's part) copies existing
+        ``raw_files`` (raw table name -> Parquet file of another store's part) takes existing
         raw-frames tables instead of converting the clips' raw frames (re-extraction): the
-        caller guarantees they hold exactly ``clips``, in this order.
+        caller guarantees they hold exactly ``clips``, in this order. Each becomes a hard link
+        of that file where the file system allows (a copy elsewhere): part files are only ever
+        replaced, never changed in place, so two stores can share one. ``raw_sha256`` gives
+        their digests as that store's manifest records them (then they are not read again;
+        a damaged source file is thus reported by ``verify()`` of the new store too).
 
         Returns:
             The committed part, or ``None`` when ``clips`` is empty.
@@ -267,10 +284,10 @@ class StoreWriter:
             sha256[name] = _write_part_file(table, self._file(name, part, hidden=True))
         if raw_files is not None:
             for name in RAW_TABLES:
-                (self.root / name).mkdir(exist_ok=True)
-                with atomic.atomic_path(self._file(name, part, hidden=True)) as tmp:
-                    shutil.copyfile(raw_files[name], tmp)
-                sha256[name] = atomic.file_sha256(self._file(name, part, hidden=True))
+                target = self._file(name, part, hidden=True)
+                _link_or_copy(Path(raw_files[name]), target)
+                known = (raw_sha256 or {}).get(name)
+                sha256[name] = known if known is not None else atomic.file_sha256(target)
             names = names + RAW_TABLES
         record = PartRecord(
             part=part,
