@@ -2,7 +2,8 @@
 # paper-risk.yaml generates without camera images (so that its graph models' part stays within
 # minutes). Same generator spec and seed as paper-transfer.yaml's sumo-1043 (the same clips, with
 # images); the same protocol, frames and training settings as the 271-clip image cells. On 2 cores:
-# generating the clips with images about 10 minutes, each CNN+LSTM run 8-19 minutes (2 workers).
+# generating the clips with images about 3 minutes (2026-12-25), each CNN+LSTM run 8-19 minutes and
+# each ResNet-50 run 11-18 minutes (2 workers).
 # One model only: --cells 'risk/syn-1043/*/resnet50'.
 #   rs2v experiment -c configs/experiments/paper-risk-cnn-1043.yaml -o runs/paper-risk-cnn-1043 --workers 2
 name: paper-risk-cnn-1043
