@@ -109,7 +109,7 @@ def main() -> None:
     other = work / "metres.yaml"
     other.write_text("units: metres\n")
     # Ours takes well under a second, so one run catches the machine's hiccups (the same code
-    # gave 0.33-0.63 s CPU in five runs on a quiet machine): each figure is the median of
+    # gave 0.33-0.60 s CPU in five runs on a quiet machine): each figure is the median of
     # --repeat runs, each in a fresh process (every first ingest cold). The original's one run
     # takes seconds and is not repeated.
     runs = [_last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"), str(other)]).stdout)

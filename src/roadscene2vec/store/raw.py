@@ -350,8 +350,7 @@ def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str]
                 shape = (table.num_rows, width) if component is not None else (table.num_rows,)
                 values[field] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
             continue
-        kept = arrow.coded_strings(table.column(column)) if kind == "s" and coded is not None else None
-        if kept is not None and coded is not None:
+        if kind == "s" and coded is not None and (kept := arrow.coded_strings(table.column(column))) is not None:
             coded[field] = kept
             array = kept.strings
         else:
