@@ -54,10 +54,12 @@ from roadscene2vec.store.schema import (
 from roadscene2vec.util import atomic
 
 LOCK_NAME = ".writer.lock"
-#: zstd level of part files. With dictionary pages only for non-float columns (below), level 1
-#: files are 0.2 % larger than level 3 and 20 % smaller than level 6 with dictionaries everywhere,
-#: and written in half the time (100 highway clips, 2026-12-22).
-ZSTD_LEVEL = 1
+#: Codec of part files. LZ4 (Parquet's LZ4_RAW) against zstd level 1, on the 9 tables of 100
+#: highway clips (2026-12-25, medians of 9): written in 45 against 61 ms and read in 13 against
+#: 27 ms, 12 % larger (7.05 against 6.28 MB). Reading and writing parts is what ingest,
+#: re-extraction and training wait for; a store is still about 13x smaller than JSON lines.
+#: Stores written with zstd read as before (the codec is recorded per column chunk).
+COMPRESSION = "lz4"
 
 
 def _dictionary_columns(schema: pa.Schema) -> list[str]:
@@ -92,7 +94,7 @@ def _write_part_file(table: pa.Table, path: Path) -> str:
     writer skips the per-file setup of pyarrow's file system layer (0.5 against 0.2 ms CPU for an
     empty table; a part has 9 files).
     """
-    options = {"compression": "zstd", "compression_level": ZSTD_LEVEL, "use_dictionary": _dictionary_columns(table.schema),
+    options = {"compression": COMPRESSION, "use_dictionary": _dictionary_columns(table.schema),
                "write_statistics": _statistics_columns(table.schema)}  # fmt: skip
     if table.nbytes > IN_MEMORY_TABLE_BYTES:  # memory stays bounded: no second copy of a big table
         with atomic.atomic_path(path) as tmp:
