@@ -24,7 +24,7 @@ Missing values are Parquet nulls. :func:`raw_tables` and :func:`columns_of_part`
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import cast
 
 import numpy as np
@@ -32,7 +32,7 @@ import pyarrow as pa
 
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.store import arrow_arrays as arrow
-from roadscene2vec.types.columns import INT_NULL, FrameColumns
+from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_field
 from roadscene2vec.util.codes import StringCodes, concat_first_seen
 
 RAW_TABLES: tuple[str, ...] = ("raw_frames", "raw_actors", "raw_lights", "raw_signs", "raw_waypoints")
@@ -106,57 +106,61 @@ def _numpy(column: pa.ChunkedArray | pa.Array, kind: str) -> np.ndarray:
 
 
 def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]:
-    """The five raw tables of one part (``clips`` = ``(clip_id, columns)`` in write order)."""
+    """The five raw tables of one part (``clips`` = ``(clip_id, columns)`` in write order).
+
+    Each column is built in one pass over the part's clips joined (``concat_field``), string
+    columns from the readers' codes alone when every clip has them: row keys and strings clip
+    by clip cost half of the build (100 highway clips, 2026-12-25).
+    """
+    ids = [cid for cid, _ in clips]
+    parts = [columns for _, columns in clips] or [FrameColumns.from_frames([])]
+    joined: dict[str, np.ndarray] = {}
+
+    def field(name: str) -> np.ndarray:
+        if name not in joined:
+            joined[name] = concat_field(parts, name)
+        return joined[name]
+
+    F = sum(p.num_frames for p in parts)
+    frame_clip = np.repeat(np.arange(len(clips)), [p.num_frames for p in parts[: len(clips)]])
+    lane_frame = np.repeat(np.arange(F), np.diff(field("lane_ptr")))
     tables = {}
     for table, layout in _LAYOUT.items():
-        lengths, frame_numbers, extra = [], [], []
-        for _, c in clips:
-            rows = _table_rows(c, table)
-            lengths.append(rows.shape[0])
-            frame_numbers.append(rows)
-            extra.append(_position_in_group(c, table))
-        clip_index = np.repeat(np.arange(len(clips)), lengths).astype(np.int32)
-        arrays = [arrow.dictionary(clip_index, [cid for cid, _ in clips]),
-                  arrow.numeric(np.concatenate(frame_numbers or [np.zeros(0, np.int64)]), pa.int64())]  # fmt: skip
+        if table == "raw_frames":
+            row_frame = np.arange(F)
+        elif table == "raw_waypoints":
+            row_frame = np.repeat(lane_frame, np.diff(field("waypoint_ptr")))
+        else:
+            row_frame = np.repeat(np.arange(F), np.diff(field(_GROUPS[table])))
+        arrays = [arrow.dictionary(frame_clip[row_frame], ids), arrow.numeric(field("frame_index")[row_frame], pa.int64())]
         names = ["clip_id", "frame_index"]
         if table != "raw_frames":
-            arrays.append(arrow.numeric(np.concatenate(extra or [np.zeros(0, np.int32)]).astype(np.int32), pa.int32()))
+            arrays.append(arrow.numeric(_position_in_group(field, table).astype(np.int32), pa.int32()))
             names.append("lane" if table == "raw_waypoints" else "row")
-        for column, field, component, kind in layout:
+        for column, name, component, kind in layout:
             if table == "raw_frames" and column == "frame_index":
                 continue
             names.append(column)
-            coded = [c.coded(field) for _, c in clips] if kind == "s" else []
+            coded = [p.coded(name) for p in parts] if kind == "s" else []
             if coded and all(k is not None for k in coded):  # the readers' codes: no string hashed
                 arrays.append(arrow.dictionary(*concat_first_seen(cast(list[StringCodes], coded))))
                 continue
-            parts = [getattr(c, field) if component is None else getattr(c, field)[:, component] for _, c in clips]
-            arrays.append(_arrow(np.concatenate(parts) if parts else np.zeros(0), kind))
+            values = field(name)
+            arrays.append(_arrow(values if component is None else values[:, component], kind))
         tables[table] = pa.Table.from_arrays(arrays, names=names)
     return tables
 
 
-def _table_rows(c: FrameColumns, table: str) -> np.ndarray:
-    """Source frame number of each row of ``table`` for one clip."""
-    if table == "raw_frames":
-        return c.frame_index
+def _position_in_group(field: Callable[[str], np.ndarray], table: str) -> np.ndarray:
+    """Row within the frame (actors, lights, signs) or lane position within the frame (waypoints);
+    ``field``: a ``FrameColumns`` field by name."""
     if table == "raw_waypoints":
-        lane_frame = np.repeat(np.arange(c.num_frames), np.diff(c.lane_ptr))
-        return c.frame_index[np.repeat(lane_frame, np.diff(c.waypoint_ptr))]
-    return c.frame_index[np.repeat(np.arange(c.num_frames), np.diff(getattr(c, _GROUPS[table])))]
-
-
-def _position_in_group(c: FrameColumns, table: str) -> np.ndarray:
-    """Row within the frame (actors, lights, signs) or lane position within the frame (waypoints)."""
-    if table == "raw_frames":
-        return np.zeros(0, np.int32)
-    if table == "raw_waypoints":
-        lanes = np.diff(c.lane_ptr)
-        lane_pos = np.arange(int(lanes.sum())) - np.repeat(c.lane_ptr[:-1], lanes)
-        return np.repeat(lane_pos, np.diff(c.waypoint_ptr))
-    ptr = getattr(c, _GROUPS[table])
-    counts = np.diff(ptr)
-    return np.arange(int(ptr[-1])) - np.repeat(ptr[:-1], counts)
+        lane_ptr = field("lane_ptr")
+        lanes = np.diff(lane_ptr)
+        lane_pos = np.arange(int(lanes.sum())) - np.repeat(lane_ptr[:-1], lanes)
+        return np.repeat(lane_pos, np.diff(field("waypoint_ptr")))
+    ptr = field(_GROUPS[table])
+    return np.arange(int(ptr[-1])) - np.repeat(ptr[:-1], np.diff(ptr))
 
 
 def _clip_slices(table: pa.Table) -> dict[str, slice]:

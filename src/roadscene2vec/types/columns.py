@@ -331,20 +331,22 @@ def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
     """
     if len(parts) == 1:
         return parts[0]
-    values: dict[str, np.ndarray] = {}
-    for name in ARRAY_FIELDS:
-        arrays = [getattr(p, name) for p in parts]
-        if name in _PTRS:
-            shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
-            values[name] = np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
-        else:
-            values[name] = np.concatenate(arrays)
+    values = {name: concat_field(parts, name) for name in ARRAY_FIELDS}
     coded = {}
     for name in STRING_FIELDS:  # kept codes survive when every part has them
         kept = [p.coded(name) for p in parts]
         if all(k is not None for k in kept):
             coded[name] = concat_string_codes(cast(list[StringCodes], kept), values[name])
     return FrameColumns(**values, string_codes=coded or None)
+
+
+def concat_field(parts: Sequence[FrameColumns], name: str) -> np.ndarray:
+    """One field of :func:`concat_columns` (``parts`` not empty): offsets rebased, other arrays joined."""
+    arrays = [getattr(p, name) for p in parts]
+    if name not in _PTRS:
+        return np.concatenate(arrays)
+    shift = np.cumsum([0, *(int(a[-1]) for a in arrays[:-1])])
+    return np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
 
 
 @dataclass(frozen=True, slots=True, eq=False)
