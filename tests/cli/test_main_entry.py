@@ -23,3 +23,22 @@ def test_entry_point_turns_off_pydantic_plugins_unless_set(monkeypatch, capsys, 
     import os
 
     assert os.environ["PYDANTIC_DISABLE_PLUGINS"] == ("__all__" if given is None else given)
+
+
+def test_app_for_registers_only_the_command_asked_for():
+    assert cli_main.app_for([]) is cli_main.app
+    assert cli_main.app_for(["--version"]) is cli_main.app
+    assert cli_main.app_for(["no-such-command", "-i", "x"]) is cli_main.app
+    one = cli_main.app_for(["extract", "--input", "data"])
+    assert [c.name for c in one.registered_commands] == ["extract"]
+    assert set(cli_main.MODULE_OF_COMMAND) == {c.name for c in cli_main.app.registered_commands}
+
+
+@pytest.mark.parametrize("name", sorted(cli_main.MODULE_OF_COMMAND))
+def test_one_command_app_behaves_as_the_whole_app(name):
+    from typer.testing import CliRunner
+
+    runner = CliRunner()
+    for args in ([name, "--help"], [name, "--no-such-option"]):
+        whole, one = runner.invoke(cli_main.app, args), runner.invoke(cli_main.app_for(args), args)
+        assert (one.exit_code, one.output) == (whole.exit_code, whole.output)

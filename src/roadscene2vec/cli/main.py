@@ -6,22 +6,29 @@ from __future__ import annotations
 
 import importlib
 import os
+import sys
 import warnings
+from collections.abc import Sequence
 
 import typer
 
 from roadscene2vec import __version__
 
-app = typer.Typer(
-    name="rs2v",
-    help="roadscene2vec: generate driving clips, extract road scene-graphs, learn and show them.",
-    epilog="Options mean the same in every command (cli/vocabulary.py): --input/-i what it reads, --out/-o what "
-           "it writes, --config/-c a YAML config, --json print JSON to stdout. Each command's --help ends with "
-           "examples.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-)
+
+def _new_app() -> typer.Typer:
+    return typer.Typer(
+        name="rs2v",
+        help="roadscene2vec: generate driving clips, extract road scene-graphs, learn and show them.",
+        epilog="Options mean the same in every command (cli/vocabulary.py): --input/-i what it reads, --out/-o what "
+               "it writes, --config/-c a YAML config, --json print JSON to stdout. Each command's --help ends with "
+               "examples.",
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+    )
+
+
+app = _new_app()
 
 #: Modules under roadscene2vec.cli that register commands, in help order.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -50,15 +57,35 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
 def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
 ) -> None:
     """roadscene2vec command line."""
 
 
+#: Command name -> the module under roadscene2vec.cli that registers it.
+MODULE_OF_COMMAND: dict[str, str] = {}
 for _name in COMMAND_MODULES:
+    _before = len(app.registered_commands)
     importlib.import_module(f"roadscene2vec.cli.{_name}").register(app)
+    MODULE_OF_COMMAND.update((info.name, _name) for info in app.registered_commands[_before:] if info.name)
+app.callback()(_root)
+
+
+def app_for(args: Sequence[str]) -> typer.Typer:
+    """The app to run ``rs2v ARGS`` with: only the command ``args`` starts with, else all of them.
+
+    Typer builds the Click command of every registered command on each run (their signatures
+    and annotations read again): 60-120 ms of every command's start here with 19 commands, for
+    one of them. ``rs2v --help``, ``rs2v --version`` and an unknown command get the whole app.
+    """
+    module = MODULE_OF_COMMAND.get(args[0]) if args else None
+    if module is None:
+        return app
+    one = _new_app()
+    one.callback()(_root)
+    importlib.import_module(f"roadscene2vec.cli.{module}").register(one)
+    return one
 
 
 def main() -> None:
@@ -70,4 +97,4 @@ def main() -> None:
     os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
     # PyG still calls torch.jit.script at import; the deprecation notice is noise for CLI users.
     warnings.filterwarnings("ignore", message=r".*torch\.jit\.script.*deprecated", category=FutureWarning)
-    app()
+    app_for(sys.argv[1:])()
