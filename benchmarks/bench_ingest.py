@@ -14,7 +14,8 @@ process pinned to one core with one thread:
 
 Prints seconds, frames/s and the ratios measured in this one run (by wall time, and by CPU time,
 which other processes on a busy machine disturb less), plus the load average. Our figures are
-medians of ``--repeat`` fresh-process runs (default 5), the original's one run. Run:
+medians of ``--repeat`` fresh-process runs (default 5), the original's of ``--original-repeat``
+(default 3), alternated with ours. Run:
 ``python benchmarks/bench_ingest.py --original /tmp/rs2v-original --original-python /tmp/venv/bin/python``.
 """
 
@@ -92,6 +93,7 @@ def main() -> None:
     parser.add_argument("--original", type=Path, help="export of the original repository (skip its column if absent)")
     parser.add_argument("--original-python", default=sys.executable, help="interpreter for the original")
     parser.add_argument("--repeat", type=int, default=5, help="runs of ours, each in a fresh process (medians)")
+    parser.add_argument("--original-repeat", type=int, default=3, help="runs of the original, alternated with ours (medians)")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="rs2v-bench-ingest-"))
     data = args.data
@@ -110,17 +112,22 @@ def main() -> None:
     other.write_text("units: metres\n")
     # Ours takes well under a second, so one run catches the machine's hiccups (the same code
     # gave 0.33-0.60 s CPU in five runs on a quiet machine): each figure is the median of
-    # --repeat runs, each in a fresh process (every first ingest cold). The original's one run
-    # takes seconds and is not repeated.
-    runs = [_last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"), str(other)]).stdout)
-            for _ in range(args.repeat)]  # fmt: skip
+    # --repeat runs, each in a fresh process (every first ingest cold). The original's runs
+    # (--original-repeat, medians too) alternate with ours, so that both sides see the machine
+    # in the same state: its speed drifts by a fifth over minutes here.
+    env = {"PYTHONPATH": str(args.original)} if args.original is not None else {}
+    runs, commands, originals = [], [], []
+    for k in range(max(args.repeat, args.original_repeat if args.original is not None else 0)):
+        if k < args.repeat:
+            runs.append(_last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"),
+                                            str(other)]).stdout))  # fmt: skip
+            started = time.perf_counter()
+            _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
+            commands.append(time.perf_counter() - started)
+        if args.original is not None and k < args.original_repeat:
+            originals.append(_last_json(_pinned([args.original_python, "-c", ORIGINAL, str(args.original), str(data)], env).stdout))
     ours = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
     spread = {key: (min(r[key] for r in runs), max(r[key] for r in runs)) for key in ("first_s", "re_s")}
-    commands = []
-    for k in range(args.repeat):
-        started = time.perf_counter()
-        _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
-        commands.append(time.perf_counter() - started)
     cli_s = statistics.median(commands)
     frames = ours["frames"]
     print(f"ours: medians of {args.repeat} runs; first ingest {spread['first_s'][0]:.2f}-{spread['first_s'][1]:.2f} s, "
@@ -130,11 +137,13 @@ def main() -> None:
     print(f"ours, rs2v extract command (incl. start) {cli_s:7.2f} s  {frames / cli_s:9.0f} frames/s")
     print(f"ours, re-extraction from raw (metres)    {ours['re_s']:7.2f} s  {ours['re_frames'] / ours['re_s']:9.0f} frames/s")
     if args.original is not None:
-        env = {"PYTHONPATH": str(args.original)}
-        orig = _last_json(_pinned([args.original_python, "-c", ORIGINAL, str(args.original), str(data)], env).stdout)
-        assert orig["module"].startswith(str(args.original)), orig["module"]
+        for one in originals:
+            assert one["module"].startswith(str(args.original)), one["module"]
+        orig = {**originals[0], "s": statistics.median(o["s"] for o in originals),
+                "cpu_s": statistics.median(o["cpu_s"] for o in originals)}  # fmt: skip
         print(f"original CarlaExtractor.load()           {orig['s']:7.2f} s  {orig['graphs'] / orig['s']:9.0f} frames/s "
-              f"({orig['graphs']} graphs; {orig['whole']} of {ours['clips']} clips whole, {orig['problems']} crashed)")
+              f"({orig['graphs']} graphs; {orig['whole']} of {ours['clips']} clips whole, {orig['problems']} crashed; "
+              f"median of {len(originals)} runs, {min(o['s'] for o in originals):.2f}-{max(o['s'] for o in originals):.2f} s)")
         per_frame = orig["s"] / max(orig["graphs"], 1)
         print(f"ratio first ingest / original (per frame): {per_frame * frames / ours['first_s']:.1f}x "
               f"(command incl. start-up: {per_frame * frames / cli_s:.1f}x)")
