@@ -53,18 +53,36 @@ def records_table(records: Sequence[ClipRecord]) -> pa.Table:
 
 def check_graphs(clip_id: str, graphs: GraphBatch, num_kinds: int, num_relations: int) -> None:
     """Structural checks of a GraphBatch (offsets, vocabulary ranges, edge endpoints)."""
+    _check_shapes(clip_id, graphs)
+    _check_values(clip_id, graphs, num_kinds, num_relations)
+
+
+def _check_shapes(clip_id: str, graphs: GraphBatch) -> None:
+    """The checks of :func:`check_graphs` that look at shapes and the offsets' ends only (O(1))."""
     frames = graphs.num_frames
     node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
     where = f"clip {clip_id!r}"
     if node_ptr.shape != (frames + 1,) or edge_ptr.shape != (frames + 1,):
         raise SceneGraphError(f"{where}: node_ptr/edge_ptr must have {frames + 1} entries")
-    if node_ptr[0] != 0 or edge_ptr[0] != 0 or np.any(np.diff(node_ptr) < 0) or np.any(np.diff(edge_ptr) < 0):
+    if node_ptr[0] != 0 or edge_ptr[0] != 0:
         raise SceneGraphError(f"{where}: node_ptr/edge_ptr must start at 0 and not decrease")
     n, e = int(node_ptr[-1]), int(edge_ptr[-1])
     if len(graphs.node_ids) != n or graphs.node_kind.shape != (n,) or graphs.edge_type.shape != (e,):
         raise SceneGraphError(f"{where}: array lengths disagree with node_ptr[-1]={n} / edge_ptr[-1]={e}")
     if graphs.edge_index.shape != (2, e):
         raise SceneGraphError(f"{where}: edge_index must be [2, {e}], found {graphs.edge_index.shape}")
+    for name in NODE_COLUMNS:
+        if np.asarray(graphs.node_values[name]).shape != (n,):
+            raise SceneGraphError(f"{where}: node column {name!r} must have {n} values")
+
+
+def _check_values(clip_id: str, graphs: GraphBatch, num_kinds: int, num_relations: int) -> None:
+    """The checks of :func:`check_graphs` that hold frame by frame, value by value (shapes checked)."""
+    node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
+    where = f"clip {clip_id!r}"
+    if np.any(np.diff(node_ptr) < 0) or np.any(np.diff(edge_ptr) < 0):
+        raise SceneGraphError(f"{where}: node_ptr/edge_ptr must start at 0 and not decrease")
+    n, e = int(node_ptr[-1]), int(edge_ptr[-1])
     if n and (graphs.node_kind.min() < 0 or graphs.node_kind.max() >= num_kinds):
         raise SceneGraphError(f"{where}: node kind index outside the vocabulary of {num_kinds} kinds")
     if e and (graphs.edge_type.min() < 0 or graphs.edge_type.max() >= num_relations):
@@ -74,9 +92,6 @@ def check_graphs(clip_id: str, graphs: GraphBatch, num_kinds: int, num_relations
         limit = np.repeat(counts, np.diff(edge_ptr))
         if graphs.edge_index.min() < 0 or np.any(graphs.edge_index >= limit):
             raise SceneGraphError(f"{where}: edge endpoint outside its frame's nodes")
-    for name in NODE_COLUMNS:
-        if np.asarray(graphs.node_values[name]).shape != (n,):
-            raise SceneGraphError(f"{where}: node column {name!r} must have {n} values")
 
 
 def build_tables(
@@ -95,14 +110,32 @@ def build_tables(
     Raises:
         SceneGraphError: A graph is inconsistent or uses an index outside the vocabularies.
     """
-    for clip in clips:
-        check_graphs(clip.clip_id, clip.graphs, len(node_kinds), len(relations))
     if not clips:
         return part_tables([], _no_graphs(), np.zeros(0, np.int64), np.zeros(0), node_kinds, relations)
-    graphs = concat_graphs([c.graphs for c in clips])
+    graphs = _checked_concat(clips, len(node_kinds), len(relations))
     frames = np.asarray([c.graphs.num_frames for c in clips], dtype=np.int64)
     stamps = np.concatenate([c.timestamps_s for c in clips])
     return part_tables([c.record for c in clips], graphs, frames, stamps, node_kinds, relations)
+
+
+def _checked_concat(clips: Sequence[ExtractedClip], num_kinds: int, num_relations: int) -> GraphBatch:
+    """The clips' graphs one after the other, checked as :func:`check_graphs` checks each clip.
+
+    The shapes clip by clip, the values once over the concatenation: they hold frame by frame
+    and value by value, so the concatenation passes exactly when every clip does (checking
+    100 clips one by one cost 6 ms of a 0.4 s ingest). When the values fail, the clips are
+    checked one by one, so that the error names the clip at fault.
+    """
+    for clip in clips:
+        _check_shapes(clip.clip_id, clip.graphs)
+    graphs = concat_graphs([c.graphs for c in clips])
+    try:
+        _check_values("(a part)", graphs, num_kinds, num_relations)
+    except SceneGraphError:
+        for clip in clips:
+            _check_values(clip.clip_id, clip.graphs, num_kinds, num_relations)
+        raise
+    return graphs
 
 
 def _no_graphs() -> GraphBatch:
