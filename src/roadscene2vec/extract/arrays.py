@@ -70,6 +70,10 @@ class FrameBatch:
         ego_invading_lane: int64 ``[F]`` lane the ego is changing into, -1 none.
         blinker: int8 ``[F, M]`` +1 signalling left (only), -1 right (only), 0 otherwise.
         carla: Compat coordinates (``None`` for default rules).
+        node_code: int64 ``[F, M]`` code of each slot's node name (-1 in padding), when the
+            batch builder kept them: ``node_names[node_code[f, m]] == node_id[f, m]`` (passed on
+            to the graphs' :class:`~roadscene2vec.types.graph.NodeIdCodes`).
+        node_names: The names ``node_code`` indexes.
     """
 
     config_sha256: str
@@ -94,6 +98,8 @@ class FrameBatch:
     length_m: np.ndarray | None = None
     speed_mps: np.ndarray | None = None
     blinker: np.ndarray | None = None
+    node_code: np.ndarray | None = None
+    node_names: tuple[str, ...] = ()
 
     @property
     def num_frames(self) -> int:

@@ -115,12 +115,15 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
 
 
 def _node_ids(kinds: np.ndarray, actor_ids: tuple[np.ndarray, list[str]], is_ego: np.ndarray,
-              names: np.ndarray) -> np.ndarray:  # fmt: skip
-    """object ``[A]`` node names: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
+              names: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[str]]:  # fmt: skip
+    """Node names of actor rows: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
 
     ``actor_ids``: each row's actor id as ``(codes, distinct ids)`` (equal ids, equal codes).
     Each distinct (kind, id) pair is joined once: an actor keeps its id over a clip's frames,
     and joining strings row by row cost as much as the rest of the batch.
+
+    Returns:
+        ``(names [A] object, codes [A] int64, vocabulary)`` with ``vocabulary[codes[i]] == names[i]``.
     """
     id_codes, distinct = actor_ids
     width = max(len(distinct), 1)
@@ -130,9 +133,21 @@ def _node_ids(kinds: np.ndarray, actor_ids: tuple[np.ndarray, list[str]], is_ego
     else:  # many distinct ids: a sort costs less than a table of the whole space
         pairs, inverse = np.unique(kinds * width + id_codes, return_inverse=True)
     kind_of, id_of = np.divmod(pairs, width)
-    joined = np.empty(pairs.shape[0], dtype=object)
-    joined[:] = [names[k] + "_" + distinct[a] for k, a in zip(kind_of.tolist(), id_of.tolist(), strict=True)]
-    return np.where(is_ego, "ego", joined[inverse.reshape(-1)])
+    vocabulary = [names[k] + "_" + distinct[a] for k, a in zip(kind_of.tolist(), id_of.tolist(), strict=True)]
+    vocabulary.append("ego")
+    codes = np.where(is_ego, len(vocabulary) - 1, inverse.reshape(-1))
+    table = np.empty(len(vocabulary), dtype=object)
+    table[:] = vocabulary
+    return table[codes], codes, vocabulary
+
+
+def _fixture_ids(kind_name: str, columns: FrameColumns, field: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Node names ``"<kind>_<id>"`` of the lights or signs ``field`` (``light_id``/``sign_id``), as :func:`_node_ids`."""
+    codes, distinct = columns.first_seen_codes(field)
+    vocabulary = [kind_name + "_" + str(value) for value in distinct]
+    table = np.empty(len(vocabulary), dtype=object)
+    table[:] = vocabulary
+    return table[codes], codes, vocabulary
 
 
 def _blinker(signals: np.ndarray) -> np.ndarray:
@@ -161,19 +176,24 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     lane = columns.lane_index[keep]
     pos, size = columns.position_m[keep], columns.size_m[keep]
     id_codes, distinct_ids = columns.first_seen_codes("actor_id")
-    parts = [(actor_frame, kinds[keep], _node_ids(kinds[keep], (id_codes[keep], distinct_ids), ego_mask[keep], names),
+    actor_names, actor_codes, vocabulary = _node_ids(kinds[keep], (id_codes[keep], distinct_ids), ego_mask[keep], names)
+    node_codes = [actor_codes]
+    parts = [(actor_frame, kinds[keep], actor_names,
               np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
                                np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
                                _blinker(columns.signals[keep])]))]  # fmt: skip
-    for kind, ptr, ids, position, heading in (
-        (light, columns.light_ptr, columns.light_id, columns.light_position_m, columns.light_heading_rad),
-        (sign, columns.sign_ptr, columns.sign_id, columns.sign_position_m, columns.sign_heading_rad),
+    for kind, ptr, field, position, heading in (
+        (light, columns.light_ptr, "light_id", columns.light_position_m, columns.light_heading_rad),
+        (sign, columns.sign_ptr, "sign_id", columns.sign_position_m, columns.sign_heading_rad),
     ):
-        if kind is None or ids.shape[0] == 0:
+        n = getattr(columns, field).shape[0]
+        if kind is None or n == 0:
             continue
-        n = ids.shape[0]
         fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M, 0.0], (n, 1))
-        parts.append((np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), names[kind] + "_" + ids,
+        fixture_names, fixture_codes, fixture_vocabulary = _fixture_ids(names[kind], columns, field)
+        node_codes.append(fixture_codes + len(vocabulary))  # one vocabulary for every part
+        vocabulary.extend(fixture_vocabulary)
+        parts.append((np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), fixture_names,
                       np.column_stack([position, heading, fixed])))  # fmt: skip
     # Slots per frame: the actors (ego first), then lights, then signs, each in row order. Every
     # part's rows are frame-sorted, so a row's slot is its part's offset in the frame plus its
@@ -191,13 +211,15 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     kinds = np.concatenate([p[1] for p in parts])
     ids = np.concatenate([p[2] for p in parts])
     num = np.concatenate([p[3] for p in parts]).T
-    return _assemble_columns(columns, config, frame_of, slot_of, ids, kinds, num, counts, clip_id)
+    coded = (np.concatenate(node_codes), tuple(vocabulary))
+    return _assemble_columns(columns, config, frame_of, slot_of, ids, coded, kinds, num, counts, clip_id)
 
 
 def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of: np.ndarray, slot_of: np.ndarray,
-                      ids: np.ndarray, kinds: np.ndarray, num: np.ndarray, counts: np.ndarray,
-                      clip_id: str | None) -> FrameBatch:  # fmt: skip
-    """The batch of entity rows placed at ``(frame_of, slot_of)`` (int ``[N]``), ``counts`` slots per frame."""
+                      ids: np.ndarray, coded: tuple[np.ndarray, tuple[str, ...]], kinds: np.ndarray, num: np.ndarray,
+                      counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
+    """The batch of entity rows placed at ``(frame_of, slot_of)`` (int ``[N]``), ``counts`` slots per frame
+    (``coded``: the rows' node-name codes and the names they index)."""
     F = columns.num_frames
     M = int(counts.max()) if F else 1
     at = frame_of * M + slot_of  # flat positions: one index array for every padded field
@@ -211,6 +233,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of:
     kind = padded(kinds.astype(np.int64), -1, np.int64)
     node_id = np.full((F, M), "", dtype=object)
     node_id.reshape(-1)[at] = ids
+    node_code = padded(coded[0], -1, np.int64)
     x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
     lane_index = padded(num[7].astype(np.int64), -1, np.int64)
     length = padded(num[8], np.nan, np.float64)
@@ -240,4 +263,5 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of:
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
         ego_invading_lane=invading.astype(np.int64), carla=carla,
         length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
+        node_code=node_code, node_names=coded[1],
     )  # fmt: skip

@@ -26,7 +26,7 @@ from roadscene2vec.extract.relations.lanes import LaneAssignment
 from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET, dense_close_pairs, sparse_close_pairs
 from roadscene2vec.extract.relations.timing import extent_along_axes, path_pairs, timing_relations
 from roadscene2vec.extract.tables import RuleTables
-from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
+from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch, NodeIdCodes
 
 #: Frames per block of pair tensors: keeps the temporaries near the CPU caches.
 CHUNK_FRAMES = 512
@@ -246,10 +246,19 @@ class DefaultRules:
             out[at_entity] = column[valid]
             values[name] = out
         counts = np.bincount(edges.frame, minlength=F) if edges.frame.size else np.zeros(F, dtype=np.int64)
+        node_ids = tuple(ids.tolist())
+        coded = None
+        if batch.node_code is not None:  # the batch's name codes, then the lanes' and the road's
+            V = len(batch.node_names)
+            codes = np.empty(N, dtype=np.int64)
+            codes[at_entity] = batch.node_code[valid]
+            codes[at_lane] = V + lane_slot
+            codes[at_road] = V + L
+            coded = NodeIdCodes(node_ids, codes, (*batch.node_names, *self.lane_names[:L].tolist(), "road"))
         return GraphBatch(
-            frame_index=np.asarray(batch.frame_index, dtype=np.int64), node_ptr=node_ptr, node_ids=tuple(ids.tolist()),
+            frame_index=np.asarray(batch.frame_index, dtype=np.int64), node_ptr=node_ptr, node_ids=node_ids,
             node_kind=kinds, node_values={name: values[name] for name in NODE_COLUMNS},
             edge_ptr=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
             edge_index=np.stack([edges.source, edges.target]).astype(np.int64, copy=False).reshape(2, -1),
-            edge_type=edges.relation.astype(np.int64, copy=False),
+            edge_type=edges.relation.astype(np.int64, copy=False), node_id_codes=coded,
         )  # fmt: skip

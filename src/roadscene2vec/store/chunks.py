@@ -15,7 +15,8 @@ from itertools import chain
 
 import numpy as np
 
-from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
+from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch, NodeIdCodes
+from roadscene2vec.util.codes import merge_codes
 
 #: Default padded actor pairs per chunk (about 4,000 actors x 1 frame, or 450 x 20).
 DEFAULT_PAIR_BUDGET = 16_000_000
@@ -56,15 +57,21 @@ def concat_graphs(batches: Sequence[GraphBatch]) -> GraphBatch:
         offsets = np.cumsum([0] + [int(getattr(b, name)[-1]) for b in batches])
         return np.concatenate([[0]] + [np.asarray(getattr(b, name))[1:] + off for b, off in zip(batches, offsets, strict=False)])
 
+    node_ids = tuple(chain.from_iterable(b.node_ids for b in batches))  # C-level: no Python step per node
+    coded = [b.coded_node_ids() for b in batches]
+    codes = None
+    if all(c is not None for c in coded):  # the extractor's codes, on one vocabulary
+        codes = NodeIdCodes(node_ids, *merge_codes(coded))
     return GraphBatch(
         frame_index=np.concatenate([b.frame_index for b in batches]).astype(np.int64),
         node_ptr=ptr("node_ptr").astype(np.int64),
-        node_ids=tuple(chain.from_iterable(b.node_ids for b in batches)),  # C-level: no Python step per node
+        node_ids=node_ids,
         node_kind=np.concatenate([b.node_kind for b in batches]),
         node_values={k: np.concatenate([np.asarray(b.node_values[k]) for b in batches]) for k in NODE_COLUMNS},
         edge_ptr=ptr("edge_ptr").astype(np.int64),
         edge_index=np.concatenate([b.edge_index for b in batches], axis=1),
         edge_type=np.concatenate([b.edge_type for b in batches]),
+        node_id_codes=codes,
     )
 
 
@@ -82,13 +89,16 @@ def split_graphs(graphs: GraphBatch, frames: Sequence[int]) -> list[GraphBatch]:
     if int(bounds[-1]) != graphs.num_frames:
         raise ValueError(f"split_graphs: {int(bounds[-1])} frames asked of a batch of {graphs.num_frames}")
     node_ptr, edge_ptr = np.asarray(graphs.node_ptr), np.asarray(graphs.edge_ptr)
+    coded = graphs.coded_node_ids()
     out = []
     for f0, f1 in zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True):
         n0, n1, e0, e1 = int(node_ptr[f0]), int(node_ptr[f1]), int(edge_ptr[f0]), int(edge_ptr[f1])
+        ids = graphs.node_ids[n0:n1]
         out.append(GraphBatch(
             frame_index=np.asarray(graphs.frame_index[f0:f1], dtype=np.int64), node_ptr=node_ptr[f0 : f1 + 1] - n0,
-            node_ids=graphs.node_ids[n0:n1], node_kind=graphs.node_kind[n0:n1],
+            node_ids=ids, node_kind=graphs.node_kind[n0:n1],
             node_values={k: np.asarray(v)[n0:n1] for k, v in graphs.node_values.items()},
             edge_ptr=edge_ptr[f0 : f1 + 1] - e0, edge_index=graphs.edge_index[:, e0:e1], edge_type=graphs.edge_type[e0:e1],
+            node_id_codes=None if coded is None else NodeIdCodes(ids, coded.codes[n0:n1], coded.vocabulary),
         ))  # fmt: skip
     return out

@@ -17,6 +17,7 @@ from roadscene2vec.store.chunks import concat_graphs
 from roadscene2vec.store.records import ClipRecord, ExtractedClip
 from roadscene2vec.store.schema import CLIPS_SCHEMA, EDGES_SCHEMA, FRAMES_SCHEMA, NODES_SCHEMA
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
+from roadscene2vec.util.codes import renumber_first_seen
 
 
 def _column(values: list, field: pa.Field) -> pa.Array:
@@ -118,6 +119,14 @@ def build_tables(
     return part_tables([c.record for c in clips], graphs, frames, stamps, node_kinds, relations)
 
 
+def _node_id_column(graphs: GraphBatch) -> pa.DictionaryArray:
+    """The ``node_id`` column: ``encode_strings(graphs.node_ids)``, from the extractor's codes when it kept them."""
+    coded = graphs.coded_node_ids()
+    if coded is None:
+        return arrow.encode_strings(graphs.node_ids)
+    return arrow.dictionary(*renumber_first_seen(coded.codes, coded.vocabulary))
+
+
 def _checked_concat(clips: Sequence[ExtractedClip], num_kinds: int, num_relations: int) -> GraphBatch:
     """The clips' graphs one after the other, checked as :func:`check_graphs` checks each clip.
 
@@ -193,7 +202,7 @@ def part_tables(records: Sequence[ClipRecord] | pa.Table, graphs: GraphBatch, fr
             arrow.dictionary(frame_clip[node_frame], clip_ids),
             arrow.numeric(frame_index[node_frame], pa.int64()),
             arrow.numeric(node_row.astype(np.int32), pa.int32()),
-            arrow.encode_strings(graphs.node_ids),
+            _node_id_column(graphs),
             arrow.dictionary(node_kind, node_kinds),
             arrow.numeric(node_kind.astype(np.int32), pa.int32()),
             *values,

@@ -126,6 +126,26 @@ class FrameGraph:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
+class NodeIdCodes:
+    """:attr:`GraphBatch.node_ids` as integer codes, kept by the extractor for the store's writer.
+
+    The writer stores node ids dictionary-coded; coding 120,000 ids again by hashing them took
+    a twentieth of a re-extraction (2026-12-25). A batch trusts the codes only for the very tuple
+    they were made for (:meth:`GraphBatch.coded_node_ids`), so a batch rebuilt with other ids
+    (``dataclasses.replace``) falls back to coding its strings.
+
+    Attributes:
+        ids: The node ids the codes describe.
+        codes: int64 ``[N]``, ``vocabulary[codes[i]] == ids[i]``.
+        vocabulary: The names coded (entries may repeat; not all need be used).
+    """
+
+    ids: tuple[str, ...]
+    codes: np.ndarray
+    vocabulary: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
 class GraphBatch:
     """The graphs of many frames, concatenated (what a vectorised extractor returns at once).
 
@@ -141,6 +161,7 @@ class GraphBatch:
         edge_ptr: int64 ``[F + 1]`` offsets into the edge arrays.
         edge_index: int64 ``[2, E]``, frame-local node rows.
         edge_type: int64 ``[E]``.
+        node_id_codes: The node ids' codes, when the extractor kept them (:class:`NodeIdCodes`).
     """
 
     frame_index: np.ndarray
@@ -151,6 +172,12 @@ class GraphBatch:
     edge_ptr: np.ndarray
     edge_index: np.ndarray
     edge_type: np.ndarray
+    node_id_codes: NodeIdCodes | None = None
+
+    def coded_node_ids(self) -> NodeIdCodes | None:
+        """The codes of :attr:`node_ids`, if this batch carries codes made for this very tuple."""
+        coded = self.node_id_codes
+        return coded if coded is not None and coded.ids is self.node_ids else None
 
     @property
     def num_frames(self) -> int:

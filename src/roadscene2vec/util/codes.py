@@ -154,6 +154,31 @@ def concat_first_seen(parts: Sequence[StringCodes]) -> tuple[np.ndarray, list[st
     return _first_seen(*_merged(parts))
 
 
+def merge_codes(parts: Sequence[Any]) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Codes of several coded arrays one after the other, on the union of their vocabularies.
+
+    Args:
+        parts: Objects with ``codes`` (int ``[n_k]``) and ``vocabulary`` (strings), such as
+            :class:`StringCodes`; a vocabulary's entries may repeat.
+
+    Returns:
+        ``(codes, vocabulary)``: int64 codes into the union (distinct entries, each part's in
+        order, first kept).
+    """
+    return _merged(parts)
+
+
+def renumber_first_seen(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[np.ndarray, list[str]]:
+    """``first_seen_codes`` of the strings ``vocabulary[codes]``, from the codes alone (no string of
+    the array is hashed; the vocabulary's entries may repeat)."""
+    codes = np.asarray(codes, dtype=np.int64)
+    distinct = list(dict.fromkeys(vocabulary))
+    if len(distinct) != len(vocabulary):  # repeated entries: one code per string first
+        index = {value: code for code, value in enumerate(distinct)}
+        codes = np.asarray([index[v] for v in vocabulary], dtype=np.int64)[codes]
+    return _first_seen(codes, distinct)
+
+
 def _merged(parts: Sequence[StringCodes]) -> tuple[np.ndarray, tuple[str, ...]]:
     """The parts' codes one after the other, on the union of their vocabularies (first entries first)."""
     vocabulary = list(dict.fromkeys(chain.from_iterable(p.vocabulary for p in parts)))
