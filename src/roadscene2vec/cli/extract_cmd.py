@@ -14,6 +14,7 @@ store made another way is refused.
 
 from __future__ import annotations
 
+import gc
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
@@ -118,8 +119,10 @@ def extract(
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None
+    from roadscene2vec.ingest.reextract import reextract_store
+
     report = None
-    with _progress(err) as (bar, task):
+    with _frozen_heap(), _progress(err) as (bar, task):
 
         def advance(done: int, total: int, clip_id: str) -> None:
             bar.update(task, completed=done, total=total, description=f"extracting {clip_id}")
@@ -127,8 +130,6 @@ def extract(
         try:
             if input_root is None:  # then from_store is set (checked above)
                 assert from_store is not None
-                from roadscene2vec.ingest.reextract import reextract_store
-
                 report = reextract_store(from_store, output, cfg, options, progress=advance)
             else:
                 report = extract_dataset(input_root, output, cfg, options, folders=folders, progress=advance,
@@ -151,6 +152,23 @@ def extract(
             err.print(f"[red]error:[/red] {exc}", highlight=False)
             raise typer.Exit(code=2) from None
     _summary(Console(), report)
+
+
+@contextmanager
+def _frozen_heap():
+    """The objects alive now left out of the cyclic collector's walks while the job runs.
+
+    They are what the imports made (modules, classes, functions: about 45,000 objects), which
+    live as long as the process: a full collection during an extraction walked all of them
+    (27-36 ms of a 0.4 s ingest of 100 clips; the command took 12-17 % less without it). They
+    are handed back afterwards, so that a caller running several commands in one process
+    (tests) leaks nothing.
+    """
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def _threads_per_worker(workers: int) -> int | None:
