@@ -42,17 +42,3 @@ def test_one_command_app_behaves_as_the_whole_app(name):
     for args in ([name, "--help"], [name, "--no-such-option"]):
         whole, one = runner.invoke(cli_main.app, args), runner.invoke(cli_main.app_for(args), args)
         assert (one.exit_code, one.output) == (whole.exit_code, whole.output)
-
-
-def test_extract_freezes_the_heap_only_while_it_runs():
-    import gc
-
-    from roadscene2vec.cli.extract_cmd import _frozen_heap
-
-    before = gc.get_freeze_count()
-    with _frozen_heap():
-        assert gc.get_freeze_count() > before
-    assert gc.get_freeze_count() == before
-    with pytest.raises(RuntimeError), _frozen_heap():
-        raise RuntimeError("a failed job")
-    assert gc.get_freeze_count() == before

@@ -14,7 +14,6 @@ store made another way is refused.
 
 from __future__ import annotations
 
-import gc
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
@@ -122,7 +121,7 @@ def extract(
     from roadscene2vec.ingest.reextract import reextract_store
 
     report = None
-    with _frozen_heap(), _progress(err) as (bar, task):
+    with _progress(err) as (bar, task):
 
         def advance(done: int, total: int, clip_id: str) -> None:
             bar.update(task, completed=done, total=total, description=f"extracting {clip_id}")
@@ -152,23 +151,6 @@ def extract(
             err.print(f"[red]error:[/red] {exc}", highlight=False)
             raise typer.Exit(code=2) from None
     _summary(Console(), report)
-
-
-@contextmanager
-def _frozen_heap():
-    """The objects alive now left out of the cyclic collector's walks while the job runs.
-
-    They are what the imports made (modules, classes, functions: about 45,000 objects), which
-    live as long as the process: a full collection during an extraction walked all of them
-    (27-36 ms of a 0.4 s ingest of 100 clips; the command took 12-17 % less without it). They
-    are handed back afterwards, so that a caller running several commands in one process
-    (tests) leaks nothing.
-    """
-    gc.freeze()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
 
 
 def _threads_per_worker(workers: int) -> int | None:

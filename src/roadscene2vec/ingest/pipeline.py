@@ -32,6 +32,7 @@ from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo
 from roadscene2vec.store.records import SkipRecord
 from roadscene2vec.store.writer import StoreWriter
+from roadscene2vec.util.heap import frozen_heap
 
 __all__ = ["ExtractOptions", "ExtractReport", "ExtractionFailedError", "extract_dataset", "list_clip_folders"]
 
@@ -123,21 +124,23 @@ def extract_dataset(
     # A custom reader or extractor gains nothing from groups (process_folders runs them folder by
     # folder): one folder per work item keeps their interrupt granularity.
     group_clips = part_clips if fast else 1
-    try:
-        with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs, group_clips)) as results:
-            for done, (folder, outcome) in enumerate(results, start=1):
-                if outcome.error is not None:
-                    raise ExtractionFailedError(str(folder), outcome.error) from outcome.error
-                buffer.take(outcome)
-                if progress is not None:
-                    progress(done, len(todo), folder.name)
-    finally:
+    # frozen_heap: the full collections of the cyclic GC no longer walk the imports' objects.
+    with frozen_heap():
         try:
-            buffer.flush()  # commit what was finished, also on error/interrupt
+            with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs, group_clips)) as results:
+                for done, (folder, outcome) in enumerate(results, start=1):
+                    if outcome.error is not None:
+                        raise ExtractionFailedError(str(folder), outcome.error) from outcome.error
+                    buffer.take(outcome)
+                    if progress is not None:
+                        progress(done, len(todo), folder.name)
         finally:
-            writer.close()
-            report.store_counts = writer.manifest.counts()
-            report.seconds = time.perf_counter() - started
+            try:
+                buffer.flush()  # commit what was finished, also on error/interrupt
+            finally:
+                writer.close()
+                report.store_counts = writer.manifest.counts()
+                report.seconds = time.perf_counter() - started
     return report
 
 

@@ -39,6 +39,7 @@ from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
 from roadscene2vec.store.writer import StoreWriter
 from roadscene2vec.types.columns import ColumnarClip
+from roadscene2vec.util.heap import frozen_heap
 
 
 def reextract_store(
@@ -85,16 +86,17 @@ def reextract_store(
     skip = options.on_error == "skip"
     buffer = ClipBuffer(writer, report, chunk_clips=options.part_clips(fast_source=True), skip_errors=skip)
     done = 0
-    try:
-        for part in manifest.parts:
-            done = _reextract_part(source, part, buffer, config, options, progress, done, total)
-    finally:
+    with frozen_heap():  # the full collections of the cyclic GC no longer walk the imports' objects
         try:
-            buffer.flush()
+            for part in manifest.parts:
+                done = _reextract_part(source, part, buffer, config, options, progress, done, total)
         finally:
-            writer.close()
-            report.store_counts = writer.manifest.counts()
-            report.seconds = time.perf_counter() - started
+            try:
+                buffer.flush()
+            finally:
+                writer.close()
+                report.store_counts = writer.manifest.counts()
+                report.seconds = time.perf_counter() - started
     return report
 
 
