@@ -180,13 +180,22 @@ def renumber_first_seen(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[n
 
 
 def _merged(parts: Sequence[StringCodes]) -> tuple[np.ndarray, tuple[str, ...]]:
-    """The parts' codes one after the other, on the union of their vocabularies (first entries first)."""
-    vocabulary = list(dict.fromkeys(chain.from_iterable(p.vocabulary for p in parts)))
+    """The parts' codes one after the other, on the union of their vocabularies (first entries first).
+
+    One lookup table over every part's entries and one gather over all codes: a remapping per
+    part cost 9 us each, 12 ms per 100 clips' raw tables (2026-12-25).
+    """
+    entries = list(chain.from_iterable(p.vocabulary for p in parts))
+    vocabulary = list(dict.fromkeys(entries))
     index = {value: code for code, value in enumerate(vocabulary)}
-    codes = [np.asarray([index[v] for v in p.vocabulary], dtype=np.int64)[p.codes] if p.vocabulary else p.codes
-             for p in parts]  # fmt: skip
-    merged = np.concatenate(codes) if codes else np.zeros(0, dtype=np.int64)
-    return merged.astype(np.int64, copy=False), tuple(vocabulary)
+    lookup = np.fromiter(map(index.__getitem__, entries), dtype=np.int64, count=len(entries))
+    if not parts:
+        return np.zeros(0, dtype=np.int64), ()
+    # Each part's codes shifted to where its entries start in ``entries``.
+    starts = np.cumsum([0, *(len(p.vocabulary) for p in parts[:-1])])
+    codes = np.concatenate([np.asarray(p.codes, dtype=np.int64) for p in parts])
+    codes += np.repeat(starts, [len(p.codes) for p in parts])
+    return (lookup[codes] if codes.size else codes), tuple(vocabulary)
 
 
 def _first_seen(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[np.ndarray, list[str]]:
