@@ -118,8 +118,6 @@ def extract(
     except (RoadScene2VecError, OSError) as exc:
         err.print(f"[red]error:[/red] {exc}", highlight=False)
         raise typer.Exit(code=2) from None
-    from roadscene2vec.ingest.reextract import reextract_store
-
     report = None
     with _progress(err) as (bar, task):
 
@@ -129,6 +127,8 @@ def extract(
         try:
             if input_root is None:  # then from_store is set (checked above)
                 assert from_store is not None
+                from roadscene2vec.ingest.reextract import reextract_store
+
                 report = reextract_store(from_store, output, cfg, options, progress=advance)
             else:
                 report = extract_dataset(input_root, output, cfg, options, folders=folders, progress=advance,

@@ -76,8 +76,8 @@ def app_for(args: Sequence[str]) -> typer.Typer:
     """The app to run ``rs2v ARGS`` with: only the command ``args`` starts with, else all of them.
 
     Typer builds the Click command of every registered command on each run (their signatures
-    and annotations read again): 60-120 ms of every command's start here with 19 commands, for
-    one of them. ``rs2v --help``, ``rs2v --version`` and an unknown command get the whole app.
+    and annotations read again): 49-54 ms of every command's start here with 19 commands,
+    against 5-7 ms for one (2026-12-25). ``rs2v --help``, ``rs2v --version`` and an unknown command get the whole app.
     """
     module = MODULE_OF_COMMAND.get(args[0]) if args else None
     if module is None:

@@ -129,8 +129,8 @@ class FrameGraph:
 class NodeIdCodes:
     """:attr:`GraphBatch.node_ids` as integer codes, kept by the extractor for the store's writer.
 
-    The writer stores node ids dictionary-coded; coding 120,000 ids again by hashing them took
-    a twentieth of a re-extraction (2026-12-25). A batch trusts the codes only for the very tuple
+    The writer stores node ids dictionary-coded; coding the 120,000 ids of 100 clips again by
+    hashing them took 6-8 ms of a 0.15 s re-extraction (2026-12-25). A batch trusts the codes only for the very tuple
     they were made for (:meth:`GraphBatch.coded_node_ids`), so a batch rebuilt with other ids
     (``dataclasses.replace``) falls back to coding its strings.
 

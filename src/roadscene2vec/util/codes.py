@@ -112,13 +112,9 @@ class StringCodes:
             ValueError: A code outside ``vocabulary``.
         """
         codes = np.asarray(codes).astype(np.int64, copy=False)
-        vocab = list(vocabulary)
-        if codes.size and (int(codes.min()) < 0 or int(codes.max()) >= len(vocab)):
+        if codes.size and (int(codes.min()) < 0 or int(codes.max()) >= len(vocabulary)):
             raise ValueError("string code outside its vocabulary")
-        distinct = list(dict.fromkeys(vocab))
-        if len(distinct) != len(vocab):  # repeated entries: one code per string
-            index = {value: code for code, value in enumerate(distinct)}
-            codes = np.asarray([index[v] for v in vocab], dtype=np.int64)[codes]
+        codes, distinct = _on_distinct(codes, vocabulary)
         table = np.empty(len(distinct), dtype=object)
         table[:] = distinct
         return StringCodes(table[codes], codes, tuple(distinct))
@@ -143,7 +139,7 @@ def concat_string_codes(parts: Sequence[StringCodes], strings: np.ndarray | None
         parts: The coded arrays.
         strings: ``np.concatenate`` of the parts' strings, when the caller has it (else made here).
     """
-    codes, vocabulary = _merged(parts)
+    codes, vocabulary = merge_codes(parts)
     if strings is None:
         strings = np.concatenate([p.strings for p in parts]) if parts else np.zeros(0, dtype=object)
     return StringCodes(strings, codes, vocabulary)
@@ -151,11 +147,29 @@ def concat_string_codes(parts: Sequence[StringCodes], strings: np.ndarray | None
 
 def concat_first_seen(parts: Sequence[StringCodes]) -> tuple[np.ndarray, list[str]]:
     """``first_seen_codes`` of the parts' strings one after the other, from their codes alone."""
-    return _first_seen(*_merged(parts))
+    return _first_seen(*merge_codes(parts))
+
+
+def renumber_first_seen(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[np.ndarray, list[str]]:
+    """``first_seen_codes`` of the strings ``vocabulary[codes]``, from the codes alone (no string of
+    the array is hashed; the vocabulary's entries may repeat)."""
+    return _first_seen(*_on_distinct(np.asarray(codes, dtype=np.int64), vocabulary))
+
+
+def _on_distinct(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[np.ndarray, list[str]]:
+    """int64 ``codes`` into ``vocabulary`` recoded into its distinct entries (first kept), and those entries."""
+    distinct = list(dict.fromkeys(vocabulary))
+    if len(distinct) == len(vocabulary):
+        return codes, distinct
+    index = {value: code for code, value in enumerate(distinct)}  # repeated entries: one code per string
+    return np.asarray([index[v] for v in vocabulary], dtype=np.int64)[codes], distinct
 
 
 def merge_codes(parts: Sequence[Any]) -> tuple[np.ndarray, tuple[str, ...]]:
     """Codes of several coded arrays one after the other, on the union of their vocabularies.
+
+    One lookup table over every part's entries and one gather over all codes, not a remapping
+    per part (13 string columns of 100 clips: 5.1-5.8 against 5.8-7.3 ms, 2026-12-25).
 
     Args:
         parts: Objects with ``codes`` (int ``[n_k]``) and ``vocabulary`` (strings), such as
@@ -165,32 +179,12 @@ def merge_codes(parts: Sequence[Any]) -> tuple[np.ndarray, tuple[str, ...]]:
         ``(codes, vocabulary)``: int64 codes into the union (distinct entries, each part's in
         order, first kept).
     """
-    return _merged(parts)
-
-
-def renumber_first_seen(codes: np.ndarray, vocabulary: Sequence[str]) -> tuple[np.ndarray, list[str]]:
-    """``first_seen_codes`` of the strings ``vocabulary[codes]``, from the codes alone (no string of
-    the array is hashed; the vocabulary's entries may repeat)."""
-    codes = np.asarray(codes, dtype=np.int64)
-    distinct = list(dict.fromkeys(vocabulary))
-    if len(distinct) != len(vocabulary):  # repeated entries: one code per string first
-        index = {value: code for code, value in enumerate(distinct)}
-        codes = np.asarray([index[v] for v in vocabulary], dtype=np.int64)[codes]
-    return _first_seen(codes, distinct)
-
-
-def _merged(parts: Sequence[StringCodes]) -> tuple[np.ndarray, tuple[str, ...]]:
-    """The parts' codes one after the other, on the union of their vocabularies (first entries first).
-
-    One lookup table over every part's entries and one gather over all codes: a remapping per
-    part cost 9 us each, 12 ms per 100 clips' raw tables (2026-12-25).
-    """
+    if not parts:
+        return np.zeros(0, dtype=np.int64), ()
     entries = list(chain.from_iterable(p.vocabulary for p in parts))
     vocabulary = list(dict.fromkeys(entries))
     index = {value: code for code, value in enumerate(vocabulary)}
     lookup = np.fromiter(map(index.__getitem__, entries), dtype=np.int64, count=len(entries))
-    if not parts:
-        return np.zeros(0, dtype=np.int64), ()
     # Each part's codes shifted to where its entries start in ``entries``.
     starts = np.cumsum([0, *(len(p.vocabulary) for p in parts[:-1])])
     codes = np.concatenate([np.asarray(p.codes, dtype=np.int64) for p in parts])

@@ -107,8 +107,9 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
 
     Returns:
         Every ``FrameColumns`` field except ``timestamp_s`` (strings as object arrays, and their
-        codes in ``string_codes``), with consistent shapes and offsets; ``None`` when there is no usable sidecar for this JSON
-        (absent, stale, unreadable, newer format, malformed): the caller reads the JSON then.
+        codes in ``string_codes``), with consistent shapes and offsets; ``None`` when there is
+        no usable sidecar for this JSON (absent, stale, unreadable, newer format, malformed):
+        the caller reads the JSON then.
         Values are not range-checked here (the columnar reader does that for both paths).
     """
     path = Path(folder) / "rs2v" / EXACT_SIDECAR
