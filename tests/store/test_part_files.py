@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fixtures.store_synthetic import synthetic_clips
@@ -41,3 +42,23 @@ def test_part_files_encoded_in_memory_equal_those_written_to_disk(tmp_path, open
         assert file_sha256(path) == digest, table
         (other,) = (tmp_path / "disk" / table).glob("part-*.parquet")
         assert path.read_bytes() == other.read_bytes(), table
+
+
+def test_part_files_encode_ints_as_deltas_and_strings_with_dictionaries(tmp_path, open_writer):
+    clips = synthetic_clips(3, num_frames=4, num_cars=2)
+    with open_writer(tmp_path / "s") as writer:
+        writer.write(clips)
+    for table in ("frames", "nodes", "edges", "clips"):
+        path = next((tmp_path / "s" / table).glob("part-*.parquet"))
+        schema = pq.read_schema(path)
+        group = pq.ParquetFile(path).metadata.row_group(0)
+        for i in range(group.num_columns):
+            column = group.column(i)
+            kind = schema.field(column.path_in_schema).type
+            if pa.types.is_integer(kind):
+                assert "DELTA_BINARY_PACKED" in column.encodings, (table, column.path_in_schema)
+                assert column.dictionary_page_offset is None, (table, column.path_in_schema)
+            elif pa.types.is_dictionary(kind) or pa.types.is_string(kind):
+                assert column.has_dictionary_page, (table, column.path_in_schema)
+            elif pa.types.is_floating(kind):
+                assert not column.has_dictionary_page, (table, column.path_in_schema)

@@ -64,12 +64,28 @@ COMPRESSION = "lz4"
 
 
 def _dictionary_columns(schema: pa.Schema) -> list[str]:
-    """Columns written with Parquet dictionary pages: all but floats.
+    """Columns written with Parquet dictionary pages: strings (ids, kinds, names).
 
-    Float columns (positions, features) rarely repeat a value, so a dictionary page is built,
-    overflows and is abandoned: it cost a third of the write time and made files larger.
+    Float columns (positions, features) rarely repeat a value: a dictionary page is built,
+    overflows and is abandoned. Integer columns go to :func:`_delta_columns` instead.
     """
-    return [field.name for field in schema if not pa.types.is_floating(field.type)]
+    return [field.name for field in schema if _is_text(field.type)]
+
+
+def _is_text(kind: pa.DataType) -> bool:
+    return pa.types.is_dictionary(kind) or pa.types.is_string(kind) or pa.types.is_large_string(kind)
+
+
+def _delta_columns(schema: pa.Schema) -> dict[str, str]:
+    """Integer columns (frame numbers, rows, lane and road ids) with Parquet's delta encoding.
+
+    They are sorted or repeat in runs, so their deltas pack into a few bits. Against dictionary
+    pages, on the 9 tables of 100 highway clips (2026-12-25, best of 15, alternated twice): the
+    part files take 31-36 against 43-48 ms to write and 12-14 against 19-23 ms to read, at the
+    same size (7.06 against 7.05 MB). Readers of Parquet 2 encodings (pyarrow, DuckDB, Spark,
+    polars) read them; the encoding is recorded per column chunk, so older parts read as before.
+    """
+    return {field.name: "DELTA_BINARY_PACKED" for field in schema if pa.types.is_integer(field.type)}
 
 
 #: Columns with min/max statistics in part files: the keys a query filters on (DuckDB and pyarrow
@@ -96,6 +112,7 @@ def _write_part_file(table: pa.Table, path: Path) -> str:
     empty table; a part has 9 files).
     """
     options = {"compression": COMPRESSION, "use_dictionary": _dictionary_columns(table.schema),
+               "column_encoding": _delta_columns(table.schema),
                "write_statistics": _statistics_columns(table.schema)}  # fmt: skip
     if table.nbytes > IN_MEMORY_TABLE_BYTES:  # memory stays bounded: no second copy of a big table
         with atomic.atomic_path(path) as tmp:
