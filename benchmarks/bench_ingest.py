@@ -7,15 +7,16 @@ process pinned to one core with one thread:
   tables), and the whole ``rs2v extract`` command including interpreter start-up (with the
   package's bytecode compiled beforehand, as an installed package has it);
 * ``re-extraction``: ``reextract_store`` from that store's raw tables with another config (the
-  default rules with distances in metres);
+  default rules with distances in metres), in a process of its own as ``rs2v extract
+  --from-store`` runs (not in the first ingest's, whose heap is warm);
 * ``original`` (with ``--original PATH``, an export of AICPS/roadscene2vec outside this
   repository, run with ``PYTHONPATH=PATH`` and ``--original-python``): ``CarlaExtractor.load()``
   with its default config on the same folders, counting the clips it extracts whole.
 
 Prints seconds, frames/s and the ratios measured in this one run (by wall time, and by CPU time,
 which other processes on a busy machine disturb less), plus the load average. Our figures are
-medians of ``--repeat`` fresh-process runs (default 5), the original's of ``--original-repeat``
-(default 3), alternated with ours. Run:
+medians of ``--repeat`` fresh-process runs (default 5), each writing new stores (nothing to
+delete first), the original's of ``--original-repeat`` (default 3), alternated with ours. Run:
 ``python benchmarks/bench_ingest.py --original /tmp/rs2v-original --original-python /tmp/venv/bin/python``.
 """
 
@@ -38,15 +39,14 @@ from pathlib import Path
 from roadscene2vec.extract import load_extraction_config
 from roadscene2vec.ingest import ExtractOptions, extract_dataset
 from roadscene2vec.ingest.reextract import reextract_store
-data, store, again, other = map(Path, sys.argv[1:5])
+mode, data, store, again, other = sys.argv[1], *map(Path, sys.argv[2:6])
 t, c = time.perf_counter(), time.process_time()
-report = extract_dataset(data, store, load_extraction_config(), ExtractOptions(overwrite=True))
-first, first_cpu = time.perf_counter() - t, time.process_time() - c
-t, c = time.perf_counter(), time.process_time()
-re = reextract_store(store, again, load_extraction_config(other), ExtractOptions(overwrite=True))
-second, second_cpu = time.perf_counter() - t, time.process_time() - c
-print(json.dumps({"first_s": first, "frames": report.frames, "clips": report.written, "first_cpu_s": first_cpu,
-                  "re_s": second, "re_frames": re.frames, "re_cpu_s": second_cpu}))
+if mode == "first":
+    report = extract_dataset(data, store, load_extraction_config(), ExtractOptions())
+else:
+    report = reextract_store(store, again, load_extraction_config(other), ExtractOptions())
+seconds, cpu = time.perf_counter() - t, time.process_time() - c
+print(json.dumps({mode + "_s": seconds, mode + "_cpu_s": cpu, mode + "_frames": report.frames, mode + "_clips": report.written}))
 """
 
 ORIGINAL = """
@@ -119,8 +119,10 @@ def main() -> None:
     runs, commands, originals = [], [], []
     for k in range(max(args.repeat, args.original_repeat if args.original is not None else 0)):
         if k < args.repeat:
-            runs.append(_last_json(_pinned([sys.executable, "-c", OURS, str(data), str(work / "s1"), str(work / "s2"),
-                                            str(other)]).stdout))  # fmt: skip
+            stores = [str(work / f"s1-{k}"), str(work / f"s2-{k}"), str(other)]
+            run = _last_json(_pinned([sys.executable, "-c", OURS, "first", str(data), *stores]).stdout)
+            run.update(_last_json(_pinned([sys.executable, "-c", OURS, "re", str(data), *stores]).stdout))
+            runs.append(run)
             started = time.perf_counter()
             _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
             commands.append(time.perf_counter() - started)
@@ -129,10 +131,10 @@ def main() -> None:
     ours = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
     spread = {key: (min(r[key] for r in runs), max(r[key] for r in runs)) for key in ("first_s", "re_s")}
     cli_s = statistics.median(commands)
-    frames = ours["frames"]
+    frames = ours["first_frames"]
     print(f"ours: medians of {args.repeat} runs; first ingest {spread['first_s'][0]:.2f}-{spread['first_s'][1]:.2f} s, "
           f"re-extraction {spread['re_s'][0]:.2f}-{spread['re_s'][1]:.2f} s, command {min(commands):.2f}-{max(commands):.2f} s")
-    print(f"clips {ours['clips']}, frames {frames}; load average before the run {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    print(f"clips {ours['first_clips']}, frames {frames}; load average before the run {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     print(f"ours, first ingest (extract_dataset)     {ours['first_s']:7.2f} s  {frames / ours['first_s']:9.0f} frames/s")
     print(f"ours, rs2v extract command (incl. start) {cli_s:7.2f} s  {frames / cli_s:9.0f} frames/s")
     print(f"ours, re-extraction from raw (metres)    {ours['re_s']:7.2f} s  {ours['re_frames'] / ours['re_s']:9.0f} frames/s")
@@ -142,7 +144,7 @@ def main() -> None:
         orig = {**originals[0], "s": statistics.median(o["s"] for o in originals),
                 "cpu_s": statistics.median(o["cpu_s"] for o in originals)}  # fmt: skip
         print(f"original CarlaExtractor.load()           {orig['s']:7.2f} s  {orig['graphs'] / orig['s']:9.0f} frames/s "
-              f"({orig['graphs']} graphs; {orig['whole']} of {ours['clips']} clips whole, {orig['problems']} crashed; "
+              f"({orig['graphs']} graphs; {orig['whole']} of {ours['first_clips']} clips whole, {orig['problems']} crashed; "
               f"median of {len(originals)} runs, {min(o['s'] for o in originals):.2f}-{max(o['s'] for o in originals):.2f} s)")
         per_frame = orig["s"] / max(orig["graphs"], 1)
         print(f"ratio first ingest / original (per frame): {per_frame * frames / ours['first_s']:.1f}x "

@@ -42,7 +42,10 @@ class Backend:
             from concurrent.futures import ProcessPoolExecutor
 
             # spawn: the parent may run threads (progress bars), which fork would copy mid-state.
-            pool = ProcessPoolExecutor(self.options.workers, mp_context=multiprocessing.get_context("spawn"))
+            from roadscene2vec.util.heap import keep_memory_in_worker
+
+            pool = ProcessPoolExecutor(self.options.workers, mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=keep_memory_in_worker)  # fmt: skip
             self._close = lambda failed: pool.shutdown(wait=not failed, cancel_futures=True)
             return _Submit(pool.submit, 4 * self.options.workers)
         return _Submit(lambda fn, *a, **k: _Done(fn, a, k), 1)

@@ -32,7 +32,7 @@ from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo
 from roadscene2vec.store.records import SkipRecord
 from roadscene2vec.store.writer import StoreWriter
-from roadscene2vec.util.heap import frozen_heap
+from roadscene2vec.util.heap import job_heap
 
 __all__ = ["ExtractOptions", "ExtractReport", "ExtractionFailedError", "extract_dataset", "list_clip_folders"]
 
@@ -124,8 +124,9 @@ def extract_dataset(
     # A custom reader or extractor gains nothing from groups (process_folders runs them folder by
     # folder): one folder per work item keeps their interrupt granularity.
     group_clips = part_clips if fast else 1
-    # frozen_heap: the full collections of the cyclic GC no longer walk the imports' objects.
-    with frozen_heap():
+    # job_heap: the cyclic GC's full collections no longer walk the imports' objects, and freed
+    # memory is reused instead of page-faulted in again (util.heap).
+    with job_heap():
         try:
             with Backend(options, client) as submit, closing(_ordered(submit, todo, config, kwargs, group_clips)) as results:
                 for done, (folder, outcome) in enumerate(results, start=1):

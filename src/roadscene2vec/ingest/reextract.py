@@ -39,7 +39,7 @@ from roadscene2vec.store.records import ClipRecord, SkipRecord
 from roadscene2vec.store.schema import part_file_name
 from roadscene2vec.store.writer import StoreWriter
 from roadscene2vec.types.columns import ColumnarClip
-from roadscene2vec.util.heap import frozen_heap
+from roadscene2vec.util.heap import job_heap
 
 
 def reextract_store(
@@ -86,7 +86,7 @@ def reextract_store(
     skip = options.on_error == "skip"
     buffer = ClipBuffer(writer, report, chunk_clips=options.part_clips(fast_source=True), skip_errors=skip)
     done = 0
-    with frozen_heap():  # the full collections of the cyclic GC no longer walk the imports' objects
+    with job_heap():  # no GC walks over the imports' objects; freed memory reused (util.heap)
         try:
             for part in manifest.parts:
                 done = _reextract_part(source, part, buffer, config, options, progress, done, total)

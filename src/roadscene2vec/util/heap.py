@@ -1,23 +1,49 @@
-"""Long jobs with the process's older objects left out of the cyclic garbage collector's walks.
+"""Long jobs with the process's heap arranged for them: older objects left out of the cyclic
+garbage collector's walks, and freed memory kept for reuse instead of handed back at once.
 
-A full collection walks every tracked object. In a process that has just imported numpy,
-pyarrow, pydantic and this package, that is about 45,000 objects, none of them garbage: one
-full collection during the ingest of 100 clips took 27-36 ms of 0.4 s (2026-12-25). Inside
-:func:`frozen_heap` the objects alive when it started are frozen (``gc.freeze``): collections
-still run, over what the job allocates, and nothing is lost; the frozen objects are handed
-back (``gc.unfreeze``) when the outermost job ends, so a cycle that became garbage meanwhile is
-collected then.
+**Frozen objects.** A full collection walks every tracked object. In a process that has just
+imported numpy, pyarrow, pydantic and this package, that is about 45,000 objects, none of them
+garbage: one full collection during the ingest of 100 clips took 27-36 ms of 0.4 s
+(2026-12-25). Inside :func:`frozen_heap` the objects alive when it started are frozen
+(``gc.freeze``): collections still run, over what the job allocates, and nothing is lost; the
+frozen objects are handed back (``gc.unfreeze``) when the outermost job ends, so a cycle that
+became garbage meanwhile is collected then.
+
+**Kept memory.** Extraction makes many numpy temporaries of about a megabyte (one value per
+entity slot of 10,000 frames). glibc's allocator gives such blocks back to the kernel when
+they are freed (``munmap``, or trimming the top of the heap), so the next temporary of that size
+page-faults its memory in again, zero-filled: 10,000-12,000 page faults in the re-extraction of
+100 highway clips, 2,000 with the memory kept (2026-12-25). Inside :func:`kept_memory` blocks up
+to :data:`HEAP_BLOCK_LIMIT_BYTES` come from the heap and the heap is not trimmed; when the
+outermost job ends, the heap trims again as glibc's adaptive rule does at its ceiling (trim
+threshold twice the mmap threshold): the next free that leaves more than 64 MB unused at the
+top hands it back. (``malloc_trim`` at the end would hand it back at once, but took 10 ms, and
+the next job faulted all of it in again.) Only the glibc allocator is tuned (Linux); elsewhere
+the block changes nothing. :func:`job_heap` is both.
 """
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from functools import cache
+
+__all__ = ["HEAP_BLOCK_LIMIT_BYTES", "frozen_heap", "job_heap", "keep_memory_in_worker", "kept_memory"]
 
 _lock = threading.Lock()
 _depth = 0
+_kept_depth = 0
+
+#: Blocks up to this size [bytes] come from the heap inside :func:`kept_memory` (larger ones are
+#: mapped on their own): glibc's largest adaptive mmap threshold on 64-bit systems.
+HEAP_BLOCK_LIMIT_BYTES = 32 * 2**20
+#: Free memory at the top of the heap kept inside :func:`kept_memory` before it is trimmed [bytes].
+_KEPT_BYTES = 2**30
+# mallopt(3) parameter numbers (malloc.h).
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 
 
 @contextmanager
@@ -36,3 +62,54 @@ def frozen_heap() -> Iterator[None]:
             _depth -= 1
             if _depth == 0:
                 gc.unfreeze()
+
+
+@cache
+def _glibc() -> ctypes.CDLL | None:
+    """The process's C library when it is glibc (its allocator is the one tuned), else ``None``."""
+    try:
+        lib = ctypes.CDLL(None)
+        lib.gnu_get_libc_version  # noqa: B018 (only glibc has it; musl and macOS raise here)
+        lib.mallopt.argtypes, lib.mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    except (OSError, AttributeError):
+        return None
+    return lib
+
+
+def _tune(lib: ctypes.CDLL, trim_threshold: int) -> None:
+    lib.mallopt(_M_MMAP_THRESHOLD, HEAP_BLOCK_LIMIT_BYTES)
+    lib.mallopt(_M_TRIM_THRESHOLD, trim_threshold)
+
+
+@contextmanager
+def kept_memory() -> Iterator[None]:
+    """Keep freed memory in the process for the duration of the block (see the module docstring;
+    nested and concurrent blocks: the first to enter tunes, the last to leave lets the heap trim)."""
+    global _kept_depth
+    lib = _glibc()
+    with _lock:
+        if _kept_depth == 0 and lib is not None:
+            _tune(lib, _KEPT_BYTES)
+        _kept_depth += 1
+    try:
+        yield
+    finally:
+        with _lock:
+            _kept_depth -= 1
+            if _kept_depth == 0 and lib is not None:
+                _tune(lib, 2 * HEAP_BLOCK_LIMIT_BYTES)
+
+
+@contextmanager
+def job_heap() -> Iterator[None]:
+    """:func:`frozen_heap` and :func:`kept_memory` together: what an ingest or re-extraction runs in."""
+    with frozen_heap(), kept_memory():
+        yield
+
+
+def keep_memory_in_worker() -> None:
+    """:func:`kept_memory` for the rest of a worker process's life (a process pool's initializer:
+    the workers of one ingest live as long as the job)."""
+    lib = _glibc()
+    if lib is not None:
+        _tune(lib, _KEPT_BYTES)
