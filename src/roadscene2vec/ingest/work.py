@@ -13,7 +13,7 @@ failure on it, typed or not, is that clip's failure and must not stop the others
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +34,7 @@ from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks, s
 from roadscene2vec.store.prepared import PreparedClip, describe, prepare_clip
 from roadscene2vec.store.records import ExtractedClip, SkipRecord
 from roadscene2vec.store.tables import check_graphs
-from roadscene2vec.types.columns import ColumnarClip, FrameColumns
+from roadscene2vec.types.columns import ColumnarClip, FrameColumns, JoinedColumns, frame_range
 
 __all__ = ["IGNORED_REASON", "ExtractionOutcome", "default_extractor", "default_read_clip", "extract_columnar",
            "extract_columnar_many", "graph_extractor", "process_folder", "process_folders"]
@@ -195,13 +195,23 @@ def extract_columnar_many(clips: Sequence[ColumnarClip], config: ExtractionConfi
         # One check of all frames (each clip's graphs are a slice of valid frames); a failure
         # sends the clips to the one-by-one path, whose check names the clip.
         check_graphs("(a group of clips)", graphs, len(config.node_kinds), len(config.relations))
+        # Every frame kept: the batch's columns are the clips' raw frames joined. The clips keep
+        # views of them as their raw frames (their own arrays are freed), and a part of exactly
+        # these clips builds its raw tables from the join itself, not from a second one.
+        joined = None
+        if every_frame:
+            frames = tuple(c.columns.num_frames for c in clips)
+            joined = JoinedColumns(columns, tuple(c.clip_id for c in clips), frames)
+            starts = np.cumsum([0, *frames[:-1]]).tolist()
+            clips = [replace(c, columns=frame_range(columns, a, a + n)) for c, a, n in zip(clips, starts, frames, strict=True)]
         outcomes = []
         for clip, part, path in zip(clips, split_graphs(graphs, [k.num_frames for k in kept]), source_paths, strict=True):
             if part.num_frames == 0:
                 reason = f"no frames: the extractor kept none of the clip's {clip.columns.num_frames} frames"
                 outcomes.append(ExtractionOutcome(path, skip=SkipRecord(clip.clip_id, path, reason)))
                 continue
-            outcomes.append(ExtractionOutcome(path, clip=ExtractedClip.from_columns(clip, part, source_path=path)))
+            extracted = ExtractedClip.from_columns(clip, part, source_path=path, raw_joined=joined)
+            outcomes.append(ExtractionOutcome(path, clip=extracted))
         return outcomes
     except Exception:  # any failure: the caller extracts clip by clip (see Returns)
         return None

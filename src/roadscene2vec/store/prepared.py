@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import pyarrow as pa
 
 from roadscene2vec.errors import RoadScene2VecError, SourceFormatError
-from roadscene2vec.store.raw import raw_tables
+from roadscene2vec.store.raw import raw_tables, raw_tables_joined
 from roadscene2vec.store.records import ExtractedClip
 from roadscene2vec.store.tables import build_tables
+from roadscene2vec.types.columns import JoinedColumns
 
 __all__ = ["MAX_REASON_CHARS", "PreparedClip", "PreparedPart", "concat_prepared", "describe", "prepare_clip",
            "prepare_part"]
@@ -87,8 +88,32 @@ def _convert(clips: Sequence[ExtractedClip], node_kinds: Sequence[str], relation
     """The tables of ``clips`` in one build (raw-frames tables when every clip has raw frames)."""
     tables = build_tables(clips, node_kinds, relations)
     if clips and all(c.raw is not None for c in clips):
-        tables.update(raw_tables([(c.clip_id, c.raw) for c in clips]))
+        groups = _joined_groups(clips)
+        if groups is not None:  # the clips of whole groups the reader joined, in order
+            tables.update(raw_tables_joined(groups))
+        else:
+            tables.update(raw_tables([(c.clip_id, c.raw) for c in clips]))
     return tables
+
+
+def _joined_groups(clips: Sequence[ExtractedClip]) -> list[JoinedColumns] | None:
+    """The groups of joined raw frames (``ExtractedClip.raw_joined``) that ``clips`` are, whole and
+    in order, or ``None`` (a clip without one, a group not whole)."""
+    groups: list[JoinedColumns] = []
+    k = 0
+    while k < len(clips):
+        group = clips[k].raw_joined
+        if not isinstance(group, JoinedColumns):
+            return None
+        n = len(group.clip_ids)
+        members = clips[k : k + n]
+        if len(members) != n or any(c.raw_joined is not group for c in members):
+            return None
+        if tuple(c.clip_id for c in members) != group.clip_ids:
+            return None
+        groups.append(group)
+        k += n
+    return groups
 
 
 def prepare_clip(clip: ExtractedClip, node_kinds: Sequence[str], relations: Sequence[str]) -> PreparedClip:

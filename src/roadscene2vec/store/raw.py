@@ -32,7 +32,7 @@ import pyarrow as pa
 
 from roadscene2vec.errors import SourceFormatError
 from roadscene2vec.store import arrow_arrays as arrow
-from roadscene2vec.types.columns import INT_NULL, FrameColumns, concat_field
+from roadscene2vec.types.columns import INT_NULL, FrameColumns, JoinedColumns, concat_field
 from roadscene2vec.util.codes import StringCodes, concat_first_seen
 
 RAW_TABLES: tuple[str, ...] = ("raw_frames", "raw_actors", "raw_lights", "raw_signs", "raw_waypoints")
@@ -121,8 +121,42 @@ def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]
             joined[name] = concat_field(parts, name)
         return joined[name]
 
-    F = sum(p.num_frames for p in parts)
-    frame_clip = np.repeat(np.arange(len(clips)), [p.num_frames for p in parts[: len(clips)]])
+    def codes(name: str) -> tuple[np.ndarray, list[str]] | None:
+        coded = [p.coded(name) for p in parts]
+        if all(k is not None for k in coded):  # the readers' codes: no string hashed
+            return concat_first_seen(cast(list[StringCodes], coded))
+        return None
+
+    return _tables(ids, [p.num_frames for p in parts[: len(clips)]], field, codes)
+
+
+def raw_tables_joined(groups: Sequence[JoinedColumns]) -> dict[str, pa.Table]:
+    """:func:`raw_tables` of the clips of ``groups`` (one after the other), from the groups'
+    concatenations: the same tables (tested), joining a few groups instead of every clip."""
+    parts = [g.columns for g in groups]
+    joined: dict[str, np.ndarray] = {}
+
+    def field(name: str) -> np.ndarray:
+        if name not in joined:
+            joined[name] = concat_field(parts, name) if len(parts) > 1 else getattr(parts[0], name)
+        return joined[name]
+
+    def codes(name: str) -> tuple[np.ndarray, list[str]] | None:
+        coded = [p.coded(name) for p in parts]
+        if all(k is not None for k in coded):
+            return concat_first_seen(cast(list[StringCodes], coded))
+        return None
+
+    ids = [cid for g in groups for cid in g.clip_ids]
+    return _tables(ids, [n for g in groups for n in g.frames_per_clip], field, codes)
+
+
+def _tables(ids: list[str], frames_per_clip: list[int], field: Callable[[str], np.ndarray],
+            codes: Callable[[str], tuple[np.ndarray, list[str]] | None]) -> dict[str, pa.Table]:  # fmt: skip
+    """The raw tables of clips ``ids`` (``frames_per_clip`` each) whose joined fields ``field`` gives
+    (``codes``: a string field's first-seen codes and strings, when known without hashing)."""
+    F = sum(frames_per_clip)
+    frame_clip = np.repeat(np.arange(len(ids)), frames_per_clip)
     lane_frame = np.repeat(np.arange(F), np.diff(field("lane_ptr")))
     tables = {}
     for table, layout in _LAYOUT.items():
@@ -141,9 +175,9 @@ def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]
             if table == "raw_frames" and column == "frame_index":
                 continue
             names.append(column)
-            coded = [p.coded(name) for p in parts] if kind == "s" else []
-            if coded and all(k is not None for k in coded):  # the readers' codes: no string hashed
-                arrays.append(arrow.dictionary(*concat_first_seen(cast(list[StringCodes], coded))))
+            known = codes(name) if kind == "s" else None
+            if known is not None:
+                arrays.append(arrow.dictionary(*known))
                 continue
             values = field(name)
             arrays.append(_arrow(values if component is None else values[:, component], kind))

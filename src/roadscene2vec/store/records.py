@@ -117,12 +117,16 @@ class ExtractedClip:
         timestamps_s: Time of each kept frame since the clip start [s], float64 ``[F]``.
         raw: All source frames (before ``frames_limit``), for the raw-frames tables; ``None``
             when the source has none (image extraction).
+        raw_joined: The raw frames of a group of clips this one belongs to, one after the other
+            (a ``types.columns.JoinedColumns`` the group's records share), when the reader built
+            that concatenation: a part of exactly those clips takes its raw tables from it.
     """
 
     record: ClipRecord
     graphs: GraphBatch
     timestamps_s: np.ndarray
     raw: Any = None
+    raw_joined: Any = None
 
     def __post_init__(self) -> None:
         owner = f"ExtractedClip({self.record.clip_id!r})"
@@ -162,8 +166,9 @@ class ExtractedClip:
         return ExtractedClip(record=record, graphs=graphs, timestamps_s=stamps)
 
     @staticmethod
-    def from_columns(clip: Any, graphs: GraphBatch, *, source_path: str) -> ExtractedClip:
-        """Pair a :class:`~roadscene2vec.types.columns.ColumnarClip` with its graphs (keeping its raw frames).
+    def from_columns(clip: Any, graphs: GraphBatch, *, source_path: str, raw_joined: Any = None) -> ExtractedClip:
+        """Pair a :class:`~roadscene2vec.types.columns.ColumnarClip` with its graphs (keeping its raw
+        frames; ``raw_joined``: see the class docstring).
 
         Raises:
             ValidationError: A graph's frame index is not a frame of the clip.
@@ -178,4 +183,5 @@ class ExtractedClip:
             num_frames=graphs.num_frames, frame_period_s=clip.frame_period_s, labels=clip.labels,
             ignored=clip.ignored, source_path=str(source_path), metadata=dict(clip.metadata),
         )  # fmt: skip
-        return ExtractedClip(record=record, graphs=graphs, timestamps_s=columns.timestamp_s[at], raw=columns)
+        return ExtractedClip(record=record, graphs=graphs, timestamps_s=columns.timestamp_s[at], raw=columns,
+                             raw_joined=raw_joined)  # fmt: skip

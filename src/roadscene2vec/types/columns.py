@@ -349,6 +349,80 @@ def concat_field(parts: Sequence[FrameColumns], name: str) -> np.ndarray:
     return np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
 
 
+#: Its fields with one value per frame (the others follow an offsets field, see ``frame_range``).
+_PER_FRAME = frozenset({"frame_index", "timestamp_s", "orig_lane", "invading_lane", "has_layout", "ego_lane_index"})
+
+
+def frame_range(columns: FrameColumns, start: int, stop: int) -> FrameColumns:
+    """Frames ``start`` to ``stop - 1`` of ``columns`` as views of its arrays (offsets rebased).
+
+    E.g. one clip of a :func:`concat_columns` concatenation, without copying its rows: only the
+    five offset arrays are new. Kept string codes are kept (on the whole vocabulary).
+    """
+    def rows(ptr: np.ndarray, a: int, b: int) -> slice:
+        return slice(int(ptr[a]), int(ptr[b]))
+
+    groups = {"light_": rows(columns.light_ptr, start, stop), "sign_": rows(columns.sign_ptr, start, stop)}
+    lanes = rows(columns.lane_ptr, start, stop)
+    groups["wp_"] = rows(columns.waypoint_ptr, lanes.start, lanes.stop)
+    actors = rows(columns.actor_ptr, start, stop)
+    values: dict[str, Any] = {}
+    coded: dict[str, StringCodes] = {}
+    for name in ARRAY_FIELDS:
+        if name in _PTRS:
+            continue
+        if name in _PER_FRAME:
+            picked: slice = slice(start, stop)
+        else:
+            picked = next((g for prefix, g in groups.items() if name.startswith(prefix)), actors)
+        kept = columns.coded(name)
+        if kept is not None:
+            coded[name] = kept.take(picked)
+            values[name] = coded[name].strings
+        else:
+            values[name] = getattr(columns, name)[picked]
+    for name in ("actor_ptr", "light_ptr", "sign_ptr", "lane_ptr"):
+        ptr = getattr(columns, name)
+        values[name] = ptr[start : stop + 1] - ptr[start]
+    values["waypoint_ptr"] = columns.waypoint_ptr[lanes.start : lanes.stop + 1] - columns.waypoint_ptr[lanes.start]
+    return FrameColumns(**values, string_codes=coded or None)
+
+
+def _no_join() -> None:
+    return None
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class JoinedColumns:
+    """Several clips' columns one after the other (:func:`concat_columns` of them, in order).
+
+    A reader that checks and extracts a group of clips at once builds this concatenation anyway;
+    the clips' records share it, so that the raw-frames tables of a part holding exactly those
+    clips are built from it instead of from a second concatenation (``store.raw``).
+
+    Attributes:
+        columns: The concatenation.
+        clip_ids: The clips, in order.
+        frames_per_clip: Each clip's frame count (``columns.num_frames`` is their sum).
+    """
+
+    columns: FrameColumns
+    clip_ids: tuple[str, ...]
+    frames_per_clip: tuple[int, ...]
+
+    def __reduce__(self) -> tuple[Any, tuple[()]]:
+        # A join does not cross processes (a worker's results): pickled with each clip's views of
+        # it, it would be sent twice. The receiving side gets None, and builds its tables clip by clip.
+        return _no_join, ()
+
+    def __post_init__(self) -> None:
+        if len(self.clip_ids) != len(self.frames_per_clip) or sum(self.frames_per_clip) != self.columns.num_frames:
+            raise ValidationError(
+                f"JoinedColumns: {len(self.clip_ids)} clips with {sum(self.frames_per_clip)} frames in all, "
+                f"columns of {self.columns.num_frames} frames"
+            )
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class ColumnarClip:
     """A clip whose frames are :class:`FrameColumns` (what :class:`~roadscene2vec.types.Clip`
