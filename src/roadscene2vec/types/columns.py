@@ -323,6 +323,20 @@ STRING_FIELDS: tuple[str, ...] = ("actor_id", "kind", "name", "light_id", "light
                                   "wp_lane_change")  # fmt: skip
 
 
+#: Its fields with one value per frame (the others follow an offsets field, see ``frame_range``).
+_PER_FRAME = frozenset({"frame_index", "timestamp_s", "orig_lane", "invading_lane", "has_layout", "ego_lane_index"})
+
+
+def _row_group(name: str) -> str:
+    if name in _PER_FRAME:
+        return "frame"
+    return next((group for group in ("light", "sign", "wp") if name.startswith(group + "_")), "actor")
+
+
+#: Non-offset field -> the rows it follows: ``frame``, ``actor``, ``light``, ``sign`` or ``wp`` (waypoints).
+_ROW_GROUPS: dict[str, str] = {name: _row_group(name) for name in ARRAY_FIELDS if name not in _PTRS}
+
+
 def concat_columns(parts: Sequence[FrameColumns]) -> FrameColumns:
     """The frames of several :class:`FrameColumns` one after the other (offsets rebased).
 
@@ -349,10 +363,6 @@ def concat_field(parts: Sequence[FrameColumns], name: str) -> np.ndarray:
     return np.concatenate([arrays[0][:1]] + [a[1:] + s for a, s in zip(arrays, shift, strict=True)])
 
 
-#: Its fields with one value per frame (the others follow an offsets field, see ``frame_range``).
-_PER_FRAME = frozenset({"frame_index", "timestamp_s", "orig_lane", "invading_lane", "has_layout", "ego_lane_index"})
-
-
 def frame_range(columns: FrameColumns, start: int, stop: int) -> FrameColumns:
     """Frames ``start`` to ``stop - 1`` of ``columns`` as views of its arrays (offsets rebased).
 
@@ -362,25 +372,16 @@ def frame_range(columns: FrameColumns, start: int, stop: int) -> FrameColumns:
     def rows(ptr: np.ndarray, a: int, b: int) -> slice:
         return slice(int(ptr[a]), int(ptr[b]))
 
-    groups = {"light_": rows(columns.light_ptr, start, stop), "sign_": rows(columns.sign_ptr, start, stop)}
     lanes = rows(columns.lane_ptr, start, stop)
-    groups["wp_"] = rows(columns.waypoint_ptr, lanes.start, lanes.stop)
-    actors = rows(columns.actor_ptr, start, stop)
-    values: dict[str, Any] = {}
+    picked = {"frame": slice(start, stop), "actor": rows(columns.actor_ptr, start, stop),
+              "light": rows(columns.light_ptr, start, stop), "sign": rows(columns.sign_ptr, start, stop),
+              "wp": rows(columns.waypoint_ptr, lanes.start, lanes.stop)}  # fmt: skip
+    values: dict[str, Any] = {name: getattr(columns, name)[picked[group]] for name, group in _ROW_GROUPS.items()}
     coded: dict[str, StringCodes] = {}
-    for name in ARRAY_FIELDS:
-        if name in _PTRS:
-            continue
-        if name in _PER_FRAME:
-            picked: slice = slice(start, stop)
-        else:
-            picked = next((g for prefix, g in groups.items() if name.startswith(prefix)), actors)
+    for name in STRING_FIELDS if columns.string_codes else ():
         kept = columns.coded(name)
         if kept is not None:
-            coded[name] = kept.take(picked)
-            values[name] = coded[name].strings
-        else:
-            values[name] = getattr(columns, name)[picked]
+            coded[name] = StringCodes(values[name], kept.codes[picked[_ROW_GROUPS[name]]], kept.vocabulary)
     for name in ("actor_ptr", "light_ptr", "sign_ptr", "lane_ptr"):
         ptr = getattr(columns, name)
         values[name] = ptr[start : stop + 1] - ptr[start]
