@@ -127,12 +127,14 @@ def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]
             return concat_first_seen(cast(list[StringCodes], coded))
         return None
 
-    return _tables(ids, [p.num_frames for p in parts[: len(clips)]], field, codes)
+    return _tables(ids, [p.num_frames for p in parts[: len(clips)]], field, codes, lambda name: [field(name)])
 
 
 def raw_tables_joined(groups: Sequence[JoinedColumns]) -> dict[str, pa.Table]:
     """:func:`raw_tables` of the clips of ``groups`` (one after the other), from the groups'
-    concatenations: the same tables (tested), joining a few groups instead of every clip."""
+    concatenations: the same tables (tested). A value column is one chunk per group, made from
+    the group's array itself (no copy where its dtype is the column's), so the part's frames are
+    not joined a second time; the offsets and keys are (they are small)."""
     parts = [g.columns for g in groups]
     joined: dict[str, np.ndarray] = {}
 
@@ -148,13 +150,16 @@ def raw_tables_joined(groups: Sequence[JoinedColumns]) -> dict[str, pa.Table]:
         return None
 
     ids = [cid for g in groups for cid in g.clip_ids]
-    return _tables(ids, [n for g in groups for n in g.frames_per_clip], field, codes)
+    frames = [n for g in groups for n in g.frames_per_clip]
+    return _tables(ids, frames, field, codes, lambda name: [getattr(p, name) for p in parts])
 
 
 def _tables(ids: list[str], frames_per_clip: list[int], field: Callable[[str], np.ndarray],
-            codes: Callable[[str], tuple[np.ndarray, list[str]] | None]) -> dict[str, pa.Table]:  # fmt: skip
+            codes: Callable[[str], tuple[np.ndarray, list[str]] | None],
+            pieces: Callable[[str], list[np.ndarray]]) -> dict[str, pa.Table]:  # fmt: skip
     """The raw tables of clips ``ids`` (``frames_per_clip`` each) whose joined fields ``field`` gives
-    (``codes``: a string field's first-seen codes and strings, when known without hashing)."""
+    (``codes``: a string field's first-seen codes and strings, when known without hashing;
+    ``pieces``: a field's arrays whose concatenation is ``field``, one column chunk each)."""
     F = sum(frames_per_clip)
     frame_clip = np.repeat(np.arange(len(ids)), frames_per_clip)
     lane_frame = np.repeat(np.arange(F), np.diff(field("lane_ptr")))
@@ -179,8 +184,12 @@ def _tables(ids: list[str], frames_per_clip: list[int], field: Callable[[str], n
             if known is not None:
                 arrays.append(arrow.dictionary(*known))
                 continue
-            values = field(name)
-            arrays.append(_arrow(values if component is None else values[:, component], kind))
+            if kind == "s":  # strings coded over the whole part: one dictionary
+                values = field(name)
+                arrays.append(_arrow(values if component is None else values[:, component], kind))
+                continue
+            chunks = [_arrow(v if component is None else v[:, component], kind) for v in pieces(name)]
+            arrays.append(chunks[0] if len(chunks) == 1 else pa.chunked_array(chunks, type=chunks[0].type))
         tables[table] = pa.Table.from_arrays(arrays, names=names)
     return tables
 
