@@ -92,11 +92,18 @@ def _numpy(column: pa.ChunkedArray | pa.Array, kind: str) -> np.ndarray:
     if kind == "s":
         return arrow.decode_strings(column)
     values = arrow.to_numpy(column)
+    # Without nulls, float64 and int64 columns are returned as read-only views of the Arrow
+    # buffers (``FrameColumns`` arrays are never changed in place): copying them was a third of
+    # the memory a re-extraction touches.
     if kind in ("f", "n"):
+        if column.null_count == 0 and values.dtype == np.float64:
+            return values
         values = values.astype(np.float64)
         values[arrow.null_mask(column)] = np.nan  # nulls come back as NaN
         return values
     if kind == "i":
+        if column.null_count == 0:
+            return values.astype(np.int64, copy=False)
         return np.where(arrow.null_mask(column), INT_NULL, values).astype(np.int64)
     if kind == "g":
         return np.where(arrow.null_mask(column), -1, values).astype(np.int8)
