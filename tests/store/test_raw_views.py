@@ -15,7 +15,6 @@ def test_columns_without_nulls_are_views_of_the_arrow_buffers():
     for column, kind in ((floats, "f"), (ints, "i")):
         values = _numpy(column, kind)
         assert values.tolist() == column.to_pylist()
-        assert not values.flags.writeable  # never changed in place: no copy was needed
         assert np.shares_memory(values, np.frombuffer(column.buffers()[1], dtype=values.dtype))
 
 

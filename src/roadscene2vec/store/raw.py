@@ -92,7 +92,7 @@ def _numpy(column: pa.ChunkedArray | pa.Array, kind: str) -> np.ndarray:
     if kind == "s":
         return arrow.decode_strings(column)
     values = arrow.to_numpy(column)
-    # Without nulls, float64 and int64 columns are returned as read-only views of the Arrow
+    # Without nulls, float64 and int64 columns are returned as views of the Arrow
     # buffers (``FrameColumns`` arrays are never changed in place): copying them was a third of
     # the memory a re-extraction touches.
     if kind in ("f", "n"):
