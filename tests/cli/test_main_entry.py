@@ -1,12 +1,29 @@
-"""The console entry point: pydantic's plugin scan is off unless the environment says otherwise."""
+"""The console entry point: pydantic's plugin scan is off unless the environment says otherwise, and
+the objects left are frozen before the interpreter's shutdown (its collections skip them)."""
 
 from __future__ import annotations
 
+import gc
 import sys
 
 import pytest
 
 from roadscene2vec.cli import main as cli_main
+
+
+@pytest.fixture(autouse=True)
+def _unfreeze_after():
+    yield
+    gc.unfreeze()  # main() freezes the heap for the shutdown; the test process goes on
+
+
+def test_entry_point_freezes_the_objects_left_for_the_shutdown(monkeypatch, capsys):
+    gc.unfreeze()
+    monkeypatch.setattr(sys, "argv", ["rs2v", "--version"])
+    with pytest.raises(SystemExit):
+        cli_main.main()
+    assert gc.get_freeze_count() > 0
+    capsys.readouterr()
 
 
 @pytest.mark.parametrize("given", [None, "", "logfire"])

@@ -4,6 +4,7 @@ and exposes ``register(app)``; heavy libraries are imported inside the commands,
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import sys
@@ -97,4 +98,10 @@ def main() -> None:
     os.environ.setdefault("PYDANTIC_DISABLE_PLUGINS", "__all__")
     # PyG still calls torch.jit.script at import; the deprecation notice is noise for CLI users.
     warnings.filterwarnings("ignore", message=r".*torch\.jit\.script.*deprecated", category=FutureWarning)
-    app_for(sys.argv[1:])()
+    try:
+        app_for(sys.argv[1:])()
+    finally:
+        # The interpreter's shutdown runs full collections over every object left (the imports'
+        # and the command's): 90-130 ms after `rs2v extract` of 100 clips, against 35-45 ms with
+        # them frozen (2026-12-25). Frozen objects are still freed; only the cycle search skips them.
+        gc.freeze()
