@@ -89,6 +89,19 @@ def test_actor_outside_every_layout_lane_is_in_none(default_extractor):
     assert not [k for k in e if k[0] == "car_6" and k[1] == "isIn"]
 
 
+def test_actors_without_a_source_lane_are_in_the_layout_lane_they_are_inside(default_extractor):
+    # Two cars with no lane index among one with: each of the first two is measured against every
+    # lane (nearest centre among the lanes containing it), the third has its source's lane.
+    frame = Frame(0, 0.0, ego(lane_index=1), (car("7", 4.0, -3.4), car("8", -5.0, 3.6), car("9", 6.0, 3.5, lane_index=0)),
+                  lanes=layout([3.5, 0.0, -3.5], ego_lane=1))  # fmt: skip
+    _, e = edges(default_extractor, frame)
+    lanes: dict[str, set[str]] = {}
+    for source, relation, target in e:
+        if relation == "isIn" and source.startswith("car_"):
+            lanes.setdefault(source, set()).add(target)
+    assert lanes == {"car_7": {"lane_2"}, "car_8": {"lane_0"}, "car_9": {"lane_0"}}
+
+
 def test_sector_boundaries_give_exactly_one_edge(default_extractor):
     # Exactly on each boundary: half-open [from, to) sectors put it in the sector starting there.
     cases = {(2, 0): "Front_Left", (2, 2): "Left_Front", (0, 2): "Left_Rear", (-2, 2): "Rear_Left",

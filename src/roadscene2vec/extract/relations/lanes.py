@@ -80,12 +80,16 @@ def _with_layout(batch: FrameBatch, straddle: bool, y: np.ndarray, body: np.ndar
     source = batch.lane_index.copy()
     source[:, 0] = batch.ego_lane
     from_source = (source >= 0) & (source < count)
-    offset = np.abs(y[:, :, None] - centre[:, None, :])
-    with np.errstate(invalid="ignore"):
-        inside = offset <= width[:, None, :] / 2  # NaN (no such lane) compares False
-    nearest = np.argmin(np.where(inside, offset, np.inf), axis=2)
-    primary = np.where(from_source, source, np.where(inside.any(axis=2), nearest, -1))
-    primary = np.where(eligible, primary, -1)
+    primary = np.where(from_source & eligible, source, -1)
+    # The lane containing the entity, for the eligible slots whose source gives none: only those
+    # slots are measured against every lane (ground truth gives most slots their lane).
+    f, m = np.nonzero(eligible & ~from_source)
+    if f.size:
+        offset = np.abs(y[f, m][:, None] - centre[f])
+        with np.errstate(invalid="ignore"):
+            inside = offset <= width[f] / 2  # NaN (no such lane) compares False
+        nearest = np.argmin(np.where(inside, offset, np.inf), axis=1)
+        primary[f, m] = np.where(inside.any(axis=1), nearest, -1)
     at = np.clip(primary, 0, max(centre.shape[1] - 1, 0))
     lean = y - np.take_along_axis(centre, at, axis=1)
     half = np.take_along_axis(width, at, axis=1) / 2 - body / 2
