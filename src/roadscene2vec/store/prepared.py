@@ -103,7 +103,7 @@ def _joined_groups(clips: Sequence[ExtractedClip]) -> list[JoinedColumns] | None
     k = 0
     while k < len(clips):
         group = clips[k].raw_joined
-        if not isinstance(group, JoinedColumns):
+        if group is None:
             return None
         n = len(group.clip_ids)
         members = clips[k : k + n]

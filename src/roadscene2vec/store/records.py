@@ -12,6 +12,7 @@ import numpy as np
 
 from roadscene2vec.errors import ValidationError
 from roadscene2vec.types import Clip, Labels
+from roadscene2vec.types.columns import JoinedColumns
 from roadscene2vec.types.graph import GraphBatch
 
 
@@ -117,16 +118,17 @@ class ExtractedClip:
         timestamps_s: Time of each kept frame since the clip start [s], float64 ``[F]``.
         raw: All source frames (before ``frames_limit``), for the raw-frames tables; ``None``
             when the source has none (image extraction).
-        raw_joined: The raw frames of a group of clips this one belongs to, one after the other
-            (a ``types.columns.JoinedColumns`` the group's records share), when the reader built
-            that concatenation: a part of exactly those clips takes its raw tables from it.
+        raw_joined: The raw frames of the group of clips this one was read with, one after the
+            other (one :class:`~roadscene2vec.types.columns.JoinedColumns` shared by the group's
+            records), when the reader built that concatenation: a part of exactly those clips
+            takes its raw tables from it.
     """
 
     record: ClipRecord
     graphs: GraphBatch
     timestamps_s: np.ndarray
     raw: Any = None
-    raw_joined: Any = None
+    raw_joined: JoinedColumns | None = None
 
     def __post_init__(self) -> None:
         owner = f"ExtractedClip({self.record.clip_id!r})"
@@ -166,7 +168,8 @@ class ExtractedClip:
         return ExtractedClip(record=record, graphs=graphs, timestamps_s=stamps)
 
     @staticmethod
-    def from_columns(clip: Any, graphs: GraphBatch, *, source_path: str, raw_joined: Any = None) -> ExtractedClip:
+    def from_columns(clip: Any, graphs: GraphBatch, *, source_path: str,
+                     raw_joined: JoinedColumns | None = None) -> ExtractedClip:  # fmt: skip
         """Pair a :class:`~roadscene2vec.types.columns.ColumnarClip` with its graphs (keeping its raw
         frames; ``raw_joined``: see the class docstring).
 

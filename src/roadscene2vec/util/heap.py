@@ -12,8 +12,10 @@ became garbage meanwhile is collected then.
 **Kept memory.** Extraction makes many numpy temporaries of about a megabyte (one value per
 entity slot of 10,000 frames). glibc's allocator gives such blocks back to the kernel when
 they are freed (``munmap``, or trimming the top of the heap), so the next temporary of that size
-page-faults its memory in again, zero-filled: 10,000-12,000 page faults in the re-extraction of
-100 highway clips, 2,000 with the memory kept (2026-12-25). Inside :func:`kept_memory` blocks up
+page-faults its memory in again, zero-filled. The re-extraction of 100 highway clips (2026-12-25)
+run after a first ingest in the same process: 10,000-12,000 page faults, 2,000 with the memory
+kept; in a process of its own (as ``rs2v extract --from-store``): 23,400 against 14,600, the
+rest being first touches. Each costs about 2.3 us on the project's VM. Inside :func:`kept_memory` blocks up
 to :data:`HEAP_BLOCK_LIMIT_BYTES` come from the heap and the heap is not trimmed; when the
 outermost job ends, the heap trims again as glibc's adaptive rule does at its ceiling (trim
 threshold twice the mmap threshold): the next free that leaves more than 64 MB unused at the
