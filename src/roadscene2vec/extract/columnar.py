@@ -10,6 +10,8 @@ from __future__ import annotations
 
 __all__ = ["BATCH_FIELDS", "batch_from_columns", "concat_columns", "select_frames"]
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
@@ -177,11 +179,13 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     pos, size = columns.position_m[keep], columns.size_m[keep]
     id_codes, distinct_ids = columns.first_seen_codes("actor_id")
     actor_names, actor_codes, vocabulary = _node_ids(kinds[keep], (id_codes[keep], distinct_ids), ego_mask[keep], names)
-    node_codes = [actor_codes]
-    parts = [(actor_frame, kinds[keep], actor_names,
-              np.column_stack([pos, columns.heading_rad[keep], columns.velocity_mps[keep][:, :2], size[:, 1],
-                               np.where(lane == INT_NULL, -1, lane).astype(np.float64), size[:, 0],
-                               _blinker(columns.signals[keep])]))]  # fmt: skip
+    vel = columns.velocity_mps[keep]
+    # Each part's fields stay separate arrays (or constants) and are scattered straight into the
+    # padded arrays: no [rows, 10] matrix of all parts, and no concatenation of the parts (two
+    # copies of every value, a third of the batch's memory).
+    parts = [_Part(actor_frame, kinds[keep], actor_names, actor_codes,
+                   (pos[:, 0], pos[:, 1], pos[:, 2], columns.heading_rad[keep], vel[:, 0], vel[:, 1], size[:, 1],
+                    np.where(lane == INT_NULL, -1, lane), size[:, 0], _blinker(columns.signals[keep])))]  # fmt: skip
     for kind, ptr, field, position, heading in (
         (light, columns.light_ptr, "light_id", columns.light_position_m, columns.light_heading_rad),
         (sign, columns.sign_ptr, "sign_id", columns.sign_position_m, columns.sign_heading_rad),
@@ -189,55 +193,71 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
         n = getattr(columns, field).shape[0]
         if kind is None or n == 0:
             continue
-        fixed = np.tile([0.0, 0.0, _POLE_M, -1.0, _POLE_M, 0.0], (n, 1))
         fixture_names, fixture_codes, fixture_vocabulary = _fixture_ids(names[kind], columns, field)
-        node_codes.append(fixture_codes + len(vocabulary))  # one vocabulary for every part
+        parts.append(_Part(np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), fixture_names,
+                           fixture_codes + len(vocabulary),  # one vocabulary for every part
+                           (position[:, 0], position[:, 1], position[:, 2], heading, *_FIXTURE_FIELDS)))  # fmt: skip
         vocabulary.extend(fixture_vocabulary)
-        parts.append((np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), fixture_names,
-                      np.column_stack([position, heading, fixed])))  # fmt: skip
     # Slots per frame: the actors (ego first), then lights, then signs, each in row order. Every
     # part's rows are frame-sorted, so a row's slot is its part's offset in the frame plus its
     # rank among the part's rows of that frame: scattered straight into the padded arrays, with
     # no sort of all rows and no reordered copies of them.
     counts = np.zeros(F, dtype=np.int64)
     slots = []
-    for part_frame, *_ in parts:
-        per_frame = np.bincount(part_frame, minlength=F)
-        rank = np.arange(part_frame.shape[0]) - (np.cumsum(per_frame) - per_frame)[part_frame]
-        slots.append(counts[part_frame] + rank)
+    for part in parts:
+        per_frame = np.bincount(part.frame, minlength=F)
+        rank = np.arange(part.frame.shape[0]) - (np.cumsum(per_frame) - per_frame)[part.frame]
+        slots.append(counts[part.frame] + rank)
         counts += per_frame
-    frame_of = np.concatenate([p[0] for p in parts])
-    slot_of = np.concatenate(slots)
-    kinds = np.concatenate([p[1] for p in parts])
-    ids = np.concatenate([p[2] for p in parts])
-    num = np.concatenate([p[3] for p in parts]).T
-    coded = (np.concatenate(node_codes), tuple(vocabulary))
-    return _assemble_columns(columns, config, frame_of, slot_of, ids, coded, kinds, num, counts, clip_id)
+    return _assemble_columns(columns, config, parts, slots, tuple(vocabulary), counts, clip_id)
 
 
-def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of: np.ndarray, slot_of: np.ndarray,
-                      ids: np.ndarray, coded: tuple[np.ndarray, tuple[str, ...]], kinds: np.ndarray, num: np.ndarray,
-                      counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
-    """The batch of entity rows placed at ``(frame_of, slot_of)`` (int ``[N]``), ``counts`` slots per frame
-    (``coded``: the rows' node-name codes and the names they index)."""
+@dataclass(frozen=True, slots=True)
+class _Part:
+    """Entity rows of one source (actors, lights or signs), frame-sorted: frame ``[n]``, node kind
+    ``[n]``, node names and their codes ``[n]``, and the 10 numeric fields of
+    :data:`_NUMERIC_FIELDS` (arrays ``[n]`` or constants)."""
+
+    frame: np.ndarray
+    kind: np.ndarray
+    names: np.ndarray
+    codes: np.ndarray
+    fields: tuple[np.ndarray | float, ...]
+
+
+#: The numeric fields of a :class:`_Part`, in order.
+_NUMERIC_FIELDS = ("x", "y", "z", "heading", "vx", "vy", "width", "lane_index", "length", "blinker")
+#: vx, vy, width, lane index, length and blinker of lights and signs (at rest, poles, no lane).
+_FIXTURE_FIELDS = (0.0, 0.0, _POLE_M, -1, _POLE_M, 0)
+
+
+def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: list[_Part], slots: list[np.ndarray],
+                      vocabulary: tuple[str, ...], counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
+    """The batch of the ``parts``' rows, each row at its frame and slot (``slots``: int ``[n]`` per
+    part), ``counts`` slots per frame (``vocabulary``: the names the parts' codes index)."""
     F = columns.num_frames
     M = int(counts.max()) if F else 1
-    at = frame_of * M + slot_of  # flat positions: one index array for every padded field
+    ats = [part.frame * M + slot for part, slot in zip(parts, slots, strict=True)]  # flat positions per part
 
-    def padded(values: np.ndarray, fill: float, dtype: type) -> np.ndarray:
+    def padded(values: Sequence[object], fill: float | str, dtype: type) -> np.ndarray:
         out: np.ndarray = np.full((F, M), fill, dtype=dtype)
-        out.reshape(-1)[at] = values
+        flat = out.reshape(-1)
+        for at, value in zip(ats, values, strict=True):
+            flat[at] = value
         return out
 
-    valid = padded(np.ones(ids.shape[0], bool), False, bool)
-    kind = padded(kinds.astype(np.int64), -1, np.int64)
-    node_id = np.full((F, M), "", dtype=object)
-    node_id.reshape(-1)[at] = ids
-    node_code = padded(coded[0], -1, np.int64)
-    x, y, z, heading, vx, vy, width = (padded(num[i], np.nan, np.float64) for i in range(7))
-    lane_index = padded(num[7].astype(np.int64), -1, np.int64)
-    length = padded(num[8], np.nan, np.float64)
-    blinker = padded(num[9].astype(np.int8), 0, np.int8)
+    def field(name: str, fill: float, dtype: type) -> np.ndarray:
+        k = _NUMERIC_FIELDS.index(name)
+        return padded([part.fields[k] for part in parts], fill, dtype)
+
+    valid = padded([True] * len(parts), False, bool)
+    kind = padded([part.kind for part in parts], -1, np.int64)
+    node_id = padded([part.names for part in parts], "", object)
+    node_code = padded([part.codes for part in parts], -1, np.int64)
+    x, y, z, heading, vx, vy, width = (field(name, np.nan, np.float64) for name in _NUMERIC_FIELDS[:7])
+    lane_index = field("lane_index", -1, np.int64)
+    length = field("length", np.nan, np.float64)
+    blinker = field("blinker", 0, np.int8)
     xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading, static_slots(kind, config))
     lane_count = np.diff(columns.lane_ptr)
     L = int(lane_count.max()) if F and lane_count.size else 0
@@ -263,5 +283,5 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, frame_of:
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
         ego_invading_lane=invading.astype(np.int64), carla=carla,
         length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
-        node_code=node_code, node_names=coded[1],
+        node_code=node_code, node_names=vocabulary,
     )  # fmt: skip
