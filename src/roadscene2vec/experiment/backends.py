@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 import uuid
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -89,18 +90,32 @@ def open_backend(workers: int = 1, scheduler: str | None = None) -> Backend:
                    close=lambda failed: _close_pool(pool, failed))
 
 
+#: After a failure or an interrupt, how long workers get to end on SIGTERM before they are killed [s].
+TERMINATE_GRACE_S = 3.0
+
+
 def _close_pool(pool: ProcessPoolExecutor, failed: bool) -> None:
     """Shut the pool down; after a failure or an interrupt, end the runs in progress too.
 
     ``shutdown(cancel_futures=True)`` drops only the runs not started yet, and the interpreter's
     exit would then wait for the running ones (minutes of training each). Their partial output
     is never used: a run's result is written last and atomically, so a rerun repeats it.
+
+    SIGTERM first, then SIGKILL for a worker still alive after :data:`TERMINATE_GRACE_S`: while
+    Lightning trains, its own SIGTERM handler only asks the run to stop after the current batch,
+    and the worker then goes on to the runs already handed to it (seen in CI: the experiment
+    process waited more than a minute for its workers after `kill`).
     """
     if failed:
         # ProcessPoolExecutor has no public way to stop running workers before Python 3.14.
-        for process in list(getattr(pool, "_processes", {}).values()):
+        running = [p for p in list(getattr(pool, "_processes", {}).values()) if p.is_alive()]
+        for process in running:
+            process.terminate()
+        deadline = time.monotonic() + TERMINATE_GRACE_S
+        for process in running:
+            process.join(max(0.0, deadline - time.monotonic()))
             if process.is_alive():
-                process.terminate()
+                process.kill()
     pool.shutdown(wait=not failed, cancel_futures=True)
 
 
