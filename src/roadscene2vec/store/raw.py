@@ -119,22 +119,8 @@ def raw_tables(clips: Sequence[tuple[str, FrameColumns]]) -> dict[str, pa.Table]
     columns from the readers' codes alone when every clip has them: row keys and strings clip
     by clip cost half of the build (100 highway clips, 2026-12-25).
     """
-    ids = [cid for cid, _ in clips]
     parts = [columns for _, columns in clips] or [FrameColumns.from_frames([])]
-    joined: dict[str, np.ndarray] = {}
-
-    def field(name: str) -> np.ndarray:
-        if name not in joined:
-            joined[name] = concat_field(parts, name)
-        return joined[name]
-
-    def codes(name: str) -> tuple[np.ndarray, list[str]] | None:
-        coded = [p.coded(name) for p in parts]
-        if all(k is not None for k in coded):  # the readers' codes: no string hashed
-            return concat_first_seen(cast(list[StringCodes], coded))
-        return None
-
-    return _tables(ids, [p.num_frames for p in parts[: len(clips)]], field, codes, lambda name: [field(name)])
+    return _tables([cid for cid, _ in clips], [p.num_frames for p in parts[: len(clips)]], parts, chunked=False)
 
 
 def raw_tables_joined(groups: Sequence[JoinedColumns]) -> dict[str, pa.Table]:
@@ -142,7 +128,15 @@ def raw_tables_joined(groups: Sequence[JoinedColumns]) -> dict[str, pa.Table]:
     concatenations: the same tables (tested). A value column is one chunk per group, made from
     the group's array itself (no copy where its dtype is the column's), so the part's frames are
     not joined a second time; the offsets and keys are (they are small)."""
-    parts = [g.columns for g in groups]
+    ids = [cid for g in groups for cid in g.clip_ids]
+    frames = [n for g in groups for n in g.frames_per_clip]
+    return _tables(ids, frames, [g.columns for g in groups], chunked=True)
+
+
+def _tables(ids: list[str], frames_per_clip: list[int], parts: Sequence[FrameColumns], *,
+            chunked: bool) -> dict[str, pa.Table]:  # fmt: skip
+    """The raw tables of clips ``ids`` (``frames_per_clip`` each) whose frames are ``parts`` one after
+    the other; ``chunked``: each value column is one chunk per part, not built from their join."""
     joined: dict[str, np.ndarray] = {}
 
     def field(name: str) -> np.ndarray:
@@ -152,21 +146,13 @@ def raw_tables_joined(groups: Sequence[JoinedColumns]) -> dict[str, pa.Table]:
 
     def codes(name: str) -> tuple[np.ndarray, list[str]] | None:
         coded = [p.coded(name) for p in parts]
-        if all(k is not None for k in coded):
+        if all(k is not None for k in coded):  # the readers' codes: no string hashed
             return concat_first_seen(cast(list[StringCodes], coded))
         return None
 
-    ids = [cid for g in groups for cid in g.clip_ids]
-    frames = [n for g in groups for n in g.frames_per_clip]
-    return _tables(ids, frames, field, codes, lambda name: [getattr(p, name) for p in parts])
+    def pieces(name: str) -> list[np.ndarray]:
+        return [getattr(p, name) for p in parts] if chunked else [field(name)]
 
-
-def _tables(ids: list[str], frames_per_clip: list[int], field: Callable[[str], np.ndarray],
-            codes: Callable[[str], tuple[np.ndarray, list[str]] | None],
-            pieces: Callable[[str], list[np.ndarray]]) -> dict[str, pa.Table]:  # fmt: skip
-    """The raw tables of clips ``ids`` (``frames_per_clip`` each) whose joined fields ``field`` gives
-    (``codes``: a string field's first-seen codes and strings, when known without hashing;
-    ``pieces``: a field's arrays whose concatenation is ``field``, one column chunk each)."""
     F = sum(frames_per_clip)
     frame_clip = np.repeat(np.arange(len(ids)), frames_per_clip)
     lane_frame = np.repeat(np.arange(F), np.diff(field("lane_ptr")))

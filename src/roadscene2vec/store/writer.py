@@ -57,8 +57,9 @@ LOCK_NAME = ".writer.lock"
 #: Codec of part files. LZ4 (Parquet's LZ4_RAW) against zstd level 1, on the 9 tables of 100
 #: highway clips (2026-12-25, medians of 9): written in 45 against 61 ms and read in 13 against
 #: 27 ms, 12 % larger (7.05 against 6.28 MB). Reading and writing parts is what ingest,
-#: re-extraction and training wait for; graph tables are still 18x smaller than JSON lines of
-#: the same graphs (21.5x with zstd; bench_store.py, same run).
+#: re-extraction and training wait for; graph tables are still 16.5x smaller than JSON lines of
+#: the same graphs (bench_store.py, 2026-12-25, integer columns delta-encoded; 21.5x with zstd
+#: and dictionary pages in an earlier run).
 #: Stores written with zstd read as before (the codec is recorded per column chunk).
 COMPRESSION = "lz4"
 
