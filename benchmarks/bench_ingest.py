@@ -26,6 +26,7 @@ import argparse
 import compileall
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -94,8 +95,19 @@ def main() -> None:
     parser.add_argument("--original-python", default=sys.executable, help="interpreter for the original")
     parser.add_argument("--repeat", type=int, default=5, help="runs of ours, each in a fresh process (medians)")
     parser.add_argument("--original-repeat", type=int, default=3, help="runs of the original, alternated with ours (medians)")
+    parser.add_argument("--keep", action="store_true", help="keep the stores and generated clips (the folder is printed)")
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="rs2v-bench-ingest-"))
+    try:
+        _run(args, work)
+    finally:
+        if args.keep:
+            print(f"kept {work}")
+        else:  # 15 stores of 100 clips each: about 80 MB per run, which runs left behind before
+            shutil.rmtree(work, ignore_errors=True)
+
+
+def _run(args: argparse.Namespace, work: Path) -> None:
     data = args.data
     if data is None:
         data = work / "data"
