@@ -44,7 +44,7 @@ def test_part_files_encoded_in_memory_equal_those_written_to_disk(tmp_path, open
         assert path.read_bytes() == other.read_bytes(), table
 
 
-def test_part_files_encode_ints_as_deltas_and_strings_with_dictionaries(tmp_path, open_writer):
+def test_part_files_encode_wide_ints_as_deltas_and_strings_with_dictionaries(tmp_path, open_writer):
     clips = synthetic_clips(3, num_frames=4, num_cars=2)
     with open_writer(tmp_path / "s") as writer:
         writer.write(clips)
@@ -56,7 +56,9 @@ def test_part_files_encode_ints_as_deltas_and_strings_with_dictionaries(tmp_path
             column = group.column(i)
             kind = schema.field(column.path_in_schema).type
             if pa.types.is_integer(kind):
-                assert "DELTA_BINARY_PACKED" in column.encodings, (table, column.path_in_schema)
+                # int64 (frame numbers) as deltas; narrower ints (rows, indices) plain.
+                delta = "DELTA_BINARY_PACKED" in column.encodings
+                assert delta == (kind.bit_width == 64), (table, column.path_in_schema, column.encodings)
                 assert column.dictionary_page_offset is None, (table, column.path_in_schema)
             elif pa.types.is_dictionary(kind) or pa.types.is_string(kind):
                 assert column.has_dictionary_page, (table, column.path_in_schema)

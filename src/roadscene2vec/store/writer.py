@@ -68,7 +68,7 @@ def _dictionary_columns(schema: pa.Schema) -> list[str]:
     """Columns written with Parquet dictionary pages: strings (ids, kinds, names).
 
     Float columns (positions, features) rarely repeat a value: a dictionary page is built,
-    overflows and is abandoned. Integer columns go to :func:`_delta_columns` instead.
+    overflows and is abandoned. Integer columns: see :func:`_delta_columns`.
     """
     return [field.name for field in schema if _is_text(field.type)]
 
@@ -78,15 +78,21 @@ def _is_text(kind: pa.DataType) -> bool:
 
 
 def _delta_columns(schema: pa.Schema) -> dict[str, str]:
-    """Integer columns (frame numbers, rows, lane and road ids) with Parquet's delta encoding.
+    """64-bit integer columns (frame numbers, lane and road ids) with Parquet's delta encoding.
 
     They are sorted or repeat in runs, so their deltas pack into a few bits. Against dictionary
     pages, on the 9 tables of 100 highway clips (2026-12-25, best of 15, alternated twice): the
     part files take 31-36 against 43-48 ms to write and 12-14 against 19-23 ms to read, at the
-    same size (7.06 against 7.05 MB). Readers of Parquet 2 encodings (pyarrow, DuckDB, Spark,
-    polars) read them; the encoding is recorded per column chunk, so older parts read as before.
+    same size (7.06 against 7.05 MB). Narrower integers (rows within a frame, edge ends, kind
+    and relation indices) stay plain, compressed by the codec alone: on the same tables
+    (2026-12-25, medians of 15, alternated) that writes them in 48.8 against 53.6 ms (the four
+    graph tables 21.5 against 25.1 ms), reads them in 18.0 against 20.2 ms, and the files are
+    1 % smaller (an edge's row numbers jump about, and delta-encoded they packed worse).
+    Readers of Parquet 2 encodings (pyarrow, DuckDB, Spark, polars) read them; the encoding is
+    recorded per column chunk, so older parts read as before.
     """
-    return {field.name: "DELTA_BINARY_PACKED" for field in schema if pa.types.is_integer(field.type)}
+    return {field.name: "DELTA_BINARY_PACKED" for field in schema
+            if pa.types.is_integer(field.type) and field.type.bit_width == 64}  # fmt: skip
 
 
 #: Columns with min/max statistics in part files: the keys a query filters on (DuckDB and pyarrow
