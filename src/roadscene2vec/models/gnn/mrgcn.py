@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
 
+from roadscene2vec.models.gnn.dropout import dropout
 from roadscene2vec.models.gnn.relational_edges import RelationalEdges
 from roadscene2vec.models.gnn.relational_model import POOLINGS, RelationalGraphModel, build_pooling
 from roadscene2vec.models.gnn.rgcn_conv import VectorizedRGCNConv, build_relational_conv
@@ -78,7 +78,7 @@ class MRGCN(RelationalGraphModel):
             out = conv(h, edge_index, edge_type, edges=edges) if isinstance(conv, VectorizedRGCNConv) else conv(
                 h, edge_index, edge_type
             )
-            h = F.dropout(self.act(out), self.dropout, self.training)
+            h = dropout(self.act(out), self.dropout, self.training)
             layers.append(h)
         h = torch.cat(layers, dim=-1) if self.concat_layers and len(layers) > 1 else layers[-1]
         if self.pool is None:

@@ -6,10 +6,10 @@ import inspect
 from typing import Any
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
 
 from roadscene2vec.models._checks import check_choice
+from roadscene2vec.models.gnn.dropout import dropout
 from roadscene2vec.models.gnn.relational_edges import RelationalEdges
 from roadscene2vec.models.gnn.relational_model import RelationalGraphModel
 from roadscene2vec.models.gnn.rgin_conv import GIN_MLPS, RelationalGINConv, SharedMLPRelationalGINConv
@@ -103,7 +103,7 @@ class MRGIN(RelationalGraphModel):
                 out = conv(h, edge_index, edge_type, edges=edges)
             else:
                 out = conv(h, edge_index, edge_type)
-            h = F.dropout(self.act(out), self.dropout, self.training)
+            h = dropout(self.act(out), self.dropout, self.training)
             if index < first_read:
                 continue
             if self.pools:
