@@ -46,6 +46,7 @@ import torch
 from torch_geometric.nn import RGCNConv
 
 from roadscene2vec.models import MRGCN, StreamingPredictor
+from roadscene2vec.util.heap import kept_memory
 
 NUM_KINDS = 9
 NUM_KINEMATIC = 6
@@ -129,22 +130,27 @@ def build(temporal: str = "lstm_attn", conv: str = "rgcn", pyg_rgcn: bool = Fals
 
 
 def train_steps(model, batches, per_clip: bool) -> tuple[float, float]:
-    """(wall, CPU) seconds of forward + backward + Adam over ``batches``; ``per_clip``: clips one at a time."""
+    """(wall, CPU) seconds of forward + backward + Adam over ``batches``; ``per_clip``: clips one at a time.
+
+    Freed memory is kept in the process as during a fit of this library (``train.runtime.run_settings``
+    enters ``util.heap.kept_memory``); the original runs in its own process as it is.
+    """
     optimizer = torch.optim.Adam(model.parameters(), lr=1e-4, weight_decay=5e-4)
     loss_fn = torch.nn.CrossEntropyLoss()
     model.train()
-    start, cpu = time.perf_counter(), time.process_time()
-    for item in batches:
-        optimizer.zero_grad()
-        if per_clip:  # the original: every clip of the step through the model on its own
-            logits = torch.cat([model(*args).logits for args, _, _ in item])
-            labels = torch.cat([labels for _, labels, _ in item])
-        else:
-            args, labels, _ = item
-            logits = model(*args).logits
-        loss_fn(logits, labels).backward()
-        optimizer.step()
-    return time.perf_counter() - start, time.process_time() - cpu
+    with kept_memory():
+        start, cpu = time.perf_counter(), time.process_time()
+        for item in batches:
+            optimizer.zero_grad()
+            if per_clip:  # the original: every clip of the step through the model on its own
+                logits = torch.cat([model(*args).logits for args, _, _ in item])
+                labels = torch.cat([labels for _, labels, _ in item])
+            else:
+                args, labels, _ = item
+                logits = model(*args).logits
+            loss_fn(logits, labels).backward()
+            optimizer.step()
+        return time.perf_counter() - start, time.process_time() - cpu
 
 
 def best_rate(model, batches, graphs: int, per_clip: bool, repeats: int) -> tuple[float, float, float]:

@@ -1,4 +1,4 @@
-"""Process settings for a run (seeds, threads, determinism) and building the configured model."""
+"""Process settings for a run (seeds, threads, determinism, kept memory) and building the configured model."""
 
 from __future__ import annotations
 
@@ -13,12 +13,14 @@ from torch import nn
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.train.config import TrainConfig
+from roadscene2vec.util.heap import kept_memory
 
 
 @contextmanager
 def run_settings(config: TrainConfig) -> Iterator[None]:
     """Seed everything, pick the thread count and determinism for the run; restore afterwards.
 
+    Memory: freed memory is kept for reuse during the run (:func:`~roadscene2vec.util.heap.kept_memory`).
     Threads: ``training.num_threads``, default 1. Batches of small graphs gain little from
     intra-op threads, and on shared cores extra threads spin against other processes: the same
     8-epoch fit took 1.4 s with one thread and 31 s with two on a loaded 2-core machine. Determinism: ``torch.use_deterministic_algorithms(True, warn_only=True)``, cheap on a CPU.
@@ -35,7 +37,11 @@ def run_settings(config: TrainConfig) -> Iterator[None]:
         torch.use_deterministic_algorithms(True, warn_only=True)
     L.seed_everything(config.seed, workers=True, verbose=False)
     try:
-        with warnings.catch_warnings():
+        # Freed tensors' memory kept in the process (util.heap): otherwise glibc hands the top of
+        # the heap back after each step and the next step faults it in again (MRGCN on 320
+        # synthetic clips, fresh processes alternated, 2026-12-25: 12 % more graphs/s at one
+        # thread, about 30 % at two).
+        with kept_memory(), warnings.catch_warnings():
             warnings.filterwarnings("ignore", message=r".*does not have many workers.*")
             warnings.filterwarnings("ignore", message=r".*smaller than the logging interval.*")
             warnings.filterwarnings("ignore", message=r".*`isinstance\(treespec, LeafSpec\)`.*")

@@ -21,7 +21,8 @@ outermost job ends, the heap trims again as glibc's adaptive rule does at its ce
 threshold twice the mmap threshold): the next free that leaves more than 64 MB unused at the
 top hands it back. (``malloc_trim`` at the end would hand it back at once, but took 10 ms, and
 the next job faulted all of it in again.) Only the glibc allocator is tuned (Linux); elsewhere
-the block changes nothing. :func:`job_heap` is both.
+the block changes nothing. :func:`job_heap` is both. A training run keeps memory too
+(``train.runtime.run_settings``): each step frees and allocates again tensors of megabytes.
 """
 
 from __future__ import annotations
