@@ -9,7 +9,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from roadscene2vec.models.gnn.dropout import dropout
+from roadscene2vec.models.gnn.dropout import drop_probability, dropout
 
 
 @settings(max_examples=40, deadline=None)
@@ -19,19 +19,31 @@ def test_every_element_is_dropped_or_scaled(rows, cols, p, seed):
     x = torch.randn(rows, cols) + 3.0  # no zeros in x: a zero out is a dropped element
     y = dropout(x, p, True)
     dropped = y == 0
-    assert torch.equal(y[~dropped], x[~dropped] * (1.0 / (1.0 - p)))
+    assert torch.equal(y[~dropped], x[~dropped] * (1.0 / (1.0 - drop_probability(p))))
+
+
+@given(p=st.floats(0.0, 1.0))
+def test_the_drop_probability_is_within_one_in_65536_of_p_and_never_below(p):
+    assert p <= drop_probability(p) < p + 1 / 65536 + 1e-12
 
 
 @pytest.mark.parametrize("p", [0.1, 0.5, 0.8])
-def test_the_kept_fraction_is_one_minus_p(p):
+def test_the_kept_fraction_is_one_minus_p_at_every_position(p):
     torch.manual_seed(0)
     n = 1_000_000
-    kept = int((dropout(torch.ones(n), p, True) != 0).sum())
-    sd = math.sqrt(n * p * (1 - p))  # binomial
-    assert abs(kept - n * (1 - p)) < 6 * sd, (kept, n * (1 - p))
+    kept = (dropout(torch.ones(n), p, True) != 0).view(-1, 4)  # the 4 numbers of one 64-bit draw side by side
+    for lane in range(4):
+        m = kept.shape[0]
+        sd = math.sqrt(m * p * (1 - p))  # binomial
+        assert abs(int(kept[:, lane].sum()) - m * (1 - p)) < 6 * sd, (lane, int(kept[:, lane].sum()), m * (1 - p))
+    # neighbours are independent: both kept as often as (1 - p)^2 says
+    both = int((kept[:, 0] & kept[:, 1]).sum())
+    q = (1 - p) ** 2
+    assert abs(both - kept.shape[0] * q) < 6 * math.sqrt(kept.shape[0] * q * (1 - q))
     # and in expectation the output equals the input
     torch.manual_seed(1)
-    assert abs(float(dropout(torch.ones(n), p, True).mean()) - 1.0) < 6 * sd / n / (1 - p)
+    sd_mean = math.sqrt(p / ((1 - p) * n))
+    assert abs(float(dropout(torch.ones(n), p, True).mean()) - 1.0) < 6 * sd_mean
 
 
 def test_the_gradient_is_the_mask_times_the_scale():
@@ -40,7 +52,7 @@ def test_the_gradient_is_the_mask_times_the_scale():
     y = dropout(x, 0.25, True)
     upstream = torch.randn(200, 16)
     y.backward(upstream)
-    expected = torch.where(y != 0, upstream / 0.75, torch.zeros(()))
+    expected = torch.where(y != 0, upstream / 0.75, torch.zeros(()))  # 0.25 is k / 65536 exactly
     assert torch.allclose(x.grad, expected)
 
 
