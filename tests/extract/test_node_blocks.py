@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
-from roadscene2vec.extract.assemble import assemble, interleave, node_values
+from roadscene2vec.extract.assemble import Edges, assemble, edge_index, interleave, node_values
 from roadscene2vec.extract.relations import assign_lanes
 from roadscene2vec.types.graph import NODE_COLUMNS
 
@@ -55,3 +55,22 @@ def test_nodes_equal_the_padded_blocks(frames):
     for name in NODE_COLUMNS:
         a, b = got.node_values[name], want.node_values[name]
         assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True), name
+
+
+@settings(max_examples=30, deadline=None)
+@given(sizes=st.lists(st.lists(st.integers(0, 4), min_size=3, max_size=3), min_size=1, max_size=4), seed=st.integers(0, 99))
+def test_interleaved_edges_are_their_own_edge_index_and_others_are_stacked(sizes, seed):
+    rng = np.random.default_rng(seed)
+    groups = []
+    for per_frame in sizes:  # edges per frame of one group, frame-sorted
+        frame = np.repeat(np.arange(3), per_frame)
+        groups.append(Edges(frame, rng.integers(0, 9, frame.size), rng.integers(0, 9, frame.size),
+                            np.full(frame.size, len(groups))))  # fmt: skip
+    merged = interleave(groups, 3)
+    block = edge_index(merged)
+    assert block.dtype == np.int64 and block.shape == (2, merged.frame.size)
+    assert np.array_equal(block, np.stack([merged.source, merged.target]))
+    assert merged.frame.size == 0 or np.shares_memory(block, merged.source)  # no copy
+    separate = Edges(merged.frame, merged.source.copy(), merged.target.copy(), merged.relation)
+    stacked = edge_index(separate)
+    assert np.array_equal(stacked, block) and not np.shares_memory(stacked, separate.source)

@@ -43,7 +43,10 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
     total = np.sum(counts, axis=0) if counts else np.zeros(num_frames, dtype=np.int64)
     offset = np.cumsum(total) - total
     size = int(total.sum())
-    out = [np.empty(size, dtype=np.int64) for _ in range(4)]
+    # Sources and targets as the two rows of one block: it is the graphs' edge_index as it is
+    # (see edge_index), not stacked into a new [2, E] array (a 4.8 MB copy per 10,000 frames).
+    pair = np.empty((2, size), dtype=np.int64)
+    out = [np.empty(size, dtype=np.int64), pair[0], pair[1], np.empty(size, dtype=np.int64)]
     for group, count in zip(groups, counts, strict=True):
         first = np.cumsum(count) - count  # index in the group of each frame's first edge
         dest = offset[group.frame] + np.arange(group.frame.size) - first[group.frame]
@@ -51,6 +54,21 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
             array[dest] = values
         offset += count
     return Edges(*out)
+
+
+def edge_index(edges: Edges) -> np.ndarray:
+    """int64 ``[2, E]``: the edges' sources over their targets.
+
+    The block itself (no copy) when the two are its rows, as :func:`interleave` makes them;
+    otherwise a new array.
+    """
+    source, target = edges.source, edges.target
+    block = source.base
+    if (block is not None and target.base is block and isinstance(block, np.ndarray) and block.dtype == np.int64
+            and block.shape == (2, source.shape[0]) and block.flags.c_contiguous
+            and source.ctypes.data == block.ctypes.data and target.ctypes.data == block[1].ctypes.data):  # fmt: skip
+        return block
+    return np.stack([source, target]).astype(np.int64, copy=False).reshape(2, -1)
 
 
 def node_values(xy_m: np.ndarray, heading_rad: np.ndarray, v_mps: np.ndarray) -> dict[str, np.ndarray]:
@@ -93,6 +111,6 @@ def assemble(frame_index: np.ndarray, ids: np.ndarray, kinds: np.ndarray, mask: 
         node_kind=kinds[mask].astype(np.int64),
         node_values={name: np.asarray(values[name], dtype=np.float32)[mask] for name in NODE_COLUMNS},
         edge_ptr=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
-        edge_index=np.stack([edges.source, edges.target]).astype(np.int64, copy=False).reshape(2, -1),
+        edge_index=edge_index(edges),
         edge_type=edges.relation.astype(np.int64, copy=False),
     )

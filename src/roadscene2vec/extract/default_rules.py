@@ -14,7 +14,7 @@ import numpy as np
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract.arrays import FrameBatch
-from roadscene2vec.extract.assemble import Edges, interleave, node_values
+from roadscene2vec.extract.assemble import Edges, edge_index, interleave, node_values
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.relations import (
     assign_lanes,
@@ -259,6 +259,6 @@ class DefaultRules:
             frame_index=np.asarray(batch.frame_index, dtype=np.int64), node_ptr=node_ptr, node_ids=node_ids,
             node_kind=kinds, node_values={name: values[name] for name in NODE_COLUMNS},
             edge_ptr=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
-            edge_index=np.stack([edges.source, edges.target]).astype(np.int64, copy=False).reshape(2, -1),
+            edge_index=edge_index(edges),
             edge_type=edges.relation.astype(np.int64, copy=False), node_id_codes=coded,
         )  # fmt: skip
