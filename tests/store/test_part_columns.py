@@ -61,3 +61,31 @@ def test_kept_positions_follow_subsample_per_clip():
     assert kept.tolist() == [3, 2, 3]
     positions, kept = kept_positions(np.array([2, 3]), None)
     assert positions.tolist() == [0, 1, 2, 3, 4] and kept.tolist() == [2, 3]
+
+
+def _frames_times(tables: dict[str, pa.Table], factor: int) -> dict[str, pa.Table]:
+    """The tables with every frame number multiplied by ``factor`` (gaps between a clip's frames)."""
+    out = {}
+    for name, table in tables.items():
+        i = table.schema.get_field_index("frame_index")
+        numbers = pa.array(table.column("frame_index").to_numpy() * factor, type=table.schema.field(i).type)
+        out[name] = table.set_column(i, table.schema.field(i), numbers)
+    return out
+
+
+@settings(max_examples=30, deadline=None)
+@given(clips=st.lists(strategies.clips(), min_size=1, max_size=3))
+def test_part_columns_with_gaps_in_frame_numbers_and_rows_at_missing_frames(clips):
+    tables, ids = _tables(clips)
+    gapped = _frames_times(tables, 2)  # frames 0, 2, 4, ...: positions found by search, not by number
+    found = part_columns(gapped, ids)
+    assert found is not None
+    columns, _ = found
+    _same_columns(columns, concat_columns([columns_of_part(gapped, ids, where="part")[cid] for cid in ids]))
+    actors = gapped["raw_actors"]
+    if actors.num_rows:
+        i = actors.schema.get_field_index("frame_index")
+        numbers = actors.column("frame_index").to_numpy().copy()
+        numbers[0] += 1  # an actor row in a frame the clip does not have
+        moved = actors.set_column(i, actors.schema.field(i), pa.array(numbers, type=actors.schema.field(i).type))
+        assert part_columns(dict(gapped, raw_actors=moved), ids) is None

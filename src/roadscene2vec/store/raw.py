@@ -362,10 +362,15 @@ def _frame_positions(table: pa.Table, clip: np.ndarray | None, keys: np.ndarray,
     if table.column("frame_index").null_count or np.any((numbers < low[clip]) | (numbers > high[clip])):
         return None
     row_keys = numbers - low[clip] + base[clip]
-    pos = np.searchsorted(keys, row_keys)
-    if np.any(pos >= keys.size) or np.any(keys[np.minimum(pos, keys.size - 1)] != row_keys) or np.any(np.diff(pos) < 0):
-        return None
-    return pos
+    if keys.size and keys[0] == 0 and keys[-1] == keys.size - 1:
+        # Each clip's frames numbered without gaps (as written by rs2v): the increasing keys are
+        # 0..F-1, so a row's key is its frame's position, and in range (checked above).
+        pos = row_keys
+    else:
+        pos = np.searchsorted(keys, row_keys)
+        if np.any(pos >= keys.size) or np.any(keys[np.minimum(pos, keys.size - 1)] != row_keys):
+            return None
+    return None if np.any(np.diff(pos) < 0) else pos
 
 
 #: Placeholder value of a field not converted, by column kind (a missing value's code).
