@@ -171,7 +171,8 @@ class FrameBatch:
 
 
 def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, heading: np.ndarray,
-                 static: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 static: np.ndarray | None = None, *,
+                 dtype: type = np.float64) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """World positions and velocities ``[F, M]`` (slot 0 = the ego) in each frame's ego frame.
 
     Unknown velocities are NaN (``types.UNKNOWN_VELOCITY``) and stay NaN relative to the ego. A
@@ -182,8 +183,9 @@ def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, h
 
     Returns:
         ``(xy [F, M, 2], v [F, M, 2], cos [F, 1], sin [F, 1])``: position [m] and velocity [m/s]
-        relative to the ego, ``x`` along its heading and ``y`` to its left, and the cosine/sine
-        of the ego heading used for the rotation.
+        relative to the ego, ``x`` along its heading and ``y`` to its left, as ``dtype``
+        (computed in float64 and rounded once, as ``astype`` would), and the cosine/sine of the
+        ego heading used for the rotation.
     """
     cos_e, sin_e = np.cos(heading[:, :1]), np.sin(heading[:, :1])
     dx, dy = x - x[:, :1], y - y[:, :1]
@@ -195,8 +197,11 @@ def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, h
         if static is not None:
             lost = static & ego_unknown[:, None]
             dvx[lost] = dvy[lost] = np.nan
-    xy = np.stack([cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy], axis=-1)
-    v = np.stack([cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy], axis=-1)
+    # Each component written into the output as it is computed: no float64 [F, M, 2] stacks
+    # beside it (two of them were the largest temporaries of a batch).
+    xy, v = np.empty((*x.shape, 2), dtype=dtype), np.empty((*x.shape, 2), dtype=dtype)
+    xy[..., 0], xy[..., 1] = cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy
+    v[..., 0], v[..., 1] = cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy
     return xy, v, cos_e, sin_e
 
 

@@ -170,7 +170,7 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     sign = None if config.sign_kind is None or compat else config.kind_index(config.sign_kind)
     kinds = _actor_kinds(columns, config, clip_id)
     kinds[kinds == -2] = config.kind_index(config.ego_kind)
-    keep = np.flatnonzero(kinds >= 0)
+    keep = slice(None) if bool((kinds >= 0).all()) else np.flatnonzero(kinds >= 0)
     actor_frame = np.repeat(np.arange(F), np.diff(columns.actor_ptr))[keep]
     names = np.asarray(config.node_kinds, dtype=object)
     ego_mask = np.zeros(columns.actor_id.shape[0], dtype=bool)
@@ -254,11 +254,12 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: li
     kind = padded([part.kind for part in parts], -1, np.int64)
     node_id = padded([part.names for part in parts], "", object)
     node_code = padded([part.codes for part in parts], -1, np.int64)
-    x, y, z, heading, vx, vy, width = (field(name, np.nan, np.float64) for name in _NUMERIC_FIELDS[:7])
+    x, y, heading, vx, vy = (field(name, np.nan, np.float64) for name in ("x", "y", "heading", "vx", "vy"))
+    # Straight to the batch's float32 (the same rounding as astype); heights only for compat.
+    width, length = field("width", np.nan, np.float32), field("length", np.nan, np.float32)
     lane_index = field("lane_index", -1, np.int64)
-    length = field("length", np.nan, np.float64)
     blinker = field("blinker", 0, np.int8)
-    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading, static_slots(kind, config))
+    xy, v, cos_e, sin_e = to_ego_frame(x, y, vx, vy, heading, static_slots(kind, config), dtype=np.float32)
     lane_count = np.diff(columns.lane_ptr)
     L = int(lane_count.max()) if F and lane_count.size else 0
     centre, lane_width = np.full((F, L), np.nan), np.full((F, L), np.nan)
@@ -273,15 +274,15 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: li
     ego_own = columns.lane_index[columns.ego_rows]
     ego_lane = np.where(layout_lane != INT_NULL, layout_lane, np.where(ego_own == INT_NULL, -1, ego_own))
     invading = np.where(columns.invading_lane == INT_NULL, -1, columns.invading_lane)
-    carla = _carla(x, y, z, heading, valid) if config.rules == "compat" else None
+    carla = _carla(x, y, field("z", np.nan, np.float64), heading, valid) if config.rules == "compat" else None
     return FrameBatch(
         config_sha256=config.sha256, rules=config.rules, clip_id=clip_id,
         frame_index=columns.frame_index.astype(np.int64), num_entities=counts, valid=valid, kind=kind,
-        node_id=node_id, xy_ego_m=xy.astype(np.float32), heading_ego_rad=_wrap(heading - heading[:, :1]).astype(np.float32),
-        v_ego_mps=v.astype(np.float32), width_m=width.astype(np.float32), lane_index=lane_index,
+        node_id=node_id, xy_ego_m=xy, heading_ego_rad=_wrap(heading - heading[:, :1]).astype(np.float32),
+        v_ego_mps=v, width_m=width, lane_index=lane_index,
         lane_count=lane_count.astype(np.int64), lane_center_y_m=centre.astype(np.float32),
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
         ego_invading_lane=invading.astype(np.int64), carla=carla,
-        length_m=length.astype(np.float32), speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
+        length_m=length, speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
         node_code=node_code, node_names=vocabulary,
     )  # fmt: skip

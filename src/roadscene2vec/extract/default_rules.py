@@ -61,7 +61,10 @@ class DefaultRules:
         groups = self._belonging(batch, lanes)
         close = self._close_pairs(batch)
         groups.append(self._relations(batch, lanes, *close))
-        return self._nodes(batch, lanes, interleave(groups, batch.num_frames))
+        del close
+        edges = interleave(groups, batch.num_frames)
+        del groups  # their edges are in ``edges``: not alive at the peak of the node arrays
+        return self._nodes(batch, lanes, edges)
 
     # ------------------------------------------------------------------ edges
 

@@ -27,7 +27,7 @@ from roadscene2vec.extract import ExtractionConfig
 from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns, select_frames
 from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.store import arrow_arrays as arrow
-from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, extract_in_chunks
+from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, chunk_positions, concat_graphs
 from roadscene2vec.store.prepared import PreparedPart
 from roadscene2vec.store.raw import RAW_TABLES, part_columns, raw_columns
 from roadscene2vec.store.schema import CLIPS_SCHEMA, part_file_name
@@ -123,13 +123,15 @@ def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: E
         if found is None:
             return None
         columns, frames_per_clip = found
+        del tables, found  # (the columns own what they use)
         positions, kept = kept_positions(frames_per_clip, config.frames_limit)
-        columns = select_frames(columns, positions)
-        graphs = _extract(columns, config, extractor, pair_budget)
+        held = [select_frames(columns, positions)]
+        del columns
+        stamps = np.array(held[0].timestamp_s, dtype=np.float64)
+        graphs = _extract(held, config, extractor, pair_budget)
         if graphs is None:
             return None
         check_graphs("(a part)", graphs, len(config.node_kinds), len(config.relations))
-        stamps = np.asarray(columns.timestamp_s, dtype=np.float64)
         if not np.isfinite(stamps).all() or np.any(kept == 0):
             return None  # ExtractedClip refuses these: the general path names the clip
         tables = part_tables(_with_frames(clips, kept), graphs, kept, stamps, config.node_kinds, config.relations)
@@ -138,11 +140,22 @@ def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: E
     return PreparedPart(tuple(clip_ids), tuple(str(p) for p in clips.column("source_path").to_pylist()), tables)
 
 
-def _extract(columns: FrameColumns, config: ExtractionConfig, extractor, pair_budget: int):
-    """Graphs of every frame of ``columns`` (``None`` when the extractor drops a frame)."""
+def _extract(held: list[FrameColumns], config: ExtractionConfig, extractor, pair_budget: int):
+    """Graphs of every frame of the columns ``held`` alone (``None`` when the extractor drops a frame).
 
-    def extract(chunk: np.ndarray):
-        return extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config))
-
-    graphs = extract_in_chunks(range(columns.num_frames), np.diff(columns.actor_ptr), pair_budget, extract)
-    return graphs if graphs.num_frames == columns.num_frames else None
+    The columns are taken out of ``held``: when the frames are one chunk, they are let go once
+    its batch is built, so they are not alive with the rules' arrays (a fifth of the memory at
+    the peak of the re-extraction of 100 highway clips, each page of it faulted in anew).
+    """
+    columns = held.pop()
+    num_frames = columns.num_frames
+    actors = np.diff(columns.actor_ptr)
+    chunks = list(chunk_positions(range(num_frames), actors, pair_budget))
+    if len(chunks) == 1:
+        batch = batch_from_columns(columns, config)
+        del columns
+        graphs = extractor.extract_batch(batch)
+    else:
+        graphs = concat_graphs([extractor.extract_batch(batch_from_columns(select_frames(columns, chunk), config))
+                                for chunk in chunks])  # fmt: skip
+    return graphs if graphs.num_frames == num_frames else None
