@@ -1,4 +1,4 @@
-"""How part files are written: statistics on the key columns only (what queries filter on)."""
+"""How part files are written: statistics on the frame numbers only (what queries filter on)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from roadscene2vec.store.writer import STATISTICS_COLUMNS
 from roadscene2vec.util.atomic import file_sha256
 
 
-def test_part_files_keep_statistics_of_the_key_columns_only(tmp_path, open_writer):
+def test_part_files_keep_statistics_of_the_frame_numbers_only(tmp_path, open_writer):
     clips = synthetic_clips(3, num_frames=4, num_cars=2)
     with open_writer(tmp_path / "s") as writer:
         writer.write(clips)

@@ -95,10 +95,14 @@ def _delta_columns(schema: pa.Schema) -> dict[str, str]:
             if pa.types.is_integer(field.type) and field.type.bit_width == 64}  # fmt: skip
 
 
-#: Columns with min/max statistics in part files: the keys a query filters on (DuckDB and pyarrow
-#: skip a part whose clip ids or frame numbers are out of range). Statistics of every column cost
-#: a quarter of the write time of the graph tables and serve no reader.
-STATISTICS_COLUMNS = ("clip_id", "frame_index")
+#: Columns with min/max statistics in part files: frame numbers, which a query may filter on
+#: (DuckDB and pyarrow skip a part whose frames are out of range). Statistics of every column
+#: cost a quarter of the write time of the graph tables and serve no reader. Clip ids have none
+#: since 2026-12-25: computing them over a dictionary column took 5.8 of 48 ms for the 9 tables
+#: of 100 highway clips (medians of 15), and they could not skip a part: clip ids ("0_...",
+#: "57_...", "100_...") sort as strings, so a part's min/max spans nearly all ids (the manifest
+#: lists each part's clips, which is how this package finds a clip).
+STATISTICS_COLUMNS = ("frame_index",)
 
 
 def _statistics_columns(schema: pa.Schema) -> list[str]:
