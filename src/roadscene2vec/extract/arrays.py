@@ -199,7 +199,8 @@ def to_ego_frame(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, h
             dvx[lost] = dvy[lost] = np.nan
     # Each component written into the output as it is computed: no float64 [F, M, 2] stacks
     # beside it (two of them were the largest temporaries of a batch).
-    xy, v = np.empty((*x.shape, 2), dtype=dtype), np.empty((*x.shape, 2), dtype=dtype)
+    xy: np.ndarray = np.empty((*x.shape, 2), dtype=dtype)
+    v: np.ndarray = np.empty((*x.shape, 2), dtype=dtype)
     xy[..., 0], xy[..., 1] = cos_e * dx + sin_e * dy, -sin_e * dx + cos_e * dy
     v[..., 0], v[..., 1] = cos_e * dvx + sin_e * dvy, -sin_e * dvx + cos_e * dvy
     return xy, v, cos_e, sin_e
