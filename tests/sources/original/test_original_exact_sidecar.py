@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -231,3 +232,54 @@ def test_names_equal_to_the_counted_keys_do_not_refuse_the_fast_path(tmp_path):
     folder = write_clip(Clip("0", frames, 1.0, Labels(None, 0, 1.0, None, None)), tmp_path / "data", replace=True)
     columns = _json_path(folder, tmp_path).columns
     assert columns.to_frames() == read_clip(folder).frames == frames
+
+
+def test_stamped_sidecar_is_taken_without_reading_the_json(written, monkeypatch):
+    scene = _scene(written)
+    path = written / "rs2v" / sidecar.EXACT_SIDECAR
+    assert path.stat().st_mtime_ns == scene.stat().st_mtime_ns  # the writer's stamp
+    digests = []
+    monkeypatch.setattr(sidecar, "_digest_matches", lambda meta, data: digests.append(1) or True)
+    arrays, data = sidecar.bind_exact_sidecar(written, scene.relative_to(written).as_posix())
+    assert arrays is not None and data is None and not digests
+    _agrees_with_object_reader(written)
+    assert not digests
+
+
+def test_copy_without_modification_times_is_bound_by_its_digest(written, tmp_path):
+    other = tmp_path / "copied" / written.name
+    shutil.copytree(written, other, copy_function=shutil.copyfile)  # new modification times
+    scene = _scene(other)
+    os.utime(scene, ns=(scene.stat().st_atime_ns, scene.stat().st_mtime_ns + 1_000_000))
+    arrays, data = sidecar.bind_exact_sidecar(other, scene.relative_to(other).as_posix())
+    assert arrays is not None and data == scene.read_bytes()  # read, and its digest matched
+    _agrees_with_object_reader(other)
+
+
+def test_edit_keeping_the_size_and_a_later_time_is_read(written):
+    scene = _scene(written)
+    before = scene.stat().st_mtime_ns
+    text = scene.read_text()
+    edited = text.replace('"position_m": [21.0,', '"position_m": [23.0,', 1)
+    scene.write_text(edited)
+    os.utime(scene, ns=(before, before + 1))  # one nanosecond later than the stamp is enough
+    arrays, data = sidecar.bind_exact_sidecar(written, scene.relative_to(written).as_posix())
+    assert arrays is None and data == edited.encode()
+    assert _agrees_with_object_reader(written).position_m[3, 0] == 23.0
+
+
+def test_sidecar_rewritten_after_the_json_is_checked_by_digest(written):
+    scene = _scene(written)
+    _rewrite(written, lambda t, m: m.update(scene_xxh3_128="0" * 32))
+    path = written / "rs2v" / sidecar.EXACT_SIDECAR
+    os.utime(path, ns=(path.stat().st_atime_ns, scene.stat().st_mtime_ns + 1))
+    assert sidecar.bind_exact_sidecar(written, scene.relative_to(written).as_posix())[0] is None
+    _agrees_with_object_reader(written)
+
+
+def test_missing_json_or_sidecar_binds_nothing(written):
+    scene = _scene(written)
+    relative = scene.relative_to(written).as_posix()
+    assert sidecar.bind_exact_sidecar(written, "scene_raw/0-1.json") == (None, None)
+    (written / "rs2v" / sidecar.EXACT_SIDECAR).unlink()
+    assert sidecar.bind_exact_sidecar(written, relative) == (None, None)

@@ -46,7 +46,7 @@ from roadscene2vec.sources.original.coords import (
     roll_deg_to_rad,
     yaw_deg_to_heading_rad,
 )
-from roadscene2vec.sources.original.exact_sidecar import read_exact_sidecar
+from roadscene2vec.sources.original.exact_sidecar import bind_exact_sidecar
 from roadscene2vec.sources.original.lanes import (
     _LANE_CHANGE_BY_INT,
     _LANE_TYPE_BY_INT,
@@ -197,14 +197,15 @@ def _stamps(numbers: list[int], record: ClipSidecar | None, period: float) -> li
 
 def _from_sidecar(folder: Path, json_files: list[Path], record: ClipSidecar | None,
                   period: float, *, check: bool = True) -> tuple[FrameColumns | None, bytes | None]:  # fmt: skip
-    """The columns of ``rs2v/frames.safetensors`` when it matches the one scene JSON (and its bytes).
+    """The columns of ``rs2v/frames.safetensors`` when it matches the one scene JSON, and that
+    JSON's bytes when they had to be read (``None``: not read; the sidecar is bound by the
+    JSON's modification time and size, :func:`.exact_sidecar.bind_exact_sidecar`).
 
     ``check=False`` leaves the whole-array checks (:func:`_validate`) to the caller.
     """
     if len(json_files) != 1:
         return None, None
-    data = json_files[0].read_bytes()
-    arrays = read_exact_sidecar(folder, json_files[0].relative_to(folder).as_posix(), data)
+    arrays, data = bind_exact_sidecar(folder, json_files[0].relative_to(folder).as_posix())
     if arrays is None:
         return None, data
     if arrays["frame_index"].size == 0 or (np.diff(arrays["frame_index"]) <= 0).any():

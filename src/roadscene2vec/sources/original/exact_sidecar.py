@@ -15,6 +15,18 @@ not a defence against a forged pair of files (whoever can write the JSON can als
 sidecar, and both are validated the same way). Sidecars written before carry ``scene_sha256``,
 which is still checked. A
 missing, unreadable, newer-format or malformed sidecar is ignored the same way (it is a cache).
+
+**Unchanged files are not read again.** Checking the digest means reading the whole JSON: 89 MB
+for 100 highway clips, about a fifth of their first ingest (2026-12-25). So the writer gives the
+sidecar file the JSON's modification time (:func:`stamp_exact_sidecar`; file metadata, so the
+sidecar's bytes stay reproducible), and :func:`bind_exact_sidecar` takes the sidecar without
+reading the JSON while the JSON still has that modification time (to the nanosecond) and the
+recorded size; otherwise (the JSON or the sidecar written since, a copy that did not keep
+modification times) it reads the JSON and the digest decides, as before. This is how Python
+validates its bytecode caches (source mtime and size). What it cannot see: an edit of the same
+size that also sets the JSON's modification time back to exactly the old one (``touch -d``), or,
+on a file system with coarse timestamps, an edit within the same clock tick as the write. Delete
+``rs2v/frames.safetensors`` (or touch the JSON) to have the JSON read.
 ``timestamp_s`` is not stored; the reader derives it from ``rs2v/clip.json`` as for the JSON.
 
 Layout: one tensor per column of ``FrameColumns`` except ``timestamp_s``, with its dtype; string
@@ -27,6 +39,7 @@ columns as int32 codes into a vocabulary. The safetensors metadata has one entry
 from __future__ import annotations
 
 import hashlib
+import os
 from pathlib import Path
 from typing import Any
 
@@ -128,6 +141,56 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
         return _columns(tensors, meta.strings)
     except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
         return None
+
+
+def stamp_exact_sidecar(folder: Path, scene_file: str) -> None:
+    """Give ``<folder>/rs2v/frames.safetensors`` the modification time of the scene JSON it was
+    encoded from (``scene_file``, relative to ``folder``), which binds the two for
+    :func:`bind_exact_sidecar` without reading the JSON."""
+    scene = os.stat(Path(folder) / scene_file)
+    path = Path(folder) / "rs2v" / EXACT_SIDECAR
+    os.utime(path, ns=(os.stat(path).st_atime_ns, scene.st_mtime_ns))
+
+
+def bind_exact_sidecar(folder: Path, scene_file: str) -> tuple[dict[str, Any] | None, bytes | None]:
+    """The sidecar's columns if it belongs to the scene JSON as it is now, reading the JSON only when needed.
+
+    The JSON is not read when the sidecar carries its modification time and size (see the module
+    docstring); otherwise its bytes are read and the digest decides, as in :func:`read_exact_sidecar`.
+
+    Returns:
+        ``(columns or None, the JSON's bytes if they were read)``; ``(None, None)`` also when the
+        JSON cannot be read (the caller's reader reports that).
+    """
+    scene_path = Path(folder) / scene_file
+    path = Path(folder) / "rs2v" / EXACT_SIDECAR
+    try:
+        scene = os.stat(scene_path)
+        with open(path, "rb") as handle:
+            stamp = os.fstat(handle.fileno()).st_mtime_ns
+            data = handle.read()
+    except OSError:
+        return None, None
+    try:
+        meta, tensors = _load(data)
+        if (meta.format, meta.schema_version) != (EXACT_FORMAT, EXACT_VERSION):
+            return None, None
+        if (meta.scene_file, meta.scene_bytes) != (scene_file, scene.st_size):
+            return None, None
+        if stamp == scene.st_mtime_ns:
+            return _columns(tensors, meta.strings), None
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
+        return None, None
+    try:
+        scene_bytes = scene_path.read_bytes()
+    except OSError:
+        return None, None
+    try:
+        if len(scene_bytes) != meta.scene_bytes or not _digest_matches(meta, scene_bytes):
+            return None, scene_bytes
+        return _columns(tensors, meta.strings), scene_bytes
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
+        return None, scene_bytes
 
 
 class _Header(msgspec.Struct):

@@ -24,7 +24,11 @@ from typing import Any
 import numpy as np
 
 from roadscene2vec.errors import ValidationError
-from roadscene2vec.sources.original.exact_sidecar import EXACT_SIDECAR, encode_exact_sidecar
+from roadscene2vec.sources.original.exact_sidecar import (
+    EXACT_SIDECAR,
+    encode_exact_sidecar,
+    stamp_exact_sidecar,
+)
 from roadscene2vec.sources.original.frame_encode import encode_frame
 from roadscene2vec.sources.original.images import IMAGE_SUFFIXES, RAW_IMAGES, EncodedImage, encode_image
 from roadscene2vec.sources.original.labels import (
@@ -198,6 +202,8 @@ def write_clip(
             path = tmp / relative
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(data)
+        if exact is not None:  # bound to the JSON by its modification time: readers need not read it
+            stamp_exact_sidecar(tmp, scene_file)
         _write_images(tmp / RAW_IMAGES, raw, indices, fmt, jpeg_quality, "images")
         for name, views in extra_images.items():
             _write_images(tmp / name, views, indices, fmt, jpeg_quality, f"extra_images[{name!r}]")
