@@ -283,3 +283,15 @@ def test_missing_json_or_sidecar_binds_nothing(written):
     assert sidecar.bind_exact_sidecar(written, "scene_raw/0-1.json") == (None, None)
     (written / "rs2v" / sidecar.EXACT_SIDECAR).unlink()
     assert sidecar.bind_exact_sidecar(written, relative) == (None, None)
+
+
+def test_a_file_system_refusing_modification_times_still_writes_the_clip(tmp_path, monkeypatch):
+    def refuse(*args, **kwargs):
+        raise PermissionError("utime not permitted here")
+
+    monkeypatch.setattr(sidecar.os, "utime", refuse)
+    folder = write_clip(_clip(), tmp_path)
+    scene = _scene(folder)
+    arrays, data = sidecar.bind_exact_sidecar(folder, scene.relative_to(folder).as_posix())
+    assert arrays is not None  # bound by its digest then
+    _agrees_with_object_reader(folder)

@@ -146,10 +146,17 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
 def stamp_exact_sidecar(folder: Path, scene_file: str) -> None:
     """Give ``<folder>/rs2v/frames.safetensors`` the modification time of the scene JSON it was
     encoded from (``scene_file``, relative to ``folder``), which binds the two for
-    :func:`bind_exact_sidecar` without reading the JSON."""
-    scene = os.stat(Path(folder) / scene_file)
+    :func:`bind_exact_sidecar` without reading the JSON.
+
+    Best effort: where modification times cannot be set (some network file systems), the
+    sidecar is left as it is and readers check the JSON's digest instead.
+    """
     path = Path(folder) / "rs2v" / EXACT_SIDECAR
-    os.utime(path, ns=(os.stat(path).st_atime_ns, scene.st_mtime_ns))
+    try:
+        scene = os.stat(Path(folder) / scene_file)
+        os.utime(path, ns=(os.stat(path).st_atime_ns, scene.st_mtime_ns))
+    except OSError:
+        pass
 
 
 def bind_exact_sidecar(folder: Path, scene_file: str) -> tuple[dict[str, Any] | None, bytes | None]:
