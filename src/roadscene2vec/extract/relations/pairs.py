@@ -53,9 +53,17 @@ def dense_close_pairs(x: np.ndarray, y: np.ndarray, kind: np.ndarray, valid: np.
     dx = x[:, jj] - x[:, ii]  # j relative to i, ego frame
     dy = y[:, jj] - y[:, ii]
     d2 = dx * dx + dy * dy
-    code = kind[:, ii] * num_kinds + kind[:, jj]
-    f, p = np.nonzero(valid[:, ii] & valid[:, jj] & (d2 < gate2[code]))
-    return f, ii[p], jj[p], dx[f, p], dy[f, p], d2[f, p], code[f, p]
+    # The widest gate first, over every pair: a pair below its own kind pair's gate is below the
+    # widest one, so the kind codes, the gate lookup and the validity are then computed for the
+    # few pairs left (a twentieth of them in highway traffic), not for all [F, P]. NaN (padding)
+    # passes no test. Same pairs, same order, same values.
+    f, p = np.nonzero(d2 < (gate2.max() if gate2.size else np.float32(-1.0)))
+    i, j = ii[p], jj[p]
+    code = kind[f, i] * num_kinds + kind[f, j]
+    near = d2[f, p]
+    keep = np.flatnonzero(valid[f, i] & valid[f, j] & (near < gate2[code]))
+    f, p = f[keep], p[keep]
+    return f, i[keep], j[keep], dx[f, p], dy[f, p], near[keep], code[keep]
 
 
 def sparse_close_pairs(x: np.ndarray, y: np.ndarray, kind: np.ndarray, valid: np.ndarray, gate2: np.ndarray,
