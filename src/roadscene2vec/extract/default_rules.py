@@ -145,10 +145,14 @@ class DefaultRules:
         if self.active["timing"]:
             rel[:, 6], rel[:, 8] = self._timing(batch, lanes, at_i, at_j, dx, dy, d2 < self.max2["timing"][code])
             rel[:, 7], rel[:, 9] = rel[:, 6], rel[:, 8]
-        c, column = np.nonzero(rel >= 0)  # row-major: frame-sorted, since the pairs are
-        forward = column % 2 == 0
-        return Edges(f[c], np.where(forward, j[c], i[c]), np.where(forward, i[c], j[c]),
-                     rel[c, column].astype(np.int64))
+        # Row-major positions: frame-sorted, since the pairs are. Through the flat array (a row has
+        # 10 columns, so a position's parity is its column's) and each gather once: 2-D nonzero,
+        # modulo and fancy indexing took three times as long (2026-12-25).
+        flat = np.flatnonzero(rel.reshape(-1) >= 0)
+        c = flat // rel.shape[1]
+        forward = (flat & 1) == 0
+        ic, jc = i[c], j[c]
+        return Edges(f[c], np.where(forward, jc, ic), np.where(forward, ic, jc), rel.reshape(-1)[flat].astype(np.int64))
 
     def _timing(self, batch: FrameBatch, lanes: LaneAssignment, at_i: np.ndarray, at_j: np.ndarray,
                 dx: np.ndarray, dy: np.ndarray, allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
