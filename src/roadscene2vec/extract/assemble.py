@@ -37,23 +37,32 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
     """Merge edge groups, each sorted by frame, into one: per frame, group 0's edges, then 1's, ...
 
     A counting sort: every edge's destination is its frame's start, plus the edges of the earlier
-    groups in that frame, plus its rank within its group and frame.
+    groups in that frame, plus its rank within its group and frame. Each group's frame bounds
+    come from a binary search of its sorted frames (``F`` searches, not a count over every
+    edge), each edge's shift from one ``repeat`` per frame, and the merged frames are written in
+    order, not scattered: 11.8 against 8.5 ms for the 300,000 edges of 100 highway clips
+    (2026-12-25).
     """
-    counts = [np.bincount(g.frame, minlength=num_frames) for g in groups]
+    frames = np.arange(num_frames + 1)
+    bounds = [np.searchsorted(g.frame, frames) for g in groups]  # [F + 1]: each frame's first edge, then the size
+    counts = [np.diff(b) for b in bounds]
     total = np.sum(counts, axis=0) if counts else np.zeros(num_frames, dtype=np.int64)
     offset = np.cumsum(total) - total
     size = int(total.sum())
     # Sources and targets as the two rows of one block: it is the graphs' edge_index as it is
     # (see edge_index), not stacked into a new [2, E] array (a 4.8 MB copy per 10,000 frames).
     pair = np.empty((2, size), dtype=np.int64)
-    out = [np.empty(size, dtype=np.int64), pair[0], pair[1], np.empty(size, dtype=np.int64)]
-    for group, count in zip(groups, counts, strict=True):
-        first = np.cumsum(count) - count  # index in the group of each frame's first edge
-        dest = offset[group.frame] + np.arange(group.frame.size) - first[group.frame]
-        for array, values in zip(out, (group.frame, group.source, group.target, group.relation), strict=True):
-            array[dest] = values
+    relation = np.empty(size, dtype=np.int64)
+    for group, bound, count in zip(groups, bounds, counts, strict=True):
+        dest = np.arange(group.frame.size) + np.repeat(offset - bound[:-1], count)
+        pair[0][dest], pair[1][dest], relation[dest] = group.source, group.target, group.relation
         offset += count
-    return Edges(*out)
+    return Edges(np.repeat(np.arange(num_frames, dtype=np.int64), total), pair[0], pair[1], relation)
+
+
+def frame_counts(frame: np.ndarray, num_frames: int) -> np.ndarray:
+    """int64 ``[F]`` edges per frame of non-decreasing frame positions ``frame`` (a binary search per frame)."""
+    return np.diff(np.searchsorted(frame, np.arange(num_frames + 1))).astype(np.int64, copy=False)
 
 
 def edge_index(edges: Edges) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract.arrays import FrameBatch
-from roadscene2vec.extract.assemble import Edges, edge_index, interleave, node_values
+from roadscene2vec.extract.assemble import Edges, edge_index, frame_counts, interleave, node_values
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.relations import (
     assign_lanes,
@@ -252,7 +252,7 @@ class DefaultRules:
             out = np.full(N, np.nan, dtype=np.float32)
             out[at_entity] = column[valid]
             values[name] = out
-        counts = np.bincount(edges.frame, minlength=F) if edges.frame.size else np.zeros(F, dtype=np.int64)
+        counts = frame_counts(edges.frame, F)  # interleave sorted them by frame
         node_ids = tuple(ids.tolist())
         coded = None
         if batch.node_code is not None:  # the batch's name codes, then the lanes' and the road's
