@@ -239,18 +239,24 @@ class DefaultRules:
         lane_slot = np.arange(lane_frame.shape[0]) - np.repeat(np.cumsum(lanes.count) - lanes.count, lanes.count)
         at_lane = start[lane_frame] + entities[lane_frame] + lane_slot
         at_road = node_ptr[1:] - 1
+        # The valid slots' flat positions, found once, and np.take of them (a fancy index of the
+        # [F * M, 2] rows took 20 times as long): the node values of the valid slots only.
+        slots = np.flatnonzero(valid)
         ids = np.empty(N, dtype=object)
-        ids[at_entity] = batch.node_id[valid]
+        ids[at_entity] = batch.node_id[valid]  # (object arrays: the mask is faster than a take)
         ids[at_lane] = self.lane_names[lane_slot]
         ids[at_road] = "road"
         kinds = np.empty(N, dtype=np.int64)
-        kinds[at_entity] = batch.kind[valid]
+        kinds[at_entity] = np.take(batch.kind.reshape(-1), slots)
         kinds[at_lane] = lane_kind
         kinds[at_road] = road_kind
         values = {}
-        for name, column in node_values(batch.xy_ego_m, batch.heading_ego_rad, batch.v_ego_mps).items():
+        entity_values = node_values(np.take(batch.xy_ego_m.reshape(-1, 2), slots, axis=0),
+                                    np.take(batch.heading_ego_rad.reshape(-1), slots),
+                                    np.take(batch.v_ego_mps.reshape(-1, 2), slots, axis=0))  # fmt: skip
+        for name, column in entity_values.items():
             out = np.full(N, np.nan, dtype=np.float32)
-            out[at_entity] = column[valid]
+            out[at_entity] = column
             values[name] = out
         counts = edges.per_frame if edges.per_frame is not None else frame_counts(edges.frame, F)
         node_ids = tuple(ids.tolist())
@@ -258,7 +264,7 @@ class DefaultRules:
         if batch.node_code is not None:  # the batch's name codes, then the lanes' and the road's
             V = len(batch.node_names)
             codes = np.empty(N, dtype=np.int64)
-            codes[at_entity] = batch.node_code[valid]
+            codes[at_entity] = np.take(batch.node_code.reshape(-1), slots)
             codes[at_lane] = V + lane_slot
             codes[at_road] = V + L
             coded = NodeIdCodes(node_ids, codes, (*batch.node_names, *self.lane_names[:L].tolist(), "road"))
