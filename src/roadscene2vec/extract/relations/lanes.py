@@ -90,9 +90,12 @@ def _with_layout(batch: FrameBatch, straddle: bool, y: np.ndarray, body: np.ndar
             inside = offset <= width[f] / 2  # NaN (no such lane) compares False
         nearest = np.argmin(np.where(inside, offset, np.inf), axis=1)
         primary[f, m] = np.where(inside.any(axis=1), nearest, -1)
-    at = np.clip(primary, 0, max(centre.shape[1] - 1, 0))
-    lean = y - np.take_along_axis(centre, at, axis=1)
-    half = np.take_along_axis(width, at, axis=1) / 2 - body / 2
+    # Each slot's lane by its flat position and np.take (there is at least one lane column here):
+    # take_along_axis, a 2-D fancy index, took twice as long (2026-12-25).
+    L = centre.shape[1]
+    at = np.clip(primary, 0, L - 1) + (np.arange(centre.shape[0]) * L)[:, None]
+    lean = y - np.take(centre, at)
+    half = np.take(width, at) / 2 - body / 2
     second = np.where(lean > half, primary - 1, np.where(lean < -half, primary + 1, -1))
     second = np.where((primary >= 0) & near & (second >= 0) & (second < count), second, -1)
     if straddle:
