@@ -295,3 +295,11 @@ def test_a_file_system_refusing_modification_times_still_writes_the_clip(tmp_pat
     arrays, data = sidecar.bind_exact_sidecar(folder, scene.relative_to(folder).as_posix())
     assert arrays is not None  # bound by its digest then
     _agrees_with_object_reader(folder)
+
+
+def test_a_stamped_sidecar_without_a_digest_is_not_bound(written):
+    scene = _scene(written)
+    _rewrite(written, lambda t, m: m.update(scene_xxh3_128="", scene_sha256=""))
+    sidecar.stamp_exact_sidecar(written, scene.relative_to(written).as_posix())
+    assert sidecar.bind_exact_sidecar(written, scene.relative_to(written).as_posix())[0] is None
+    _agrees_with_object_reader(written)

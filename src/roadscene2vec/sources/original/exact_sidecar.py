@@ -184,7 +184,7 @@ def bind_exact_sidecar(folder: Path, scene_file: str) -> tuple[dict[str, Any] | 
             return None, None
         if (meta.scene_file, meta.scene_bytes) != (scene_file, scene.st_size):
             return None, None
-        if stamp == scene.st_mtime_ns:
+        if stamp == scene.st_mtime_ns and (meta.scene_xxh3_128 or meta.scene_sha256):  # (no digest: never bound)
             return _columns(tensors, meta.strings), None
     except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
         return None, None
