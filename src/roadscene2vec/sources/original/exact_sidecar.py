@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -125,22 +126,10 @@ def read_exact_sidecar(folder: Path, scene_file: str, scene_bytes: bytes) -> dic
         the caller reads the JSON then.
         Values are not range-checked here (the columnar reader does that for both paths).
     """
-    path = Path(folder) / "rs2v" / EXACT_SIDECAR
-    try:
-        data = path.read_bytes()
-    except OSError:
+    found = _sidecar_bytes(folder)
+    if found is None:
         return None
-    try:
-        meta, tensors = _load(data)
-        if (meta.format, meta.schema_version) != (EXACT_FORMAT, EXACT_VERSION):
-            return None
-        if (meta.scene_file, meta.scene_bytes) != (scene_file, len(scene_bytes)):
-            return None
-        if not _digest_matches(meta, scene_bytes):
-            return None  # the JSON was edited after the sidecar was written: the JSON wins
-        return _columns(tensors, meta.strings)
-    except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
-        return None
+    return _bound(found[0], scene_file, len(scene_bytes), lambda: scene_bytes, stamped=False)[0]
 
 
 def stamp_exact_sidecar(folder: Path, scene_file: str) -> None:
@@ -170,33 +159,56 @@ def bind_exact_sidecar(folder: Path, scene_file: str) -> tuple[dict[str, Any] | 
         JSON cannot be read (the caller's reader reports that).
     """
     scene_path = Path(folder) / scene_file
-    path = Path(folder) / "rs2v" / EXACT_SIDECAR
     try:
         scene = os.stat(scene_path)
-        with open(path, "rb") as handle:
-            stamp = os.fstat(handle.fileno()).st_mtime_ns
-            data = handle.read()
     except OSError:
         return None, None
+    found = _sidecar_bytes(folder)
+    if found is None:
+        return None, None
+    data, stamp = found
+    return _bound(data, scene_file, scene.st_size, scene_path.read_bytes, stamped=stamp == scene.st_mtime_ns)
+
+
+#: What a malformed sidecar raises while it is decoded and checked (it is then ignored).
+_MALFORMED = (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError)
+
+
+def _sidecar_bytes(folder: Path) -> tuple[bytes, int] | None:
+    """The sidecar file's bytes and modification time [ns] (``None``: absent or unreadable)."""
+    try:
+        with open(Path(folder) / "rs2v" / EXACT_SIDECAR, "rb") as handle:
+            return handle.read(), os.fstat(handle.fileno()).st_mtime_ns
+    except OSError:
+        return None
+
+
+def _bound(data: bytes, scene_file: str, scene_size: int, read_scene: Callable[[], bytes], *,
+           stamped: bool) -> tuple[dict[str, Any] | None, bytes | None]:  # fmt: skip
+    """The columns of sidecar bytes ``data`` if they belong to the scene JSON ``scene_file`` of
+    ``scene_size`` bytes, and the JSON's bytes if ``read_scene`` had to be called for its digest
+    (``stamped``: the sidecar carries the JSON's modification time, so the digest is not checked)."""
     try:
         meta, tensors = _load(data)
         if (meta.format, meta.schema_version) != (EXACT_FORMAT, EXACT_VERSION):
             return None, None
-        if (meta.scene_file, meta.scene_bytes) != (scene_file, scene.st_size):
+        if (meta.scene_file, meta.scene_bytes) != (scene_file, scene_size):
             return None, None
-        if stamp == scene.st_mtime_ns and (meta.scene_xxh3_128 or meta.scene_sha256):  # (no digest: never bound)
+        if not (meta.scene_xxh3_128 or meta.scene_sha256):
+            return None, None  # no digest: never bound
+        if stamped:
             return _columns(tensors, meta.strings), None
-    except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
+    except _MALFORMED:
         return None, None
     try:
-        scene_bytes = scene_path.read_bytes()
+        scene_bytes = read_scene()
     except OSError:
         return None, None
     try:
         if len(scene_bytes) != meta.scene_bytes or not _digest_matches(meta, scene_bytes):
-            return None, scene_bytes
+            return None, scene_bytes  # the JSON was edited after the sidecar was written: the JSON wins
         return _columns(tensors, meta.strings), scene_bytes
-    except (ValueError, TypeError, KeyError, IndexError, OverflowError, msgspec.MsgspecError):
+    except _MALFORMED:
         return None, scene_bytes
 
 
