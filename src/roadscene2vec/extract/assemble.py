@@ -12,14 +12,12 @@ from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Edges:
-    """Edges of many frames: frame position, source row, target row and relation, int64 ``[E]``;
-    ``per_frame``: int64 ``[F]`` edges of each frame, when known (:func:`interleave` sets it)."""
+    """Edges of many frames: frame position, source row, target row and relation, int64 ``[E]``."""
 
     frame: np.ndarray
     source: np.ndarray
     target: np.ndarray
     relation: np.ndarray
-    per_frame: np.ndarray | None = None
 
     @staticmethod
     def concat(parts: Sequence[Edges]) -> Edges:
@@ -59,8 +57,7 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
         dest = np.arange(group.frame.size) + np.repeat(offset - bound[:-1], count)
         pair[0][dest], pair[1][dest], relation[dest] = group.source, group.target, group.relation
         offset += count
-    return Edges(np.repeat(np.arange(num_frames, dtype=np.int64), total), pair[0], pair[1], relation,
-                 total.astype(np.int64, copy=False))
+    return Edges(np.repeat(np.arange(num_frames, dtype=np.int64), total), pair[0], pair[1], relation)
 
 
 def frame_counts(frame: np.ndarray, num_frames: int) -> np.ndarray:

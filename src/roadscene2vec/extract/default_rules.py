@@ -258,7 +258,7 @@ class DefaultRules:
             out = np.full(N, np.nan, dtype=np.float32)
             out[at_entity] = column
             values[name] = out
-        counts = edges.per_frame if edges.per_frame is not None else frame_counts(edges.frame, F)
+        counts = frame_counts(edges.frame, F)  # interleave sorted them by frame
         node_ids = tuple(ids.tolist())
         coded = None
         if batch.node_code is not None:  # the batch's name codes, then the lanes' and the road's
