@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from roadscene2vec.util import atomic
 
@@ -86,3 +88,27 @@ def test_outputs_get_the_modes_open_and_mkdir_would_give(tmp_path):
     assert stat.S_IMODE((tmp_path / "a.txt").stat().st_mode) == FILE_MODE
     assert stat.S_IMODE((tmp_path / "b.bin").stat().st_mode) == FILE_MODE
     assert stat.S_IMODE((tmp_path / "clip").stat().st_mode) == DIR_MODE
+
+
+_JSON = st.recursive(
+    st.none() | st.booleans() | st.integers(-(2**70), 2**70) | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(max_size=8),
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=6), children, max_size=4),
+    max_leaves=25,
+)  # fmt: skip
+
+
+@settings(max_examples=300, deadline=None)
+@given(value=_JSON, indent=st.sampled_from([None, 0, 1, 2, 4]))
+def test_json_bytes_are_json_dumps_bytes(value, indent):
+    # The indented form is compact JSON indented by msgspec: the very bytes json.dumps writes.
+    assert (
+        atomic.json_bytes(value, indent=indent)
+        == (json.dumps(value, indent=indent, allow_nan=False) + "\n").encode()
+    )
+
+
+@pytest.mark.parametrize("indent", [None, 2])
+def test_json_bytes_refuse_infinity(indent):
+    with pytest.raises(ValueError):
+        atomic.json_bytes({"a": [1.0, float("inf")]}, indent=indent)
