@@ -18,6 +18,8 @@ which other processes on a busy machine disturb less), plus the load average. Ou
 medians of ``--repeat`` fresh-process runs (default 5), each writing new stores (nothing to
 delete first), the original's of ``--original-repeat`` (default 3), alternated with ours. Run:
 ``python benchmarks/bench_ingest.py --original /tmp/rs2v-original --original-python /tmp/venv/bin/python``.
+With ``--clips 1043`` (the paper's dataset size; about 8 minutes, most of it the original's three
+runs) the stores have 9 parts, so the work done once per process weighs less than on 100 clips.
 """
 
 from __future__ import annotations
