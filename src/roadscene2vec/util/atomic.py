@@ -79,7 +79,7 @@ def json_bytes(value: Any, *, indent: int | None = 2) -> bytes:
     """
     if indent is None or indent <= 0:  # one line, or json's newlines without indentation (no msgspec form)
         return json.dumps(value, indent=indent, allow_nan=False).encode() + b"\n"
-    import msgspec  # here: most importers of this module write no indented JSON
+    import msgspec  # on first use: many importers of this module write no JSON
 
     compact = json.dumps(value, allow_nan=False, separators=(",", ":"))
     return msgspec.json.format(compact.encode(), indent=indent) + b"\n"
