@@ -31,6 +31,7 @@ from roadscene2vec.extract.relations import (
 from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import GraphBatch
+from roadscene2vec.util.indices import nonzero_2d
 
 ROAD, LANES = "Root Road", ("lane_left", "lane_right", "lane_middle")
 _FIXED = 5  # rows before the first actor: road, ego, three lanes
@@ -61,7 +62,7 @@ class CompatRules:
         target = np.tile([0, 0, 0, 4], F)
         seq = np.tile(np.arange(4), F)
         lane = compat_lane_rows(batch, float(self.config.lanes.threshold or 0.0))
-        fa, ma = np.nonzero(batch.valid[:, 1:])
+        fa, ma = nonzero_2d(batch.valid[:, 1:])
         ma = ma + 1
         fixed = Edges(f, source, target, np.full(f.shape, rel))
         actors = Edges(fa, _FIXED - 1 + ma, 2 + lane[fa, ma], np.full(fa.shape, rel))
@@ -131,7 +132,7 @@ class CompatRules:
 
         def keep(frames: slice, p: np.ndarray, i: np.ndarray, j: np.ndarray, by_distance: bool) -> None:
             k, v = kind[frames], batch.valid[frames]
-            f, q = np.nonzero(v[:, i] & v[:, j] & listed_kinds[k[:, i], k[:, j]])
+            f, q = nonzero_2d(v[:, i] & v[:, j] & listed_kinds[k[:, i], k[:, j]])
             if by_distance:  # a block of one crowded frame: keep what _pairs must see, no more
                 ti, tj = k[f, i[q]], k[f, j[q]]
                 delta = carla.xyz_m[frames][f, j[q]] - carla.xyz_m[frames][f, i[q]]

@@ -27,6 +27,7 @@ from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET, dense_clo
 from roadscene2vec.extract.relations.timing import extent_along_axes, path_pairs, timing_relations
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch, NodeIdCodes
+from roadscene2vec.util.indices import nonzero_2d
 
 #: Frames per block of pair tensors: keeps the temporaries near the CPU caches.
 CHUNK_FRAMES = 512
@@ -73,10 +74,10 @@ class DefaultRules:
         n = batch.num_entities
         out = []
         for lane in (lanes.primary, lanes.second):
-            f, m = np.nonzero(lane >= 0)
+            f, m = nonzero_2d(lane >= 0)
             out.append(Edges(f, m, n[f] + lane[f, m], np.full(f.shape, self.tables.in_rel)))
         width = int(lanes.count.max()) if lanes.count.size else 0
-        f, k = np.nonzero(np.arange(width)[None, :] < lanes.count[:, None])
+        f, k = nonzero_2d(np.arange(width)[None, :] < lanes.count[:, None])
         out.append(Edges(f, n[f] + k, n[f] + lanes.count[f], np.full(f.shape, self.tables.in_rel)))
         return out
 

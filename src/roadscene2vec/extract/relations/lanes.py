@@ -27,6 +27,7 @@ import numpy as np
 from roadscene2vec.extract.arrays import FrameBatch
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.tables import RuleTables
+from roadscene2vec.util.indices import nonzero_2d
 
 _NONE = np.iinfo(np.int64).max // 4  # a lane offset that no real lane has
 
@@ -83,7 +84,7 @@ def _with_layout(batch: FrameBatch, straddle: bool, y: np.ndarray, body: np.ndar
     primary = np.where(from_source & eligible, source, -1)
     # The lane containing the entity, for the eligible slots whose source gives none: only those
     # slots are measured against every lane (ground truth gives most slots their lane).
-    f, m = np.nonzero(eligible & ~from_source)
+    f, m = nonzero_2d(eligible & ~from_source)
     if f.size:
         offset = np.abs(y[f, m][:, None] - centre[f])
         with np.errstate(invalid="ignore"):

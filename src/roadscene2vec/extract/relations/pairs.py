@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from roadscene2vec.util.indices import nonzero_2d
+
 #: Default pairs materialised at once by the default rules (about 80 bytes each at the peak).
 DEFAULT_PAIR_BUDGET = 1 << 20
 
@@ -57,7 +59,7 @@ def dense_close_pairs(x: np.ndarray, y: np.ndarray, kind: np.ndarray, valid: np.
     # widest one, so the kind codes, the gate lookup and the validity are then computed for the
     # few pairs left (a twentieth of them in highway traffic), not for all [F, P]. NaN (padding)
     # passes no test. Same pairs, same order, same values.
-    f, p = np.nonzero(d2 < (gate2.max() if gate2.size else np.float32(-1.0)))
+    f, p = nonzero_2d(d2 < (gate2.max() if gate2.size else np.float32(-1.0)))
     i, j = ii[p], jj[p]
     code = kind[f, i] * num_kinds + kind[f, j]
     near = d2[f, p]
