@@ -5,7 +5,7 @@ A pair is *close* when its squared ground distance ``d2`` (float32, ``dx * dx + 
 exactly the same pairs, in the same order (frame, then ``i``, then ``j``) and with the same float32
 values, so the edges built from them are identical:
 
-* **dense** (:func:`dense_close_pairs`): every pair of a block of frames as ``[F, P]`` arrays,
+* **dense** (:func:`dense_close_pairs`): every pair of a block of frames as ``[P, F]`` arrays,
   ``P = M (M - 1) / 2``. Fastest for the usual few dozen actors, but its memory grows as
   ``frames x actors^2`` (8 M pairs for one frame of 4,000 actors, about 0.5 GB of temporaries).
 * **sparse** (:func:`sparse_close_pairs`): one frame at a time, the valid slots sorted along the
@@ -24,8 +24,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from roadscene2vec.util.indices import nonzero_2d
 
 #: Default pairs materialised at once by the default rules (about 80 bytes each at the peak).
 DEFAULT_PAIR_BUDGET = 1 << 20
@@ -52,20 +50,34 @@ def dense_close_pairs(x: np.ndarray, y: np.ndarray, kind: np.ndarray, valid: np.
         [m²], and the int64 kind-pair code.
     """
     ii, jj = triangle
-    dx = x[:, jj] - x[:, ii]  # j relative to i, ego frame
-    dy = y[:, jj] - y[:, ii]
+    F, M = x.shape
+    P = ii.shape[0]
+    # Pair-major [P, F] arrays: each pair's row is one slot's row of x minus another's, gathered
+    # whole from the [M, F] transposes. ``x[:, jj]`` gathers element by element and gives a
+    # column-major [F, P] array, whose flat positions and np.take need copies in row-major
+    # order: twice as long in all (a [512, 91] block, 2026-12-25).
+    xt, yt = np.ascontiguousarray(x.T), np.ascontiguousarray(y.T)
+    dx = xt[jj] - xt[ii]  # j relative to i, ego frame
+    dy = yt[jj] - yt[ii]
     d2 = dx * dx + dy * dy
     # The widest gate first, over every pair: a pair below its own kind pair's gate is below the
     # widest one, so the kind codes, the gate lookup and the validity are then computed for the
     # few pairs left (a twentieth of them in highway traffic), not for all [F, P]. NaN (padding)
     # passes no test. Same pairs, same order, same values.
-    f, p = nonzero_2d(d2 < (gate2.max() if gate2.size else np.float32(-1.0)))
+    flat = np.flatnonzero(d2 < (gate2.max() if gate2.size else np.float32(-1.0)))  # by pair, then frame
+    p = flat // F
+    f = flat - p * F
+    order = np.argsort(f * P + p)  # by frame, then pair (the keys are unique)
+    flat, f, p = flat[order], f[order], p[order]
     i, j = ii[p], jj[p]
-    code = kind[f, i] * num_kinds + kind[f, j]
-    near = d2[f, p]
-    keep = np.flatnonzero(valid[f, i] & valid[f, j] & (near < gate2[code]))
-    f, p = f[keep], p[keep]
-    return f, i[keep], j[keep], dx[f, p], dy[f, p], near[keep], code[keep]
+    # Flat positions and np.take: 2-D fancy indexing (``kind[f, i]``) costs several times as much.
+    at_i, at_j = f * M + i, f * M + j
+    kind, valid = np.ascontiguousarray(kind), np.ascontiguousarray(valid)  # (row blocks of a batch are)
+    code = np.take(kind, at_i) * num_kinds + np.take(kind, at_j)
+    near = np.take(d2, flat)
+    keep = np.flatnonzero(np.take(valid, at_i) & np.take(valid, at_j) & (near < gate2[code]))
+    flat = flat[keep]
+    return f[keep], i[keep], j[keep], np.take(dx, flat), np.take(dy, flat), near[keep], code[keep]
 
 
 def sparse_close_pairs(x: np.ndarray, y: np.ndarray, kind: np.ndarray, valid: np.ndarray, gate2: np.ndarray,
