@@ -29,8 +29,10 @@ from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch, NodeIdCodes
 from roadscene2vec.util.indices import nonzero_2d
 
-#: Frames per block of pair tensors: keeps the temporaries near the CPU caches.
-CHUNK_FRAMES = 512
+#: Frames per block of pair tensors: keeps the temporaries near the CPU caches (close pairs of a
+#: 12,800-frame part with 14 slots, best of 15, 2026-12-25: 4.1-4.3 ms in blocks of 1,024 frames,
+#: 4.8-4.9 of 512, 4.2-4.3 of 2,048, 14-17 of 16,384).
+CHUNK_FRAMES = 1024
 #: Largest slot count whose pair triangle is kept between calls (256 slots: 0.5 MB).
 _CACHED_TRIANGLE_SLOTS = 256
 
