@@ -43,11 +43,11 @@ def test_columnar_batch_equals_the_frame_batch(clip):
                 continue
             raise AssertionError("the columnar batch accepted a clip the frame batch refuses") from exc
         found = batch_from_columns(columns, config, clip_id=clip.clip_id)
-        # The columnar batch also keeps the node names' codes (the frame batch has none).
-        assert expected.node_code is None and found.node_code is not None
+        # The columnar batch keeps the node names as codes (the frame batch as padded names).
+        assert expected.node_code is None and found.node_code is not None and found.padded_node_id is None
         names = np.asarray([*found.node_names, ""], dtype=object)  # code -1: padding
-        assert names[found.node_code].tolist() == found.node_id.tolist()
-        _same(expected, dataclasses.replace(found, node_code=None, node_names=()))
+        assert names[found.node_code].tolist() == found.node_id.tolist() == expected.node_id.tolist()
+        _same(expected, dataclasses.replace(found, padded_node_id=found.node_id, node_code=None, node_names=()))
     every_other = np.arange(0, clip.num_frames, 2)
     assert select_frames(columns, every_other).to_frames() == tuple(clip.frames[i] for i in every_other)
 
@@ -63,5 +63,5 @@ def test_node_ids_join_kind_and_actor_id_once_per_pair():
     expected = ["ego", "car_7", "truck_8", "ego", "car_7", "truck_7"]
     for coded in (first_seen_codes(ids), (np.asarray([3, 1, 0, 3, 1, 1]), ["8", "7", "unused", "ego"])):
         # codes in any numbering (kept codes need not be first-seen) and unused distinct ids
-        strings, codes, vocabulary = _node_ids(kinds, coded, is_ego, names)
-        assert strings.tolist() == expected and [vocabulary[c] for c in codes] == expected
+        codes, vocabulary = _node_ids(kinds, coded, is_ego, names)
+        assert [vocabulary[c] for c in codes] == expected

@@ -51,7 +51,6 @@ class FrameBatch:
         num_entities: int64 ``[F]`` valid slots per frame.
         valid: bool ``[F, M]``.
         kind: int64 ``[F, M]`` node-kind index (-1 in padding).
-        node_id: object ``[F, M]`` node names (``""`` in padding).
         xy_ego_m: float32 ``[F, M, 2]`` position in the ego frame [m].
         heading_ego_rad: float32 ``[F, M]`` heading relative to the ego's, in (-pi, pi] [rad].
         v_ego_mps: float32 ``[F, M, 2]`` velocity relative to the ego, ego frame [m/s]; NaN for
@@ -74,6 +73,8 @@ class FrameBatch:
             batch builder kept them: ``node_names[node_code[f, m]] == node_id[f, m]`` (passed on
             to the graphs' :class:`~roadscene2vec.types.graph.NodeIdCodes`).
         node_names: The names ``node_code`` indexes.
+        padded_node_id: object ``[F, M]`` node names (``""`` in padding), when the builder made
+            them; else :attr:`node_id` looks them up from the codes.
     """
 
     config_sha256: str
@@ -83,7 +84,6 @@ class FrameBatch:
     num_entities: np.ndarray
     valid: np.ndarray
     kind: np.ndarray
-    node_id: np.ndarray
     xy_ego_m: np.ndarray
     heading_ego_rad: np.ndarray
     v_ego_mps: np.ndarray
@@ -100,6 +100,24 @@ class FrameBatch:
     blinker: np.ndarray | None = None
     node_code: np.ndarray | None = None
     node_names: tuple[str, ...] = ()
+    padded_node_id: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.padded_node_id is None and self.node_code is None:
+            raise ValueError("FrameBatch: give the node names (padded_node_id) or their codes (node_code, node_names)")
+
+    @property
+    def node_id(self) -> np.ndarray:
+        """object ``[F, M]`` node names (``""`` in padding).
+
+        Built from :attr:`node_code` when the batch has no padded names: the columnar builder keeps
+        only the codes, since a padded object array of names cost more than any other field of its
+        batch, and the default rules name nodes from the codes.
+        """
+        if self.padded_node_id is not None:
+            return self.padded_node_id
+        assert self.node_code is not None  # (__post_init__)
+        return np.asarray([*self.node_names, ""], dtype=object)[self.node_code]  # code -1: padding
 
     @property
     def num_frames(self) -> int:
@@ -273,7 +291,7 @@ def _assemble(frames: Sequence[Frame], config: ExtractionConfig, ids: list[str],
     return FrameBatch(
         config_sha256=config.sha256, rules=config.rules, clip_id=clip_id,
         frame_index=np.asarray([fr.frame_index for fr in frames], dtype=np.int64).reshape(F),
-        num_entities=counts_a.reshape(F), valid=valid, kind=kind, node_id=node_id,
+        num_entities=counts_a.reshape(F), valid=valid, kind=kind, padded_node_id=node_id,
         xy_ego_m=xy.astype(np.float32), heading_ego_rad=_wrap(heading - heading[:, :1]).astype(np.float32),
         v_ego_mps=v.astype(np.float32), width_m=width.astype(np.float32), lane_index=lane_index,
         lane_count=np.asarray([len(lanes) for lanes in lanes_per_frame], dtype=np.int64).reshape(F),

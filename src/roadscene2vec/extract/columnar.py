@@ -117,15 +117,15 @@ def _actor_kinds(columns: FrameColumns, config: ExtractionConfig, clip_id: str |
 
 
 def _node_ids(kinds: np.ndarray, actor_ids: tuple[np.ndarray, list[str]], is_ego: np.ndarray,
-              names: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[str]]:  # fmt: skip
-    """Node names of actor rows: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
+              names: np.ndarray) -> tuple[np.ndarray, list[str]]:  # fmt: skip
+    """Node names of actor rows, as codes: ``"ego"``, else ``"<node kind>_<actor id>"`` (e.g. ``car_17``).
 
     ``actor_ids``: each row's actor id as ``(codes, distinct ids)`` (equal ids, equal codes).
     Each distinct (kind, id) pair is joined once: an actor keeps its id over a clip's frames,
     and joining strings row by row cost as much as the rest of the batch.
 
     Returns:
-        ``(names [A] object, codes [A] int64, vocabulary)`` with ``vocabulary[codes[i]] == names[i]``.
+        ``(codes [A] int64, vocabulary)``: row ``i``'s name is ``vocabulary[codes[i]]``.
     """
     id_codes, distinct = actor_ids
     width = max(len(distinct), 1)
@@ -137,19 +137,13 @@ def _node_ids(kinds: np.ndarray, actor_ids: tuple[np.ndarray, list[str]], is_ego
     kind_of, id_of = np.divmod(pairs, width)
     vocabulary = [names[k] + "_" + distinct[a] for k, a in zip(kind_of.tolist(), id_of.tolist(), strict=True)]
     vocabulary.append("ego")
-    codes = np.where(is_ego, len(vocabulary) - 1, inverse.reshape(-1))
-    table = np.empty(len(vocabulary), dtype=object)
-    table[:] = vocabulary
-    return table[codes], codes, vocabulary
+    return np.where(is_ego, len(vocabulary) - 1, inverse.reshape(-1)), vocabulary
 
 
-def _fixture_ids(kind_name: str, columns: FrameColumns, field: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def _fixture_ids(kind_name: str, columns: FrameColumns, field: str) -> tuple[np.ndarray, list[str]]:
     """Node names ``"<kind>_<id>"`` of the lights or signs ``field`` (``light_id``/``sign_id``), as :func:`_node_ids`."""
     codes, distinct = columns.first_seen_codes(field)
-    vocabulary = [kind_name + "_" + str(value) for value in distinct]
-    table = np.empty(len(vocabulary), dtype=object)
-    table[:] = vocabulary
-    return table[codes], codes, vocabulary
+    return codes, [kind_name + "_" + str(value) for value in distinct]
 
 
 def _blinker(signals: np.ndarray) -> np.ndarray:
@@ -178,12 +172,12 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
     lane = columns.lane_index[keep]
     pos, size = columns.position_m[keep], columns.size_m[keep]
     id_codes, distinct_ids = columns.first_seen_codes("actor_id")
-    actor_names, actor_codes, vocabulary = _node_ids(kinds[keep], (id_codes[keep], distinct_ids), ego_mask[keep], names)
+    actor_codes, vocabulary = _node_ids(kinds[keep], (id_codes[keep], distinct_ids), ego_mask[keep], names)
     vel = columns.velocity_mps[keep]
     # Each part's fields stay separate arrays (or constants) and are scattered straight into the
     # padded arrays: no [rows, 10] matrix of all parts, and no concatenation of the parts (two
     # copies of every value, a third of the batch's memory).
-    parts = [_Part(actor_frame, kinds[keep], actor_names, actor_codes,
+    parts = [_Part(actor_frame, kinds[keep], actor_codes,
                    (pos[:, 0], pos[:, 1], pos[:, 2], columns.heading_rad[keep], vel[:, 0], vel[:, 1], size[:, 1],
                     np.where(lane == INT_NULL, -1, lane), size[:, 0], _blinker(columns.signals[keep])))]  # fmt: skip
     for kind, ptr, field, position, heading in (
@@ -193,8 +187,8 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
         n = getattr(columns, field).shape[0]
         if kind is None or n == 0:
             continue
-        fixture_names, fixture_codes, fixture_vocabulary = _fixture_ids(names[kind], columns, field)
-        parts.append(_Part(np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64), fixture_names,
+        fixture_codes, fixture_vocabulary = _fixture_ids(names[kind], columns, field)
+        parts.append(_Part(np.repeat(np.arange(F), np.diff(ptr)), np.full(n, kind, np.int64),
                            fixture_codes + len(vocabulary),  # one vocabulary for every part
                            (position[:, 0], position[:, 1], position[:, 2], heading, *_FIXTURE_FIELDS)))  # fmt: skip
         vocabulary.extend(fixture_vocabulary)
@@ -215,12 +209,11 @@ def batch_from_columns(columns: FrameColumns, config: ExtractionConfig, *, clip_
 @dataclass(frozen=True, slots=True)
 class _Part:
     """Entity rows of one source (actors, lights or signs), frame-sorted: frame ``[n]``, node kind
-    ``[n]``, node names and their codes ``[n]``, and the 10 numeric fields of
+    ``[n]``, the codes of their node names ``[n]``, and the 10 numeric fields of
     :data:`_NUMERIC_FIELDS` (arrays ``[n]`` or constants)."""
 
     frame: np.ndarray
     kind: np.ndarray
-    names: np.ndarray
     codes: np.ndarray
     fields: tuple[np.ndarray | float, ...]
 
@@ -239,7 +232,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: li
     M = int(counts.max()) if F else 1
     ats = [part.frame * M + slot for part, slot in zip(parts, slots, strict=True)]  # flat positions per part
 
-    def padded(values: Sequence[object], fill: float | str, dtype: type) -> np.ndarray:
+    def padded(values: Sequence[object], fill: float, dtype: type) -> np.ndarray:
         out: np.ndarray = np.full((F, M), fill, dtype=dtype)
         flat = out.reshape(-1)
         for at, value in zip(ats, values, strict=True):
@@ -252,7 +245,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: li
 
     valid = padded([True] * len(parts), False, bool)
     kind = padded([part.kind for part in parts], -1, np.int64)
-    node_id = padded([part.names for part in parts], "", object)
+    # No padded object array of the names: the codes are the batch's names (FrameBatch.node_id).
     node_code = padded([part.codes for part in parts], -1, np.int64)
     x, y, heading, vx, vy = (field(name, np.nan, np.float64) for name in ("x", "y", "heading", "vx", "vy"))
     # Straight to the batch's float32 (the same rounding as astype); heights only for compat.
@@ -278,7 +271,7 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: li
     return FrameBatch(
         config_sha256=config.sha256, rules=config.rules, clip_id=clip_id,
         frame_index=columns.frame_index.astype(np.int64), num_entities=counts, valid=valid, kind=kind,
-        node_id=node_id, xy_ego_m=xy, heading_ego_rad=_wrap(heading - heading[:, :1]).astype(np.float32),
+        xy_ego_m=xy, heading_ego_rad=_wrap(heading - heading[:, :1]).astype(np.float32),
         v_ego_mps=v, width_m=width, lane_index=lane_index,
         lane_count=lane_count.astype(np.int64), lane_center_y_m=centre.astype(np.float32),
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),

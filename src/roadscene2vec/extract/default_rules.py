@@ -245,10 +245,6 @@ class DefaultRules:
         # The valid slots' flat positions, found once, and np.take of them (a fancy index of the
         # [F * M, 2] rows took 20 times as long): the node values of the valid slots only.
         slots = np.flatnonzero(valid)
-        ids = np.empty(N, dtype=object)
-        ids[at_entity] = batch.node_id[valid]  # (object arrays: the mask is faster than a take)
-        ids[at_lane] = self.lane_names[lane_slot]
-        ids[at_road] = "road"
         kinds = np.empty(N, dtype=np.int64)
         kinds[at_entity] = np.take(batch.kind.reshape(-1), slots)
         kinds[at_lane] = lane_kind
@@ -262,7 +258,6 @@ class DefaultRules:
             out[at_entity] = column
             values[name] = out
         counts = frame_counts(edges.frame, F)  # interleave sorted them by frame
-        node_ids = tuple(ids.tolist())
         coded = None
         if batch.node_code is not None:  # the batch's name codes, then the lanes' and the road's
             V = len(batch.node_names)
@@ -270,7 +265,17 @@ class DefaultRules:
             codes[at_entity] = np.take(batch.node_code.reshape(-1), slots)
             codes[at_lane] = V + lane_slot
             codes[at_road] = V + L
-            coded = NodeIdCodes(node_ids, codes, (*batch.node_names, *self.lane_names[:L].tolist(), "road"))
+            vocabulary = (*batch.node_names, *self.lane_names[:L].tolist(), "road")
+            # The names looked up from the codes: one take of a small table, where filling an
+            # object array from the batch's padded names cost three times as long.
+            node_ids = tuple(np.asarray(vocabulary, dtype=object)[codes].tolist())
+            coded = NodeIdCodes(node_ids, codes, vocabulary)
+        else:
+            ids = np.empty(N, dtype=object)
+            ids[at_entity] = batch.node_id[valid]  # (object arrays: the mask is faster than a take)
+            ids[at_lane] = self.lane_names[lane_slot]
+            ids[at_road] = "road"
+            node_ids = tuple(ids.tolist())
         return GraphBatch(
             frame_index=np.asarray(batch.frame_index, dtype=np.int64), node_ptr=node_ptr, node_ids=node_ids,
             node_kind=kinds, node_values={name: values[name] for name in NODE_COLUMNS},
