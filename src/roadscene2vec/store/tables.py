@@ -193,14 +193,14 @@ def part_tables(records: Sequence[ClipRecord] | pa.Table, graphs: GraphBatch, fr
         schema=FRAMES_SCHEMA,
     )
 
-    node_frame = np.repeat(np.arange(frame_index.shape[0]), nodes_per_frame)
-    node_row = np.arange(node_frame.shape[0]) - np.repeat(node_ptr[:-1], nodes_per_frame)
+    # Per-frame values repeated for each node (and edge below): one pass, no [N] frame index to gather by.
+    node_row = np.arange(int(nodes_per_frame.sum())) - np.repeat(node_ptr[:-1], nodes_per_frame)
     node_kind = np.asarray(graphs.node_kind, dtype=np.int64)
     values = [arrow.numeric(np.asarray(graphs.node_values[name], np.float32), pa.float32()) for name in NODE_COLUMNS]
     nodes_table = pa.Table.from_arrays(
         [
-            arrow.dictionary(frame_clip[node_frame], clip_ids),
-            arrow.numeric(frame_index[node_frame], pa.int64()),
+            arrow.dictionary(np.repeat(frame_clip, nodes_per_frame), clip_ids),
+            arrow.numeric(np.repeat(frame_index, nodes_per_frame), pa.int64()),
             arrow.numeric(node_row.astype(np.int32), pa.int32()),
             _node_id_column(graphs),
             arrow.dictionary(node_kind, node_kinds),
@@ -210,13 +210,12 @@ def part_tables(records: Sequence[ClipRecord] | pa.Table, graphs: GraphBatch, fr
         schema=NODES_SCHEMA,
     )
 
-    edge_frame = np.repeat(np.arange(frame_index.shape[0]), edges_per_frame)
     edge_index = np.asarray(graphs.edge_index).reshape(2, -1)
     edge_type = np.asarray(graphs.edge_type, dtype=np.int64)
     edges_table = pa.Table.from_arrays(
         [
-            arrow.dictionary(frame_clip[edge_frame], clip_ids),
-            arrow.numeric(frame_index[edge_frame], pa.int64()),
+            arrow.dictionary(np.repeat(frame_clip, edges_per_frame), clip_ids),
+            arrow.numeric(np.repeat(frame_index, edges_per_frame), pa.int64()),
             arrow.numeric(edge_index[0].astype(np.int32), pa.int32()),
             arrow.numeric(edge_index[1].astype(np.int32), pa.int32()),
             arrow.dictionary(edge_type, relations),
