@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from fixtures import original_strategies as strategies
 from roadscene2vec.errors import SceneGraphError
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
-from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns
+from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns, unread_components
 from roadscene2vec.ingest.whole_part import EXTRACTION_FIELDS
 from roadscene2vec.store.raw import part_columns, raw_columns, raw_tables
 from roadscene2vec.types.columns import ARRAY_FIELDS, FrameColumns
@@ -107,3 +107,50 @@ def test_raw_columns_of_every_field_are_the_tables_columns():
     for name, columns in raw_columns(ARRAY_FIELDS).items():
         # everything but a row's position in its frame, which the offsets do not need
         assert sorted(columns) == sorted(c for c in tables[name].column_names if c != "row"), name
+
+
+@settings(max_examples=100, deadline=None)
+@given(clip=strategies.clips(), seed=st.integers(0, 2**32 - 1))
+def test_unread_components_do_not_change_batch_or_graphs(clip, seed):
+    columns = FrameColumns.from_frames(clip.frames)
+    rng = np.random.default_rng(seed)
+    for config, extractor in zip(CONFIGS, EXTRACTORS, strict=True):
+        junk = {}
+        for name, components in unread_components(config).items():
+            assert name in BATCH_FIELDS, name
+            values = np.array(getattr(columns, name))
+            values[:, list(components)] = _garbage(values[:, list(components)], rng)
+            junk[name] = values
+        expected, found = _outcome(columns, config, extractor), _outcome(dataclasses.replace(columns, **junk), config, extractor)
+        if isinstance(expected, str):
+            assert found == expected
+        else:
+            assert not isinstance(found, str), found
+            _same(expected[0], found[0], "batch")
+            _same(expected[1], found[1], "graphs")
+
+
+@settings(max_examples=30, deadline=None)
+@given(clips=st.lists(strategies.clips(), min_size=1, max_size=3))
+def test_unread_components_are_not_read_and_hold_placeholders(clips):
+    ids = [f"{k}_{clip.clip_id}" for k, clip in enumerate(clips)]
+    tables = raw_tables([(cid, FrameColumns.from_frames(c.frames)) for cid, c in zip(ids, clips, strict=True)])
+    full, _ = part_columns(tables, ids)
+    for config in CONFIGS:
+        unread = unread_components(config)
+        wanted = raw_columns(EXTRACTION_FIELDS, unread)
+        assert "vz_mps" not in wanted["raw_actors"] and ("z_m" in wanted["raw_actors"]) == (config.rules == "compat")
+        found, _ = part_columns({name: table.select(wanted[name]) for name, table in tables.items()}, ids,
+                                fields=EXTRACTION_FIELDS, unread=unread)  # fmt: skip
+        for name in EXTRACTION_FIELDS:
+            mine, theirs = getattr(found, name), getattr(full, name)
+            assert mine.shape == theirs.shape and mine.dtype == theirs.dtype, name
+            skipped = list(unread.get(name, ()))
+            if not skipped:
+                assert np.array_equal(mine, theirs, equal_nan=mine.dtype.kind == "f"), name
+                continue
+            kept = [k for k in range(mine.shape[1]) if k not in skipped]
+            assert np.array_equal(mine[:, kept], theirs[:, kept], equal_nan=mine.dtype.kind == "f"), name
+            placeholder = np.nan if mine.dtype.kind == "f" else -1  # (signals: unknown)
+            assert np.array_equal(mine[:, skipped], np.full((mine.shape[0], len(skipped)), placeholder, mine.dtype),
+                                  equal_nan=mine.dtype.kind == "f"), name  # fmt: skip

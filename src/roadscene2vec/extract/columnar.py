@@ -8,7 +8,7 @@ once per distinct ``(kind, display name)`` pair.
 
 from __future__ import annotations
 
-__all__ = ["BATCH_FIELDS", "batch_from_columns", "concat_columns", "select_frames"]
+__all__ = ["BATCH_FIELDS", "batch_from_columns", "concat_columns", "select_frames", "unread_components"]
 
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -31,6 +31,22 @@ BATCH_FIELDS = frozenset({
     "light_position_m", "light_heading_rad", "sign_ptr", "sign_id", "sign_position_m", "sign_heading_rad",
     "lane_ptr", "waypoint_ptr", "wp_position_m", "wp_width_m",
 })  # fmt: skip
+#: Components of vector fields that :func:`batch_from_columns` never reads (vertical velocity,
+#: height, the brake light, waypoint heights; field -> component indices): a re-extraction does
+#: not read their raw columns (tested by filling them with garbage).
+_UNREAD_COMPONENTS = {"velocity_mps": (2,), "size_m": (2,), "signals": (2,), "wp_position_m": (2,),
+                      "light_position_m": (2,), "sign_position_m": (2,)}  # fmt: skip
+
+
+def unread_components(config: ExtractionConfig) -> dict[str, tuple[int, ...]]:
+    """The components of :data:`BATCH_FIELDS`' vector fields that the batch of ``config`` does not read.
+
+    Heights of road users are read by compat only (the original's CARLA coordinates); lights and
+    signs are no nodes there, and no rule set reads their heights.
+    """
+    return dict(_UNREAD_COMPONENTS) if config.rules == "compat" else {**_UNREAD_COMPONENTS, "position_m": (2,)}
+
+
 #: Body width and length given to lights and signs [m] (as ``FrameBatch.from_frames``).
 _POLE_M = 0.5
 

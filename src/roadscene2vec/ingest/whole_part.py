@@ -24,7 +24,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from roadscene2vec.extract import ExtractionConfig
-from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns, select_frames
+from roadscene2vec.extract.columnar import BATCH_FIELDS, batch_from_columns, select_frames, unread_components
 from roadscene2vec.extract.subsample import subsample
 from roadscene2vec.store import arrow_arrays as arrow
 from roadscene2vec.store.chunks import DEFAULT_PAIR_BUDGET, chunk_positions, concat_graphs
@@ -118,8 +118,9 @@ def extract_whole_part(root: Path, part: int, clip_ids: Sequence[str], config: E
         if clips is None:
             return None
         # Only the columns the extraction reads: the raw tables themselves are copied, not rebuilt.
-        tables = read_raw_tables(root, part, raw_columns(EXTRACTION_FIELDS))
-        found = part_columns(tables, clip_ids, fields=EXTRACTION_FIELDS)
+        unread = unread_components(config)
+        tables = read_raw_tables(root, part, raw_columns(EXTRACTION_FIELDS, unread))
+        found = part_columns(tables, clip_ids, fields=EXTRACTION_FIELDS, unread=unread)
         if found is None:
             return None
         columns, frames_per_clip = found

@@ -24,7 +24,7 @@ Missing values are Parquet nulls. :func:`raw_tables` and :func:`columns_of_part`
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import cast
 
 import numpy as np
@@ -256,21 +256,24 @@ def columns_of_part(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, whe
     return out
 
 
-def raw_columns(fields: Collection[str]) -> dict[str, list[str]]:
+def raw_columns(fields: Collection[str], unread: Mapping[str, Collection[int]] | None = None) -> dict[str, list[str]]:
     """The raw tables' columns that :func:`part_columns` needs for the ``FrameColumns`` ``fields``.
 
     Table -> column names: the keys of every row (clip, frame, and a waypoint's lane) and the
-    columns of the fields asked for (all components of a vector field).
+    columns of the fields asked for: all components of a vector field but those ``unread`` names
+    (field -> component indices, e.g. ``{"velocity_mps": (2,)}``: no vertical velocity).
     """
+    unread = unread or {}
     out = {}
     for table, layout in _LAYOUT.items():
         keys = ["clip_id", "frame_index"] + (["lane"] if table == "raw_waypoints" else [])
-        out[table] = keys + [c for c, field, _, _ in layout if field in fields and c not in keys]
+        out[table] = keys + [c for c, field, k, _ in layout
+                             if field in fields and c not in keys and k not in unread.get(field, ())]  # fmt: skip
     return out
 
 
-def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
-                 fields: Collection[str] | None = None) -> tuple[FrameColumns, np.ndarray] | None:  # fmt: skip
+def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *, fields: Collection[str] | None = None,
+                 unread: Mapping[str, Collection[int]] | None = None) -> tuple[FrameColumns, np.ndarray] | None:  # fmt: skip
     """All frames of a part's clips as one :class:`FrameColumns`, the clips one after the other.
 
     The re-extraction of a whole part extracts this at once instead of clip by clip: no
@@ -282,6 +285,7 @@ def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
     an extraction reads; the tables need only their :func:`raw_columns`. Every other field is a
     read-only placeholder of the right shape and dtype (NaN, :data:`INT_NULL`, ``""``, -1 or
     ``False``, as for a missing value) that costs no memory: such columns serve that use only.
+    ``unread`` components of vector fields (as for :func:`raw_columns`) hold that placeholder too.
 
     Returns:
         ``(columns, frames_per_clip)`` (int64 ``[C]``), or ``None`` when the tables are not
@@ -295,7 +299,8 @@ def part_columns(tables: dict[str, pa.Table], clip_ids: Sequence[str], *,
     fields = None if fields is None else {*fields, "frame_index"}
     coded: dict[str, StringCodes] = {}
     try:
-        part = {table: _part_fields(tables[table], layout, fields, coded) for table, layout in _LAYOUT.items()}
+        part = {table: _part_fields(tables[table], layout, fields, coded, unread or {})
+                for table, layout in _LAYOUT.items()}  # fmt: skip
         clip_pos = {table: _clip_positions(tables[table], clip_ids) for table in RAW_TABLES}
     except ValueError:
         return None
@@ -380,11 +385,12 @@ _MISSING: dict[str, tuple[object, type]] = {"f": (np.nan, np.float64), "n": (np.
 
 
 def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str], ...],
-                 fields: Collection[str] | None = None,
-                 coded: dict[str, StringCodes] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
+                 fields: Collection[str] | None = None, coded: dict[str, StringCodes] | None = None,
+                 unread: Mapping[str, Collection[int]] | None = None) -> dict[str, np.ndarray]:  # fmt: skip
     """``FrameColumns`` field -> its array over all rows of one raw table of a part (placeholders
     for the fields not in ``fields``, see :func:`part_columns`); ``coded`` receives the codes of
-    the dictionary-coded string columns (the array given for such a field is their ``strings``)."""
+    the dictionary-coded string columns (the array given for such a field is their ``strings``);
+    the ``unread`` components of vector fields hold their placeholder value."""
     values: dict[str, np.ndarray] = {}
     grouped: dict[str, list[np.ndarray]] = {}
     for column, field, component, kind in layout:
@@ -395,7 +401,10 @@ def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str]
                 shape = (table.num_rows, width) if component is not None else (table.num_rows,)
                 values[field] = np.broadcast_to(np.asarray(value, dtype=dtype), shape)
             continue
-        if kind == "s" and coded is not None and (kept := arrow.coded_strings(table.column(column))) is not None:
+        if unread and component in unread.get(field, ()):
+            value, dtype = _MISSING[kind]
+            array: np.ndarray = np.broadcast_to(np.asarray(value, dtype=dtype), (table.num_rows,))
+        elif kind == "s" and coded is not None and (kept := arrow.coded_strings(table.column(column))) is not None:
             coded[field] = kept
             array = kept.strings
         else:
