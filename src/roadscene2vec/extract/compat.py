@@ -31,7 +31,7 @@ from roadscene2vec.extract.relations import (
 from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import GraphBatch
-from roadscene2vec.util.indices import nonzero_2d
+from roadscene2vec.util.fast_numpy import nonzero_2d
 
 ROAD, LANES = "Root Road", ("lane_left", "lane_right", "lane_middle")
 _FIXED = 5  # rows before the first actor: road, ego, three lanes

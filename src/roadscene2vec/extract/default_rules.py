@@ -27,7 +27,7 @@ from roadscene2vec.extract.relations.pairs import DEFAULT_PAIR_BUDGET, dense_clo
 from roadscene2vec.extract.relations.timing import extent_along_axes, path_pairs, timing_relations
 from roadscene2vec.extract.tables import RuleTables
 from roadscene2vec.types.graph import NODE_COLUMNS, GraphBatch, NodeIdCodes
-from roadscene2vec.util.indices import nonzero_2d
+from roadscene2vec.util.fast_numpy import nonzero_2d
 
 #: Frames per block of pair tensors: keeps the temporaries near the CPU caches (close pairs of a
 #: 12,800-frame part with 14 slots, best of 15, 2026-12-25: 4.1-4.3 ms in blocks of 1,024 frames,

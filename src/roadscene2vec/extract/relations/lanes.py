@@ -27,7 +27,7 @@ import numpy as np
 from roadscene2vec.extract.arrays import FrameBatch
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.tables import RuleTables
-from roadscene2vec.util.indices import nonzero_2d
+from roadscene2vec.util.fast_numpy import hypot_below, nonzero_2d
 
 _NONE = np.iinfo(np.int64).max // 4  # a lane offset that no real lane has
 
@@ -56,7 +56,7 @@ def assign_lanes(batch: FrameBatch, config: ExtractionConfig, tables: RuleTables
     body = np.where(batch.valid, batch.width_m, 0.0).astype(np.float64)
     eligible = batch.valid & tables.lane_kinds[np.maximum(batch.kind, 0)]
     if lanes.straddle:
-        near = np.hypot(x, y) < config.metres(lanes.straddle_max_distance or 0.0)
+        near = hypot_below(x, y, config.metres(lanes.straddle_max_distance or 0.0))
     else:
         near = np.zeros(x.shape, dtype=bool)
     has = batch.lane_count > 0
