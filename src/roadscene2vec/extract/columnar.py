@@ -10,14 +10,14 @@ from __future__ import annotations
 
 __all__ = ["BATCH_FIELDS", "batch_from_columns", "concat_columns", "select_frames", "unread_components"]
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 
 from roadscene2vec.extract.actor_types import ActorTyper
-from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, ground_speeds, static_slots, to_ego_frame
+from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, static_slots, to_ego_frame
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import ARRAY_FIELDS, INT_NULL, FrameColumns, concat_columns
@@ -240,6 +240,20 @@ _NUMERIC_FIELDS = ("x", "y", "z", "heading", "vx", "vy", "width", "lane_index", 
 _FIXTURE_FIELDS = (0.0, 0.0, _POLE_M, -1, _POLE_M, 0)
 
 
+def _ground_speeds(parts: list[_Part], padded: Callable[[Sequence[object], float, type], np.ndarray]) -> np.ndarray:
+    """float32 ``[F, M]`` :func:`~roadscene2vec.extract.arrays.ground_speeds` of the parts' velocities.
+
+    The same values: ``hypot`` of each row, not of every padded slot (``hypot`` costs 36 times
+    as much as ``x * x + y * y``, see :func:`~roadscene2vec.util.fast_numpy.hypot_below`, and
+    nearly half the slots of a part's batch are padding), then the same rule for frames whose
+    ego velocity is unknown.
+    """
+    vx, vy = _NUMERIC_FIELDS.index("vx"), _NUMERIC_FIELDS.index("vy")
+    speed = padded([np.hypot(part.fields[vx], part.fields[vy]) for part in parts], np.nan, np.float32)
+    speed[np.isnan(speed[:, 0])] = np.nan  # the ego's velocity unknown: the others are relative to it
+    return speed
+
+
 def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: list[_Part], slots: list[np.ndarray],
                       vocabulary: tuple[str, ...], counts: np.ndarray, clip_id: str | None) -> FrameBatch:  # fmt: skip
     """The batch of the ``parts``' rows, each row at its frame and slot (``slots``: int ``[n]`` per
@@ -292,6 +306,6 @@ def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: li
         lane_count=lane_count.astype(np.int64), lane_center_y_m=centre.astype(np.float32),
         lane_width_m=lane_width.astype(np.float32), ego_lane=ego_lane.astype(np.int64),
         ego_invading_lane=invading.astype(np.int64), carla=carla,
-        length_m=length, speed_mps=ground_speeds(vx, vy).astype(np.float32), blinker=blinker,
+        length_m=length, speed_mps=_ground_speeds(parts, padded), blinker=blinker,
         node_code=node_code, node_names=vocabulary,
     )  # fmt: skip
