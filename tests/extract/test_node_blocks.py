@@ -46,8 +46,9 @@ def test_nodes_equal_the_padded_blocks(frames):
     lanes = assign_lanes(batch, EXTRACTOR.config, EXTRACTOR.tables)
     groups = rules._belonging(batch, lanes)
     groups.append(rules._relations(batch, lanes, *rules._close_pairs(batch)))
-    edges = interleave(groups, batch.num_frames)
-    got, want = rules._nodes(batch, lanes, edges), _blocks(rules, batch, lanes, edges)
+    edges, per_frame = interleave(groups, batch.num_frames)
+    assert per_frame.dtype == np.int64 and per_frame.tolist() == np.bincount(edges.frame, minlength=len(frames)).tolist()
+    got, want = rules._nodes(batch, lanes, edges, per_frame), _blocks(rules, batch, lanes, edges)
     assert got.node_ids == want.node_ids
     for name in ("frame_index", "node_ptr", "node_kind", "edge_ptr", "edge_index", "edge_type"):
         a, b = getattr(got, name), getattr(want, name)
@@ -66,7 +67,8 @@ def test_interleaved_edges_are_their_own_edge_index_and_others_are_stacked(sizes
         frame = np.repeat(np.arange(3), per_frame)
         groups.append(Edges(frame, rng.integers(0, 9, frame.size), rng.integers(0, 9, frame.size),
                             np.full(frame.size, len(groups))))  # fmt: skip
-    merged = interleave(groups, 3)
+    merged, per_frame = interleave(groups, 3)
+    assert per_frame.tolist() == np.sum(sizes, axis=0).tolist()
     block = edge_index(merged)
     assert block.dtype == np.int64 and block.shape == (2, merged.frame.size)
     assert np.array_equal(block, np.stack([merged.source, merged.target]))

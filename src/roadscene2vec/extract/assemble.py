@@ -33,7 +33,7 @@ class Edges:
         return Edges(self.frame[order], self.source[order], self.target[order], self.relation[order])
 
 
-def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
+def interleave(groups: Sequence[Edges], num_frames: int) -> tuple[Edges, np.ndarray]:
     """Merge edge groups, each sorted by frame, into one: per frame, group 0's edges, then 1's, ...
 
     A counting sort: every edge's destination is its frame's start, plus the edges of the earlier
@@ -42,6 +42,11 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
     edge), each edge's shift from one ``repeat`` per frame, and the merged frames are written in
     order, not scattered: 11.8 against 8.5 ms for the 300,000 edges of 100 highway clips
     (2026-12-25).
+
+    Returns:
+        ``(edges, per_frame)``: the merged edges and int64 ``[F]`` edges per frame (the counting
+        sort's own totals: counted again from the merged frames, they took 1.7 ms per 12,800
+        frames, 2026-12-25).
     """
     frames = np.arange(num_frames + 1)
     bounds = [np.searchsorted(g.frame, frames) for g in groups]  # [F + 1]: each frame's first edge, then the size
@@ -57,12 +62,8 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> Edges:
         dest = np.arange(group.frame.size) + np.repeat(offset - bound[:-1], count)
         pair[0][dest], pair[1][dest], relation[dest] = group.source, group.target, group.relation
         offset += count
-    return Edges(np.repeat(np.arange(num_frames, dtype=np.int64), total), pair[0], pair[1], relation)
-
-
-def frame_counts(frame: np.ndarray, num_frames: int) -> np.ndarray:
-    """int64 ``[F]`` edges per frame of non-decreasing frame positions ``frame`` (a binary search per frame)."""
-    return np.diff(np.searchsorted(frame, np.arange(num_frames + 1))).astype(np.int64, copy=False)
+    total = total.astype(np.int64, copy=False)
+    return Edges(np.repeat(np.arange(num_frames, dtype=np.int64), total), pair[0], pair[1], relation), total
 
 
 def edge_index(edges: Edges) -> np.ndarray:
