@@ -52,6 +52,17 @@ def _same(a, b, path: str) -> None:
         assert a == b, (path, a, b)
 
 
+def _assert_same_outcome(columns: FrameColumns, spoiled: FrameColumns, config, extractor) -> None:
+    """``spoiled`` gives ``columns``' batch and graphs (or the same error)."""
+    expected, found = _outcome(columns, config, extractor), _outcome(spoiled, config, extractor)
+    if isinstance(expected, str):
+        assert found == expected
+    else:
+        assert not isinstance(found, str), found
+        _same(expected[0], found[0], "batch")
+        _same(expected[1], found[1], "graphs")
+
+
 def _outcome(columns: FrameColumns, config, extractor):
     """(batch, graphs) of ``columns``, or the message of the ``SceneGraphError`` it raises."""
     try:
@@ -74,13 +85,7 @@ def test_fields_outside_batch_fields_do_not_change_batch_or_graphs(clip, seed):
     junk = {name: _garbage(getattr(columns, name), rng) for name in ARRAY_FIELDS if name not in BATCH_FIELDS}
     spoiled = dataclasses.replace(columns, **junk)
     for config, extractor in zip(CONFIGS, EXTRACTORS, strict=True):
-        expected, found = _outcome(columns, config, extractor), _outcome(spoiled, config, extractor)
-        if isinstance(expected, str):
-            assert found == expected
-        else:
-            assert not isinstance(found, str), found
-            _same(expected[0], found[0], "batch")
-            _same(expected[1], found[1], "graphs")
+        _assert_same_outcome(columns, spoiled, config, extractor)
 
 
 @settings(max_examples=40, deadline=None)
@@ -121,13 +126,7 @@ def test_unread_components_do_not_change_batch_or_graphs(clip, seed):
             values = np.array(getattr(columns, name))
             values[:, list(components)] = _garbage(values[:, list(components)], rng)
             junk[name] = values
-        expected, found = _outcome(columns, config, extractor), _outcome(dataclasses.replace(columns, **junk), config, extractor)
-        if isinstance(expected, str):
-            assert found == expected
-        else:
-            assert not isinstance(found, str), found
-            _same(expected[0], found[0], "batch")
-            _same(expected[1], found[1], "graphs")
+        _assert_same_outcome(columns, dataclasses.replace(columns, **junk), config, extractor)
 
 
 @settings(max_examples=30, deadline=None)
