@@ -243,9 +243,9 @@ _FIXTURE_FIELDS = (0.0, 0.0, _POLE_M, -1, _POLE_M, 0)
 def _ground_speeds(parts: list[_Part], padded: Callable[[Sequence[object], float, type], np.ndarray]) -> np.ndarray:
     """float32 ``[F, M]`` :func:`~roadscene2vec.extract.arrays.ground_speeds` of the parts' velocities.
 
-    The same values: ``hypot`` of each row, not of every padded slot (``hypot`` costs 36 times
-    as much as ``x * x + y * y``, see :func:`~roadscene2vec.util.fast_numpy.hypot_below`, and
-    nearly half the slots of a part's batch are padding), then the same rule for frames whose
+    The same values: ``hypot`` of each row, not of every padded slot (``hypot`` costs 13-36
+    times as much as ``x * x + y * y``, see :func:`~roadscene2vec.util.fast_numpy.hypot_below`,
+    and nearly half the slots of a part's batch are padding), then the same rule for frames whose
     ego velocity is unknown.
     """
     vx, vy = _NUMERIC_FIELDS.index("vx"), _NUMERIC_FIELDS.index("vy")

@@ -266,8 +266,9 @@ class DefaultRules:
             codes[at_lane] = V + lane_slot
             codes[at_road] = V + L
             vocabulary = (*batch.node_names, *self.lane_names[:L].tolist(), "road")
-            # The names looked up from the codes: one take of a small table, where filling an
-            # object array from the batch's padded names cost three times as long.
+            # The names looked up from the codes: one take of a small table (1.7 ms per 12,800
+            # frames under the line profiler, 2026-12-25), where filling an object array from the
+            # batch's padded names and listing it took 2.4 ms.
             node_ids = tuple(np.asarray(vocabulary, dtype=object)[codes].tolist())
             coded = NodeIdCodes(node_ids, codes, vocabulary)
         else:

@@ -40,8 +40,9 @@ def hypot_below(x: np.ndarray, y: np.ndarray, limit: float) -> np.ndarray:
     """``np.hypot(x, y) < limit``, exactly, with ``np.hypot`` evaluated only near the limit.
 
     Squares are compared with ``limit²`` instead where they are clearly on one side of it (by
-    :data:`_MARGIN`), so only the few values near the limit, and NaN, take ``hypot``: it cost 36
-    times as much as ``x * x + y * y`` (3.6 against 0.1 ms over [12,800, 14] float64, 2026-12-25).
+    :data:`_MARGIN`), so only the few values near the limit, and NaN, take ``hypot``: over
+    [12,800, 14] float64 (2026-12-25, two runs) ``hypot`` took 1.3-3.6 ms, ``x * x + y * y``
+    0.1 ms, and this whole test 0.16 ms.
     Limits so small or large that squares could underflow or overflow, and arrays other than
     float64 (whose ``hypot`` rounds to their own precision), use ``hypot`` throughout.
 
