@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from roadscene2vec.extract import GraphExtractor, load_extraction_config
-from roadscene2vec.extract.assemble import Edges, assemble, edge_index, interleave, node_values
+from roadscene2vec.extract.assemble import Edges, assemble, interleave, node_values
 from roadscene2vec.extract.relations import assign_lanes
 from roadscene2vec.types.graph import NODE_COLUMNS
 
@@ -46,9 +46,8 @@ def test_nodes_equal_the_padded_blocks(frames):
     lanes = assign_lanes(batch, EXTRACTOR.config, EXTRACTOR.tables)
     groups = rules._belonging(batch, lanes)
     groups.append(rules._relations(batch, lanes, *rules._close_pairs(batch)))
-    edges, per_frame = interleave(groups, batch.num_frames)
-    assert per_frame.dtype == np.int64 and per_frame.tolist() == np.bincount(edges.frame, minlength=len(frames)).tolist()
-    got, want = rules._nodes(batch, lanes, edges, per_frame), _blocks(rules, batch, lanes, edges)
+    merged = interleave(groups, batch.num_frames)
+    got, want = rules._nodes(batch, lanes, merged), _blocks(rules, batch, lanes, _with_frames(merged))
     assert got.node_ids == want.node_ids
     for name in ("frame_index", "node_ptr", "node_kind", "edge_ptr", "edge_index", "edge_type"):
         a, b = getattr(got, name), getattr(want, name)
@@ -58,21 +57,26 @@ def test_nodes_equal_the_padded_blocks(frames):
         assert a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True), name
 
 
+def _with_frames(merged):
+    """The merged edges as :class:`Edges`, each with its frame position."""
+    frame = np.repeat(np.arange(merged.per_frame.size), merged.per_frame)
+    return Edges(frame, merged.index[0], merged.index[1], merged.relation)
+
+
 @settings(max_examples=30, deadline=None)
 @given(sizes=st.lists(st.lists(st.integers(0, 4), min_size=3, max_size=3), min_size=1, max_size=4), seed=st.integers(0, 99))
-def test_interleaved_edges_are_their_own_edge_index_and_others_are_stacked(sizes, seed):
+def test_interleave_merges_frame_by_frame_in_group_order(sizes, seed):
     rng = np.random.default_rng(seed)
     groups = []
     for per_frame in sizes:  # edges per frame of one group, frame-sorted
         frame = np.repeat(np.arange(3), per_frame)
         groups.append(Edges(frame, rng.integers(0, 9, frame.size), rng.integers(0, 9, frame.size),
                             np.full(frame.size, len(groups))))  # fmt: skip
-    merged, per_frame = interleave(groups, 3)
-    assert per_frame.tolist() == np.sum(sizes, axis=0).tolist()
-    block = edge_index(merged)
-    assert block.dtype == np.int64 and block.shape == (2, merged.frame.size)
-    assert np.array_equal(block, np.stack([merged.source, merged.target]))
-    assert merged.frame.size == 0 or np.shares_memory(block, merged.source)  # no copy
-    separate = Edges(merged.frame, merged.source.copy(), merged.target.copy(), merged.relation)
-    stacked = edge_index(separate)
-    assert np.array_equal(stacked, block) and not np.shares_memory(stacked, separate.source)
+    merged = interleave(groups, 3)
+    assert merged.per_frame.dtype == np.int64 and merged.per_frame.tolist() == np.sum(sizes, axis=0).tolist()
+    assert merged.index.dtype == np.int64 and merged.index.shape == (2, merged.relation.size)
+    # Per frame, group 0's edges, then group 1's ...: a stable sort of the groups' edges by frame.
+    whole = Edges.concat(groups)
+    want = whole.take(np.argsort(whole.frame, kind="stable"))
+    assert np.array_equal(merged.index, np.stack([want.source, want.target]))
+    assert merged.relation.dtype == np.int64 and np.array_equal(merged.relation, want.relation)

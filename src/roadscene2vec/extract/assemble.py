@@ -33,7 +33,23 @@ class Edges:
         return Edges(self.frame[order], self.source[order], self.target[order], self.relation[order])
 
 
-def interleave(groups: Sequence[Edges], num_frames: int) -> tuple[Edges, np.ndarray]:
+@dataclass(frozen=True, slots=True, eq=False)
+class MergedEdges:
+    """Edges of many frames merged frame by frame (what :func:`interleave` gives).
+
+    Attributes:
+        index: int64 ``[2, E]``, sources over targets: a graph batch's ``edge_index`` as it is.
+        relation: int64 ``[E]``.
+        per_frame: int64 ``[F]`` edges of each frame (the edges of frame ``f`` follow those of
+            the frames before it).
+    """
+
+    index: np.ndarray
+    relation: np.ndarray
+    per_frame: np.ndarray
+
+
+def interleave(groups: Sequence[Edges], num_frames: int) -> MergedEdges:
     """Merge edge groups, each sorted by frame, into one: per frame, group 0's edges, then 1's, ...
 
     A counting sort: every edge's destination is its frame's start, plus the edges of the earlier
@@ -41,12 +57,9 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> tuple[Edges, np.ndar
     come from a binary search of its sorted frames (``F`` searches, not a count over every
     edge), each edge's shift from one ``repeat`` per frame, and the merged frames are written in
     order, not scattered: 11.8 against 8.5 ms for the 300,000 edges of 100 highway clips
-    (2026-12-25).
-
-    Returns:
-        ``(edges, per_frame)``: the merged edges and int64 ``[F]`` edges per frame (the counting
-        sort's own totals: counted again from the merged frames, they took 1.7 ms per 12,800
-        frames, 2026-12-25).
+    (2026-12-25). The merged edges carry no frame column: the counting sort's per-frame totals
+    say where each frame's edges are (counted again from a frame column, they took 1.7 ms per
+    12,800 frames, 2026-12-25).
     """
     frames = np.arange(num_frames + 1)
     bounds = [np.searchsorted(g.frame, frames) for g in groups]  # [F + 1]: each frame's first edge, then the size
@@ -54,31 +67,20 @@ def interleave(groups: Sequence[Edges], num_frames: int) -> tuple[Edges, np.ndar
     total = np.sum(counts, axis=0) if counts else np.zeros(num_frames, dtype=np.int64)
     offset = np.cumsum(total) - total
     size = int(total.sum())
-    # Sources and targets as the two rows of one block: it is the graphs' edge_index as it is
-    # (see edge_index), not stacked into a new [2, E] array (a 4.8 MB copy per 10,000 frames).
+    # Sources and targets written into the two rows of one block: the graphs' edge_index, with
+    # no [2, E] stack made afterwards (a 4.8 MB copy per 10,000 frames).
     pair = np.empty((2, size), dtype=np.int64)
     relation = np.empty(size, dtype=np.int64)
     for group, bound, count in zip(groups, bounds, counts, strict=True):
         dest = np.arange(group.frame.size) + np.repeat(offset - bound[:-1], count)
         pair[0][dest], pair[1][dest], relation[dest] = group.source, group.target, group.relation
         offset += count
-    total = total.astype(np.int64, copy=False)
-    return Edges(np.repeat(np.arange(num_frames, dtype=np.int64), total), pair[0], pair[1], relation), total
+    return MergedEdges(pair, relation, total.astype(np.int64, copy=False))
 
 
 def edge_index(edges: Edges) -> np.ndarray:
-    """int64 ``[2, E]``: the edges' sources over their targets.
-
-    The block itself (no copy) when the two are its rows, as :func:`interleave` makes them;
-    otherwise a new array.
-    """
-    source, target = edges.source, edges.target
-    block = source.base
-    if (block is not None and target.base is block and isinstance(block, np.ndarray) and block.dtype == np.int64
-            and block.shape == (2, source.shape[0]) and block.flags.c_contiguous
-            and source.ctypes.data == block.ctypes.data and target.ctypes.data == block[1].ctypes.data):  # fmt: skip
-        return block
-    return np.stack([source, target]).astype(np.int64, copy=False).reshape(2, -1)
+    """int64 ``[2, E]``: the edges' sources over their targets (a new array)."""
+    return np.stack([edges.source, edges.target]).astype(np.int64, copy=False).reshape(2, -1)
 
 
 def node_values(xy_m: np.ndarray, heading_rad: np.ndarray, v_mps: np.ndarray) -> dict[str, np.ndarray]:

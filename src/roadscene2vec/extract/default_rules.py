@@ -14,7 +14,7 @@ import numpy as np
 
 from roadscene2vec.errors import ConfigError
 from roadscene2vec.extract.arrays import FrameBatch
-from roadscene2vec.extract.assemble import Edges, edge_index, interleave, node_values
+from roadscene2vec.extract.assemble import Edges, MergedEdges, interleave, node_values
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.extract.relations import (
     assign_lanes,
@@ -65,9 +65,9 @@ class DefaultRules:
         close = self._close_pairs(batch)
         groups.append(self._relations(batch, lanes, *close))
         del close
-        edges, edges_per_frame = interleave(groups, batch.num_frames)
+        edges = interleave(groups, batch.num_frames)
         del groups  # their edges are in ``edges``: not alive at the peak of the node arrays
-        return self._nodes(batch, lanes, edges, edges_per_frame)
+        return self._nodes(batch, lanes, edges)
 
     # ------------------------------------------------------------------ edges
 
@@ -218,9 +218,9 @@ class DefaultRules:
 
     # ------------------------------------------------------------------ nodes
 
-    def _nodes(self, batch: FrameBatch, lanes: LaneAssignment, edges: Edges, edges_per_frame: np.ndarray) -> GraphBatch:
+    def _nodes(self, batch: FrameBatch, lanes: LaneAssignment, edges: MergedEdges) -> GraphBatch:
         """The graphs: per frame the entity slots, then its lanes (``lane_0`` ...), then ``road``;
-        ``edges`` frame-sorted, ``edges_per_frame`` of them in each frame (as :func:`interleave` gives them).
+        ``edges`` merged frame by frame (:func:`interleave`).
 
         Node arrays are filled straight at their positions (what ``assemble`` gives from padded
         ``[F, M + L + 1]`` blocks and a mask, without the blocks: lane and road nodes have no
@@ -280,7 +280,6 @@ class DefaultRules:
         return GraphBatch(
             frame_index=np.asarray(batch.frame_index, dtype=np.int64), node_ptr=node_ptr, node_ids=node_ids,
             node_kind=kinds, node_values={name: values[name] for name in NODE_COLUMNS},
-            edge_ptr=np.concatenate([[0], np.cumsum(edges_per_frame)]).astype(np.int64),
-            edge_index=edge_index(edges),
-            edge_type=edges.relation.astype(np.int64, copy=False), node_id_codes=coded,
+            edge_ptr=np.concatenate([[0], np.cumsum(edges.per_frame)]).astype(np.int64),
+            edge_index=edges.index, edge_type=edges.relation, node_id_codes=coded,
         )  # fmt: skip

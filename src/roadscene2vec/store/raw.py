@@ -414,5 +414,18 @@ def _part_fields(table: pa.Table, layout: tuple[tuple[str, str, int | None, str]
         else:
             grouped.setdefault(field, []).append(array)
     for field, arrays in grouped.items():
-        values[field] = np.stack(arrays, axis=1)
+        values[field] = _components(arrays)
     return values
+
+
+def _components(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """The ``[rows]`` component arrays as one ``[rows, k]`` array (``np.stack(arrays, axis=1)``'s
+    values and dtype), laid out component by component: a column-major view.
+
+    Each component is one contiguous copy (or fill, for a placeholder) instead of ``np.stack``'s
+    element-by-element interleave, and the batch reads the fields component by component.
+    """
+    out = np.empty((len(arrays), arrays[0].shape[0]), dtype=np.result_type(*arrays))
+    for k, array in enumerate(arrays):
+        out[k] = array
+    return out.T
