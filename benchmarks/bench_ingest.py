@@ -8,10 +8,13 @@ process pinned to one core with one thread:
   package's bytecode compiled beforehand, as an installed package has it);
 * ``re-extraction``: ``reextract_store`` from that store's raw tables with another config (the
   default rules with distances in metres), in a process of its own as ``rs2v extract
-  --from-store`` runs (not in the first ingest's, whose heap is warm);
+  --from-store`` runs (not in the first ingest's, whose heap is warm), and the whole
+  ``rs2v extract --from-store`` command including interpreter start-up;
 * ``original`` (with ``--original PATH``, an export of AICPS/roadscene2vec outside this
   repository, run with ``PYTHONPATH=PATH`` and ``--original-python``): ``CarlaExtractor.load()``
-  with its default config on the same folders, counting the clips it extracts whole.
+  with its default config on the same folders, counting the clips it extracts whole, and its
+  process from its launch to the end of ``load()`` (start-up, imports, config, extraction: what
+  a user of it waits for), against which the two commands are compared.
 
 Prints seconds, frames/s and the ratios measured in this one run (by wall time, and by CPU time,
 which other processes on a busy machine disturb less), plus the load average. Our figures are
@@ -65,7 +68,7 @@ out = io.StringIO()
 t, c = time.perf_counter(), time.process_time()
 with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
     extractor.load()
-seconds, cpu = time.perf_counter() - t, time.process_time() - c
+seconds, cpu, ended = time.perf_counter() - t, time.process_time() - c, time.time()
 graphs = extractor.dataset.scene_graphs
 whole = 0
 for folder in sorted(glob.glob(data + "/*_*/scene_raw/*.json")):
@@ -73,7 +76,7 @@ for folder in sorted(glob.glob(data + "/*_*/scene_raw/*.json")):
     whole += len(graphs.get(seq, {})) == len(json.load(open(folder)))
 import roadscene2vec
 print(json.dumps({"s": seconds, "cpu_s": cpu, "graphs": sum(map(len, graphs.values())), "clips": len(graphs),
-                  "whole": whole, "problems": out.getvalue().count("We have problem"),
+                  "whole": whole, "problems": out.getvalue().count("We have problem"), "ended": ended,
                   "module": roadscene2vec.__file__}))
 """
 
@@ -130,33 +133,43 @@ def _run(args: argparse.Namespace, work: Path) -> None:
     # (--original-repeat, medians too) alternate with ours, so that both sides see the machine
     # in the same state: its speed drifts by a fifth over minutes here.
     env = {"PYTHONPATH": str(args.original)} if args.original is not None else {}
-    runs, commands, originals = [], [], []
+    runs, commands, re_commands, originals = [], [], [], []
     for k in range(max(args.repeat, args.original_repeat if args.original is not None else 0)):
         if k < args.repeat:
             stores = [str(work / f"s1-{k}"), str(work / f"s2-{k}"), str(other)]
             run = _last_json(_pinned([sys.executable, "-c", OURS, "first", str(data), *stores]).stdout)
             run.update(_last_json(_pinned([sys.executable, "-c", OURS, "re", str(data), *stores]).stdout))
             runs.append(run)
+            rs2v = str(Path(sys.executable).with_name("rs2v"))
             started = time.perf_counter()
-            _pinned([str(Path(sys.executable).with_name("rs2v")), "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
+            _pinned([rs2v, "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
             commands.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            _pinned([rs2v, "extract", "--from-store", stores[0], "--config", str(other), "--out", str(work / f"s4-{k}")])
+            re_commands.append(time.perf_counter() - started)
         if args.original is not None and k < args.original_repeat:
-            originals.append(_last_json(_pinned([args.original_python, "-c", ORIGINAL, str(args.original), str(data)], env).stdout))
+            started = time.time()  # the wall clock, as the process reports when its load() ended
+            one = _last_json(_pinned([args.original_python, "-c", ORIGINAL, str(args.original), str(data)], env).stdout)
+            # From the launch to the end of load(): not the clip count done afterwards for this report.
+            originals.append({**one, "process_s": one["ended"] - started})
     ours = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
     spread = {key: (min(r[key] for r in runs), max(r[key] for r in runs)) for key in ("first_s", "re_s")}
-    cli_s = statistics.median(commands)
+    cli_s, re_cli_s = statistics.median(commands), statistics.median(re_commands)
     frames = ours["first_frames"]
     print(f"ours: medians of {args.repeat} runs; first ingest {spread['first_s'][0]:.2f}-{spread['first_s'][1]:.2f} s, "
-          f"re-extraction {spread['re_s'][0]:.2f}-{spread['re_s'][1]:.2f} s, command {min(commands):.2f}-{max(commands):.2f} s")
+          f"re-extraction {spread['re_s'][0]:.2f}-{spread['re_s'][1]:.2f} s, commands {min(commands):.2f}-{max(commands):.2f} s "
+          f"and {min(re_commands):.2f}-{max(re_commands):.2f} s")
     print(f"clips {ours['first_clips']}, frames {frames}; load average before the run {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     print(f"ours, first ingest (extract_dataset)     {ours['first_s']:7.2f} s  {frames / ours['first_s']:9.0f} frames/s")
     print(f"ours, rs2v extract command (incl. start) {cli_s:7.2f} s  {frames / cli_s:9.0f} frames/s")
     print(f"ours, re-extraction from raw (metres)    {ours['re_s']:7.2f} s  {ours['re_frames'] / ours['re_s']:9.0f} frames/s")
+    print(f"ours, rs2v extract --from-store command  {re_cli_s:7.2f} s  {ours['re_frames'] / re_cli_s:9.0f} frames/s")
     if args.original is not None:
         for one in originals:
             assert one["module"].startswith(str(args.original)), one["module"]
         orig = {**originals[0], "s": statistics.median(o["s"] for o in originals),
-                "cpu_s": statistics.median(o["cpu_s"] for o in originals)}  # fmt: skip
+                "cpu_s": statistics.median(o["cpu_s"] for o in originals),
+                "process_s": statistics.median(o["process_s"] for o in originals)}  # fmt: skip
         print(f"original CarlaExtractor.load()           {orig['s']:7.2f} s  {orig['graphs'] / orig['s']:9.0f} frames/s "
               f"({orig['graphs']} graphs; {orig['whole']} of {ours['first_clips']} clips whole, {orig['problems']} crashed; "
               f"median of {len(originals)} runs, {min(o['s'] for o in originals):.2f}-{max(o['s'] for o in originals):.2f} s)")
@@ -164,6 +177,11 @@ def _run(args: argparse.Namespace, work: Path) -> None:
         print(f"ratio first ingest / original (per frame): {per_frame * frames / ours['first_s']:.1f}x "
               f"(command incl. start-up: {per_frame * frames / cli_s:.1f}x)")
         print(f"ratio re-extraction / original (per frame): {per_frame * ours['re_frames'] / ours['re_s']:.1f}x")
+        # What a user waits for on both sides: a command from its start against the original's
+        # whole process (its imports and config included).
+        whole = orig["process_s"] / max(orig["graphs"], 1)
+        print(f"commands from start-up against the original's whole process ({orig['process_s']:.2f} s): "
+              f"first ingest {whole * frames / cli_s:.1f}x, re-extraction {whole * ours['re_frames'] / re_cli_s:.1f}x")
         # CPU time: the same ratios, less disturbed by other processes on a busy machine.
         cpu = orig["cpu_s"] / max(orig["graphs"], 1)
         print(f"by CPU time: first ingest {cpu * frames / ours['first_cpu_s']:.1f}x, "
