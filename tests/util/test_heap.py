@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import gc
 import resource
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -22,6 +24,25 @@ def test_frozen_while_inside_and_handed_back_after_errors_too():
     with pytest.raises(RuntimeError), frozen_heap():
         raise RuntimeError("a failed job")
     assert gc.get_freeze_count() == before
+
+
+def test_young_objects_collected_less_often_inside_and_thresholds_put_back():
+    before = gc.get_threshold()
+    gc.set_threshold(700, *before[1:])  # Python's default (the CLI package raises it when imported)
+    try:
+        with frozen_heap():
+            assert gc.get_threshold() == (heap.JOB_GC_THRESHOLD, *before[1:])
+            with frozen_heap():  # a nested job leaves the outer one's setting alone
+                pass
+            assert gc.get_threshold()[0] == heap.JOB_GC_THRESHOLD
+        assert gc.get_threshold() == (700, *before[1:])
+        gc.set_threshold(10 * heap.JOB_GC_THRESHOLD, *before[1:])  # never lowered
+        with pytest.raises(RuntimeError), frozen_heap():
+            assert gc.get_threshold()[0] == 10 * heap.JOB_GC_THRESHOLD
+            raise RuntimeError("a failed job")
+        assert gc.get_threshold()[0] == 10 * heap.JOB_GC_THRESHOLD
+    finally:
+        gc.set_threshold(*before)
 
 
 def test_nested_and_concurrent_jobs_unfreeze_when_the_last_ends():
@@ -105,3 +126,10 @@ def test_freed_blocks_are_reused_without_page_faults_inside_a_job():
             one_round()
         faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
     assert faults < rounds * alive * (size // 4096) // 20
+
+
+def test_the_command_line_package_raises_the_threshold_and_the_library_does_not():
+    code = "import gc, sys; import {} as m; print(gc.get_threshold()[0])"
+    library, command = (subprocess.run([sys.executable, "-c", code.format(module)], capture_output=True, text=True,
+                                       check=True).stdout for module in ("roadscene2vec.store", "roadscene2vec.cli.main"))
+    assert int(library) == 700 and int(command) == heap.JOB_GC_THRESHOLD

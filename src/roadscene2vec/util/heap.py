@@ -7,7 +7,12 @@ garbage: one full collection during the ingest of 100 clips took 27-36 ms of 0.4
 (2026-12-25). Inside :func:`frozen_heap` the objects alive when it started are frozen
 (``gc.freeze``): collections still run, over what the job allocates, and nothing is lost; the
 frozen objects are handed back (``gc.unfreeze``) when the outermost job ends, so a cycle that
-became garbage meanwhile is collected then.
+became garbage meanwhile is collected then. The block also raises the collector's first
+threshold to at least :data:`JOB_GC_THRESHOLD` allocations (Python's default is 700) and puts
+the thresholds back at its end: a first ingest makes many young objects and little cyclic
+garbage (100 highway clips: 0.336 against 0.303 s, medians of 8 fresh processes alternated,
+2026-12-25; the re-extraction, which makes few objects, unchanged). The command line runs
+with that threshold throughout (:mod:`roadscene2vec.cli`).
 
 **Kept memory.** Extraction makes many numpy temporaries of about a megabyte (one value per
 entity slot of 10,000 frames). glibc's allocator gives such blocks back to the kernel when
@@ -34,11 +39,16 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import cache
 
-__all__ = ["HEAP_BLOCK_LIMIT_BYTES", "frozen_heap", "job_heap", "keep_memory_in_worker", "kept_memory"]
+__all__ = ["HEAP_BLOCK_LIMIT_BYTES", "JOB_GC_THRESHOLD", "frozen_heap", "job_heap", "keep_memory_in_worker", "kept_memory"]
 
 _lock = threading.Lock()
 _depth = 0
+_thresholds: tuple[int, ...] | None = None  # the collector's thresholds before the outermost job
 _kept_depth = 0
+
+#: Least first-generation threshold of the collector inside :func:`frozen_heap` and in a
+#: command's process (allocations between collections of the young objects).
+JOB_GC_THRESHOLD = 50_000
 
 #: Blocks up to this size [bytes] come from the heap inside :func:`kept_memory` (larger ones are
 #: mapped on their own): glibc's largest adaptive mmap threshold on 64-bit systems.
@@ -51,12 +61,14 @@ _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 
 @contextmanager
 def frozen_heap() -> Iterator[None]:
-    """Freeze the objects alive now for the duration of the block (nested and concurrent blocks:
-    the first to enter freezes, the last to leave unfreezes)."""
-    global _depth
+    """Freeze the objects alive now and collect young objects less often for the duration of
+    the block (nested and concurrent blocks: the first to enter tunes, the last to leave restores)."""
+    global _depth, _thresholds
     with _lock:
         if _depth == 0:
             gc.freeze()
+            _thresholds = gc.get_threshold()
+            gc.set_threshold(max(_thresholds[0], JOB_GC_THRESHOLD), *_thresholds[1:])
         _depth += 1
     try:
         yield
@@ -65,6 +77,9 @@ def frozen_heap() -> Iterator[None]:
             _depth -= 1
             if _depth == 0:
                 gc.unfreeze()
+                if _thresholds is not None:
+                    gc.set_threshold(*_thresholds)
+                    _thresholds = None
 
 
 @cache
