@@ -11,6 +11,8 @@ import ast
 import json
 from pathlib import Path
 
+import pytest
+
 NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "quickstart.ipynb"
 
 
@@ -21,6 +23,8 @@ def _run_cell(source: str, namespace: dict):
     return None if last is None else eval(compile(ast.Expression(last.value), str(NOTEBOOK), "eval"), namespace)
 
 
+# The example shows the current API: a deprecated path of this package fails the test.
+@pytest.mark.filterwarnings("error:roadscene2vec:DeprecationWarning")
 def test_quickstart_notebook_runs(tmp_path, monkeypatch):
     notebook = json.loads(NOTEBOOK.read_text())
     assert notebook["nbformat"] == 4
