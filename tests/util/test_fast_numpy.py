@@ -61,3 +61,15 @@ def test_hypot_below_other_dtypes_and_shapes():
     np.testing.assert_array_equal(hypot_below(x32, x32, 5.0), np.hypot(x32, x32) < 5.0)
     assert hypot_below(np.zeros((2, 3)), np.zeros((2, 3)), -1.0).shape == (2, 3)
     assert hypot_below(np.array([3.0]), np.array([4.0]), 5.0).tolist() == [False]  # exactly 5: not below
+
+
+def test_hypot_below_column_major_and_strided_inputs():
+    # A value just below the limit is decided by hypot itself: its answer must land in the result
+    # whatever the inputs' memory layout.
+    near = 5.0 * (1 - 1e-12)
+    x = np.asfortranarray([[near, 1.0, 7.0], [0.0, 2.0, near]])
+    y = np.zeros_like(x, order="F")
+    for a, b in ((x, y), (x.T, y.T), (x[:, ::-1], y[:, ::-1])):
+        got = hypot_below(a, b, 5.0)
+        np.testing.assert_array_equal(got, np.hypot(a, b) < 5.0)
+        assert got.sum() == 5  # all but the 7

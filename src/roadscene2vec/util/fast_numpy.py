@@ -65,5 +65,7 @@ def hypot_below(x: np.ndarray, y: np.ndarray, limit: float) -> np.ndarray:
     unsure = np.flatnonzero(~(below | (d2 > square * (1.0 + _MARGIN))))  # near the limit, or NaN
     if unsure.size:
         xs, ys = np.broadcast_to(x, below.shape).reshape(-1), np.broadcast_to(y, below.shape).reshape(-1)
-        below.reshape(-1)[unsure] = np.hypot(xs[unsure], ys[unsure]) < limit
+        # np.put writes at row-major positions whatever the layout (``below`` follows the inputs'
+        # layout: of column-major inputs, ``reshape(-1)`` would be a copy, and the writes lost).
+        np.put(below, unsure, np.hypot(xs[unsure], ys[unsure]) < limit)
     return below
