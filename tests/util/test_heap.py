@@ -79,12 +79,37 @@ def test_garbage_cycles_made_inside_are_collected():
 
 
 class _FakeLibc:
-    def __init__(self) -> None:
+    """mallopt, malloc, free and madvise recorded; blocks are handed out one after the other,
+    a 16-byte chunk header apart, from an address that is not huge-page aligned."""
+
+    def __init__(self, refuse_after: int | None = None) -> None:
         self.calls: list[tuple[int, int]] = []
+        self.advised: list[tuple[int, int, int]] = []
+        self.live: set[int] = set()
+        self.freed: list[int] = []
+        self._next = 0x7F0000000000 + 3 * 4096
+        self._left = refuse_after
 
     def mallopt(self, param: int, value: int) -> int:
         self.calls.append((param, value))
         return 1
+
+    def malloc(self, size: int) -> int | None:
+        if self._left is not None:
+            if self._left == 0:
+                return None  # refused (NULL)
+            self._left -= 1
+        address, self._next = self._next, self._next + size + 16
+        self.live.add(address)
+        return address
+
+    def free(self, address: int) -> None:
+        self.live.remove(address)
+        self.freed.append(address)
+
+    def madvise(self, address: int, length: int, advice: int) -> int:
+        self.advised.append((address, length, advice))
+        return 0
 
 
 def test_kept_memory_tunes_once_for_nested_jobs_and_restores_after_errors_too(monkeypatch):
@@ -99,6 +124,62 @@ def test_kept_memory_tunes_once_for_nested_jobs_and_restores_after_errors_too(mo
     # glibc's adaptive ceiling again: blocks up to 32 MB from the heap, trimmed past 64 MB free.
     assert fake.calls[2:] == [(mmap, 32 * 2**20), (trim, 64 * 2**20)]
     assert heap._kept_depth == 0
+
+
+def test_a_job_advises_huge_pages_over_the_heap_it_grows_and_frees_it(monkeypatch):
+    fake = _FakeLibc()
+    monkeypatch.setattr(heap, "_glibc", lambda: fake)
+    with kept_memory():
+        assert not fake.live  # every block handed back to the allocator (which keeps them)
+        with kept_memory():  # a nested job advises nothing more
+            pass
+    page = 2 * 2**20
+    blocks = heap.HUGE_HEAP_BYTES // (heap.HEAP_BLOCK_LIMIT_BYTES // 2)
+    assert len(fake.freed) == blocks
+    # The adjacent blocks as one range, cut to whole aligned huge pages inside them.
+    ((address, length, advice),) = fake.advised
+    first_block, block = min(fake.freed), heap.HEAP_BLOCK_LIMIT_BYTES // 2
+    end = max(fake.freed) + block
+    assert advice == 14 and address % page == 0 and length % page == 0
+    assert first_block <= address < first_block + page and end - page < address + length <= end
+    assert length >= heap.HUGE_HEAP_BYTES - 2 * page
+
+
+def test_a_refused_block_leaves_the_others_advised_and_freed(monkeypatch):
+    fake = _FakeLibc(refuse_after=3)
+    monkeypatch.setattr(heap, "_glibc", lambda: fake)
+    heap.keep_memory_in_worker()  # a pool worker's initializer: tuned and advised for its life
+    assert fake.calls[:2] == [(heap._M_MMAP_THRESHOLD, 32 * 2**20), (heap._M_TRIM_THRESHOLD, 2**30)]
+    assert len(fake.freed) == 3 and not fake.live
+    ((address, length, _),) = fake.advised
+    assert address + length <= min(fake.freed) + 3 * (heap.HEAP_BLOCK_LIMIT_BYTES // 2) + 32
+
+
+def _huge_advised_bytes() -> int:
+    """Bytes of this process's mappings advised for transparent huge pages (``hg`` in smaps' VmFlags)."""
+    total = size = 0
+    with open("/proc/self/smaps", encoding="ascii", errors="replace") as smaps:
+        for line in smaps:
+            if line.startswith("Size:"):
+                size = int(line.split()[1]) * 1024
+            elif line.startswith("VmFlags:") and "hg" in line.split()[1:]:
+                total += size
+    return total
+
+
+@pytest.mark.skipif(heap._glibc() is None or not sys.platform.startswith("linux"), reason="glibc's heap on Linux")
+def test_a_job_heap_is_advised_for_huge_pages_by_the_kernel():
+    # What the kernel records (the advice, not whether it grants huge pages: that depends on the
+    # system's setting and its free memory). The test runs in a process of its own, so that the
+    # heap is the main thread's own and no earlier job has advised it.
+    code = (
+        f"import sys; sys.path[:0] = {sys.path!r}; from tests.util.test_heap import _huge_advised_bytes as h;"
+        "from roadscene2vec.util.heap import kept_memory, HUGE_HEAP_BYTES as n\n"
+        "before = h()\nwith kept_memory(): inside = h()\nprint(before, inside, n)"
+    )
+    before, inside, size = map(int, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                                   check=True).stdout.split())
+    assert inside - before >= size - 4 * 2**20
 
 
 def test_kept_memory_is_a_no_op_without_glibc(monkeypatch):

@@ -27,7 +27,20 @@ outermost job ends, the heap trims again as glibc's adaptive rule does at its ce
 threshold twice the mmap threshold): the next free that leaves more than 64 MB unused at the
 top hands it back. (``malloc_trim`` at the end would hand it back at once, but took 10 ms, and
 the next job faulted all of it in again.) Only the glibc allocator is tuned (Linux); elsewhere
-the block changes nothing. :func:`job_heap` is both. A training run keeps memory too
+the block changes nothing.
+
+**Huge pages.** Memory a job touches for the first time still faults in page by page: the
+re-extraction of 100 highway clips in a process of its own faulted 9,900 pages of 4 KB, about
+a quarter of its time (85-90 ms cold against 60-65 ms for the same job run again in the
+process, 2026-12-25). On entry, :func:`kept_memory` therefore grows the heap by
+:data:`HUGE_HEAP_BYTES` without touching it, asks the kernel for transparent huge pages over
+that range (``madvise(MADV_HUGEPAGE)``; most systems give them only on request) and hands it to
+the allocator, which keeps it: the job's first touches then fault in 2 MB at a time. Measured
+(medians of fresh processes alternated with the code before, one core, 2026-12-25): that
+re-extraction 105 → 84 ms (9,700 → 1,500 faults, 12 pairs), the first ingest of the same
+clips 372 → 316 ms (18,600 → 3,000 faults, 10 pairs); on 1043 clips (0.7-0.9 s) within the
+noise of two runs of 6 and 8 pairs (+7 % and -4 %). Where the kernel gives no huge pages (``never``), or gives them anyway (``always``), the advice
+changes nothing. At most the range itself is held as huge pages that the job touched in part. :func:`job_heap` is both. A training run keeps memory too
 (``train.runtime.run_settings``): each step frees and allocates again tensors of megabytes.
 """
 
@@ -40,7 +53,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from functools import cache
 
-__all__ = ["HEAP_BLOCK_LIMIT_BYTES", "JOB_GC_THRESHOLD", "frozen_heap", "job_heap", "keep_memory_in_worker", "kept_memory"]
+__all__ = ["HEAP_BLOCK_LIMIT_BYTES", "HUGE_HEAP_BYTES", "JOB_GC_THRESHOLD", "frozen_heap", "job_heap", "keep_memory_in_worker", "kept_memory"]
 
 _lock = threading.Lock()
 _depth = 0
@@ -56,8 +69,15 @@ JOB_GC_THRESHOLD = 50_000
 HEAP_BLOCK_LIMIT_BYTES = 32 * 2**20
 #: Free memory at the top of the heap kept inside :func:`kept_memory` before it is trimmed [bytes].
 _KEPT_BYTES = 2**30
-# mallopt(3) parameter numbers (malloc.h).
+#: Heap grown and advised for transparent huge pages when a job starts [bytes] (a part of 128
+#: highway clips peaks at about 35 MB of numpy arrays).
+HUGE_HEAP_BYTES = 128 * 2**20
+#: The size of a transparent huge page on x86-64 and most arm64 kernels [bytes]: advice is given
+#: on whole, aligned pages of this size.
+_HUGE_PAGE_BYTES = 2 * 2**20
+# mallopt(3) parameter numbers (malloc.h); madvise(2)'s MADV_HUGEPAGE (linux/mman.h).
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MADV_HUGEPAGE = 14
 
 
 @contextmanager
@@ -90,6 +110,9 @@ def _glibc() -> ctypes.CDLL | None:
         lib = ctypes.CDLL(None)
         lib.gnu_get_libc_version  # noqa: B018 (only glibc has it; musl and macOS raise here)
         lib.mallopt.argtypes, lib.mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+        lib.malloc.argtypes, lib.malloc.restype = [ctypes.c_size_t], ctypes.c_void_p
+        lib.free.argtypes, lib.free.restype = [ctypes.c_void_p], None
+        lib.madvise.argtypes, lib.madvise.restype = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int], ctypes.c_int
     except (OSError, AttributeError):
         return None
     return lib
@@ -98,6 +121,34 @@ def _glibc() -> ctypes.CDLL | None:
 def _tune(lib: ctypes.CDLL, trim_threshold: int) -> None:
     lib.mallopt(_M_MMAP_THRESHOLD, HEAP_BLOCK_LIMIT_BYTES)
     lib.mallopt(_M_TRIM_THRESHOLD, trim_threshold)
+
+
+def _advise_huge_pages(lib: ctypes.CDLL) -> None:
+    """Grow the heap by :data:`HUGE_HEAP_BYTES` (untouched), advise huge pages over it and free it
+    (call with the trim threshold raised, so that the allocator keeps it; see the module docstring).
+
+    The range is allocated in blocks the heap serves (below the mmap threshold); adjacent blocks
+    (they follow each other, a chunk header apart) are advised as one range, cut to whole,
+    aligned huge pages. A refused allocation or advice leaves the job as it would have run.
+    """
+    size = HEAP_BLOCK_LIMIT_BYTES // 2
+    blocks = [lib.malloc(size) for _ in range(HUGE_HEAP_BYTES // size)]
+    try:
+        spans: list[list[int]] = []
+        for start in sorted(b for b in blocks if b):
+            if spans and start - spans[-1][1] <= 4096:
+                spans[-1][1] = start + size
+            else:
+                spans.append([start, start + size])
+        page = _HUGE_PAGE_BYTES
+        for start, end in spans:
+            first, last = -(-start // page) * page, end // page * page
+            if last > first:
+                lib.madvise(first, last - first, _MADV_HUGEPAGE)
+    finally:
+        for block in blocks:
+            if block:
+                lib.free(block)
 
 
 @contextmanager
@@ -109,6 +160,7 @@ def kept_memory() -> Iterator[None]:
     with _lock:
         if _kept_depth == 0 and lib is not None:
             _tune(lib, _KEPT_BYTES)
+            _advise_huge_pages(lib)
         _kept_depth += 1
     try:
         yield
@@ -132,3 +184,4 @@ def keep_memory_in_worker() -> None:
     lib = _glibc()
     if lib is not None:
         _tune(lib, _KEPT_BYTES)
+        _advise_huge_pages(lib)
