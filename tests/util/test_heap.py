@@ -182,6 +182,25 @@ def test_a_job_heap_is_advised_for_huge_pages_by_the_kernel():
     assert inside - before >= size - 4 * 2**20
 
 
+@pytest.mark.skipif(heap._glibc() is None, reason="the allocator tuned is glibc's")
+def test_the_next_job_in_the_process_reuses_the_advised_heap():
+    # The advised range must not be trimmed when a job ends (glibc trims more than 64 MB free
+    # at the top): a job after the first touches memory already faulted in.
+    code = (
+        "import resource, numpy as np; from roadscene2vec.util.heap import kept_memory\n"
+        "def job():\n"
+        "    with kept_memory():\n"
+        "        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt\n"
+        "        blocks = [np.ones(2**20, dtype=np.uint8) for _ in range(24)]\n"
+        "        result = blocks.pop()  # what a job returns, freed after it ended\n"
+        "        del blocks\n"
+        "        return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, result\n"
+        "_, result = job()\ndel result\nprint(job()[0])"
+    )
+    faults = int(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    assert faults < 24 * 256 // 20  # of 6,144 pages of 4 KB
+
+
 def test_kept_memory_is_a_no_op_without_glibc(monkeypatch):
     monkeypatch.setattr(heap, "_glibc", lambda: None)
     with job_heap():

@@ -27,7 +27,8 @@ outermost job ends, the heap trims again as glibc's adaptive rule does at its ce
 threshold twice the mmap threshold): the next free that leaves more than 64 MB unused at the
 top hands it back. (``malloc_trim`` at the end would hand it back at once, but took 10 ms, and
 the next job faulted all of it in again.) Only the glibc allocator is tuned (Linux); elsewhere
-the block changes nothing.
+the block changes nothing. :func:`job_heap` is both. A training run keeps memory too
+(``train.runtime.run_settings``): each step frees and allocates again tensors of megabytes.
 
 **Huge pages.** Memory a job touches for the first time still faults in page by page: the
 re-extraction of 100 highway clips in a process of its own faulted 9,900 pages of 4 KB, about
@@ -37,11 +38,13 @@ process, 2026-12-25). On entry, :func:`kept_memory` therefore grows the heap by
 that range (``madvise(MADV_HUGEPAGE)``; most systems give them only on request) and hands it to
 the allocator, which keeps it: the job's first touches then fault in 2 MB at a time. Measured
 (medians of fresh processes alternated with the code before, one core, 2026-12-25): that
-re-extraction 105 → 84 ms (9,700 → 1,500 faults, 12 pairs), the first ingest of the same
-clips 372 → 316 ms (18,600 → 3,000 faults, 10 pairs); on 1043 clips (0.7-0.9 s) within the
-noise of two runs of 6 and 8 pairs (+7 % and -4 %). Where the kernel gives no huge pages (``never``), or gives them anyway (``always``), the advice
-changes nothing. At most the range itself is held as huge pages that the job touched in part. :func:`job_heap` is both. A training run keeps memory too
-(``train.runtime.run_settings``): each step frees and allocates again tensors of megabytes.
+re-extraction 94 → 80 ms (9,700 → 1,500 faults, 12 pairs), the first ingest of the same
+clips 277 → 241 ms (18,600 → 7,900 faults, 10 pairs), the re-extraction of 1043 clips
+753 → 708 ms (8 pairs). On this project's VM a huge page is sometimes slow to come (the
+first ingest's kernel time then rises instead of falling), so single runs spread more.
+Where the kernel gives no huge pages (``never``), or gives them anyway (``always``), the
+advice changes nothing. At most the range itself is held as huge pages that the job touched
+in part.
 """
 
 from __future__ import annotations
@@ -69,9 +72,11 @@ JOB_GC_THRESHOLD = 50_000
 HEAP_BLOCK_LIMIT_BYTES = 32 * 2**20
 #: Free memory at the top of the heap kept inside :func:`kept_memory` before it is trimmed [bytes].
 _KEPT_BYTES = 2**30
-#: Heap grown and advised for transparent huge pages when a job starts [bytes] (a part of 128
-#: highway clips peaks at about 35 MB of numpy arrays).
-HUGE_HEAP_BYTES = 128 * 2**20
+#: Heap grown and advised for transparent huge pages when a job starts [bytes]. A part of 128
+#: highway clips peaks at about 35 MB of numpy arrays. Larger ranges do not stay: when a job
+#: ends, more than 64 MB free at the top is trimmed, and the next job in the process faulted
+#: the range in again (with 64 or 128 MB, 700-960 faults a job after the first, against 6-13).
+HUGE_HEAP_BYTES = 48 * 2**20
 #: The size of a transparent huge page on x86-64 and most arm64 kernels [bytes]: advice is given
 #: on whole, aligned pages of this size.
 _HUGE_PAGE_BYTES = 2 * 2**20
