@@ -32,7 +32,7 @@ the block changes nothing. :func:`job_heap` is both. A training run keeps memory
 
 **Huge pages.** Memory a job touches for the first time still faults in page by page: the
 re-extraction of 100 highway clips in a process of its own faulted 9,900 pages of 4 KB, about
-a quarter of its time (85-90 ms cold against 60-65 ms for the same job run again in the
+a quarter of its time (84-106 ms cold against 60-80 ms for the same job run again in the
 process, 2026-12-25). On entry, :func:`kept_memory` therefore grows the heap by
 :data:`HUGE_HEAP_BYTES` without touching it, asks the kernel for transparent huge pages over
 that range (``madvise(MADV_HUGEPAGE)``; most systems give them only on request) and hands it to
