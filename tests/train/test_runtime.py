@@ -18,6 +18,9 @@ def test_a_run_keeps_freed_memory_and_restores_threads_afterwards(monkeypatch):
             calls.append((param, value))
             return 1
 
+        def malloc(self, size: int) -> None:
+            return None  # refused: the heap is not grown for huge pages (util.heap tests that part)
+
     monkeypatch.setattr(heap, "_glibc", lambda: FakeLibc())
     config = load_train_config(None, ["training.num_threads=1"]).config
     threads = torch.get_num_threads()

@@ -39,8 +39,9 @@ that range (``madvise(MADV_HUGEPAGE)``; most systems give them only on request) 
 the allocator, which keeps it: the job's first touches then fault in 2 MB at a time. Measured
 (medians of fresh processes alternated with the code before, one core, 2026-12-25): that
 re-extraction 94 → 80 ms (9,700 → 1,500 faults, 12 pairs), the first ingest of the same
-clips 277 → 241 ms (18,600 → 7,900 faults, 10 pairs), the re-extraction of 1043 clips
-753 → 708 ms (8 pairs). On this project's VM a huge page is sometimes slow to come (the
+clips 277 → 241 ms (18,600 → 7,900 faults, 10 pairs); the re-extraction of 1043 clips
+(0.7-0.9 s, nine parts that reuse the first one's memory) no different beyond the noise (faster
+in 11 of 26 pairs). On this project's VM a huge page is sometimes slow to come (the
 first ingest's kernel time then rises instead of falling), so single runs spread more.
 Where the kernel gives no huge pages (``never``), or gives them anyway (``always``), the
 advice changes nothing. At most the range itself is held as huge pages that the job touched
