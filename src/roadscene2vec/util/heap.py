@@ -44,8 +44,9 @@ clips 277 → 241 ms (18,600 → 7,900 faults, 10 pairs); the re-extraction of 1
 in 11 of 26 pairs). On this project's VM a huge page is sometimes slow to come (the
 first ingest's kernel time then rises instead of falling), so single runs spread more.
 Where the kernel gives no huge pages (``never``), or gives them anyway (``always``), the
-advice changes nothing. At most the range itself is held as huge pages that the job touched
-in part.
+advice changes nothing; where it is short of free 2 MB blocks it may compact memory at the
+fault or fall back to small pages (its ``defrag`` setting). At most the range itself is held
+as huge pages that the job touched in part.
 """
 
 from __future__ import annotations
