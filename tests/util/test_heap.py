@@ -4,6 +4,7 @@ kept for reuse inside a job (glibc), the adaptive trimming back after."""
 from __future__ import annotations
 
 import gc
+import os
 import resource
 import subprocess
 import sys
@@ -167,7 +168,8 @@ def _huge_advised_bytes() -> int:
     return total
 
 
-@pytest.mark.skipif(heap._glibc() is None or not sys.platform.startswith("linux"), reason="glibc's heap on Linux")
+@pytest.mark.skipif(heap._glibc() is None or not os.path.isdir("/sys/kernel/mm/transparent_hugepage"),
+                    reason="glibc's heap on a Linux kernel with transparent huge pages")
 def test_a_job_heap_is_advised_for_huge_pages_by_the_kernel():
     # What the kernel records (the advice, not whether it grants huge pages: that depends on the
     # system's setting and its free memory). The test runs in a process of its own, so that the
