@@ -114,9 +114,9 @@ def main() -> None:
 
 def _run(args: argparse.Namespace, work: Path) -> None:
     data = args.data
+    rs2v = str(Path(sys.executable).with_name("rs2v"))
     if data is None:
         data = work / "data"
-        rs2v = str(Path(sys.executable).with_name("rs2v"))
         _pinned([rs2v, "generate", "--out", str(data), "--clips", str(args.clips), "--no-images", "--seed", "0"])
     # The package's bytecode compiled first, as a wheel install (or any earlier run of the
     # package) has it: otherwise, under PYTHONDONTWRITEBYTECODE, every command would compile
@@ -140,7 +140,6 @@ def _run(args: argparse.Namespace, work: Path) -> None:
             run = _last_json(_pinned([sys.executable, "-c", OURS, "first", str(data), *stores]).stdout)
             run.update(_last_json(_pinned([sys.executable, "-c", OURS, "re", str(data), *stores]).stdout))
             runs.append(run)
-            rs2v = str(Path(sys.executable).with_name("rs2v"))
             started = time.perf_counter()
             _pinned([rs2v, "extract", "--input", str(data), "--out", str(work / f"s3-{k}")])
             commands.append(time.perf_counter() - started)

@@ -237,7 +237,12 @@ def ground_speeds(vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
     NaN where the velocity is unknown, and in every slot of a frame whose ego velocity is
     unknown: its velocities are relative to the ego (:func:`to_ego_frame`), not ground speeds.
     """
-    speed = np.hypot(vx, vy)
+    return unknown_where_ego_unknown(np.hypot(vx, vy))
+
+
+def unknown_where_ego_unknown(speed: np.ndarray) -> np.ndarray:
+    """``speed`` ``[F, M]`` (ground speeds, slot 0 = the ego) with every slot NaN in the frames whose
+    ego speed is NaN (their velocities are relative to the ego); changed in place and returned."""
     ego_unknown = np.isnan(speed[:, 0])
     if ego_unknown.any():
         speed[ego_unknown] = np.nan

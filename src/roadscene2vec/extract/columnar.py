@@ -17,7 +17,14 @@ from typing import cast
 import numpy as np
 
 from roadscene2vec.extract.actor_types import ActorTyper
-from roadscene2vec.extract.arrays import FrameBatch, _carla, _wrap, static_slots, to_ego_frame
+from roadscene2vec.extract.arrays import (
+    FrameBatch,
+    _carla,
+    _wrap,
+    static_slots,
+    to_ego_frame,
+    unknown_where_ego_unknown,
+)
 from roadscene2vec.extract.config import ExtractionConfig
 from roadscene2vec.types import Actor, ActorKind
 from roadscene2vec.types.columns import ARRAY_FIELDS, INT_NULL, FrameColumns, concat_columns
@@ -249,9 +256,8 @@ def _ground_speeds(parts: list[_Part], padded: Callable[[Sequence[object], float
     ego velocity is unknown.
     """
     vx, vy = _NUMERIC_FIELDS.index("vx"), _NUMERIC_FIELDS.index("vy")
-    speed = padded([np.hypot(part.fields[vx], part.fields[vy]) for part in parts], np.nan, np.float32)
-    speed[np.isnan(speed[:, 0])] = np.nan  # the ego's velocity unknown: the others are relative to it
-    return speed
+    return unknown_where_ego_unknown(padded([np.hypot(part.fields[vx], part.fields[vy]) for part in parts],
+                                            np.nan, np.float32))  # fmt: skip
 
 
 def _assemble_columns(columns: FrameColumns, config: ExtractionConfig, parts: list[_Part], slots: list[np.ndarray],

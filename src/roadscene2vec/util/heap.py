@@ -12,8 +12,7 @@ threshold to at least :data:`JOB_GC_THRESHOLD` allocations (Python's default is 
 the thresholds back at its end: a first ingest makes many young objects and little cyclic
 garbage (100 highway clips: 0.336 s with the default threshold, 0.303 s with this one, medians
 of 8 fresh processes alternated, 2026-12-25; the re-extraction, which makes few objects,
-unchanged). The command line runs
-with that threshold throughout (:mod:`roadscene2vec.cli`).
+unchanged). The command line runs with that threshold throughout (:mod:`roadscene2vec.cli`).
 
 **Kept memory.** Extraction makes many numpy temporaries of about a megabyte (one value per
 entity slot of 10,000 frames). glibc's allocator gives such blocks back to the kernel when
