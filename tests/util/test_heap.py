@@ -83,19 +83,26 @@ class _FakeLibc:
     """mallopt, malloc, free and madvise recorded; blocks are handed out one after the other,
     a 16-byte chunk header apart, from an address that is not huge-page aligned."""
 
-    def __init__(self, refuse_after: int | None = None) -> None:
+    def __init__(self, refuse_after: int | None = None, refuse_advice: bool = False) -> None:
         self.calls: list[tuple[int, int]] = []
         self.advised: list[tuple[int, int, int]] = []
         self.live: set[int] = set()
         self.freed: list[int] = []
+        self.mallocs: list[tuple[int, int | None]] = []  # (size, M_MMAP_MAX when it was asked)
         self._next = 0x7F0000000000 + 3 * 4096
         self._left = refuse_after
+        self._refuse_advice = refuse_advice
 
     def mallopt(self, param: int, value: int) -> int:
         self.calls.append((param, value))
         return 1
 
+    def mmap_max(self) -> int | None:
+        values = [v for p, v in self.calls if p == heap._M_MMAP_MAX]
+        return values[-1] if values else None
+
     def malloc(self, size: int) -> int | None:
+        self.mallocs.append((size, self.mmap_max()))
         if self._left is not None:
             if self._left == 0:
                 return None  # refused (NULL)
@@ -110,50 +117,70 @@ class _FakeLibc:
 
     def madvise(self, address: int, length: int, advice: int) -> int:
         self.advised.append((address, length, advice))
-        return 0
+        return -1 if self._refuse_advice else 0
 
 
 def test_kept_memory_tunes_once_for_nested_jobs_and_restores_after_errors_too(monkeypatch):
     fake = _FakeLibc()
     monkeypatch.setattr(heap, "_glibc", lambda: fake)
-    mmap, trim = heap._M_MMAP_THRESHOLD, heap._M_TRIM_THRESHOLD
+    mmap, trim, most = heap._M_MMAP_THRESHOLD, heap._M_TRIM_THRESHOLD, heap._M_MMAP_MAX
     with pytest.raises(RuntimeError), kept_memory():
         with kept_memory():
             pass
-        assert fake.calls == [(mmap, 32 * 2**20), (trim, 2**30)]  # the inner block changed nothing
+        # Tuned, then mapped blocks off for the one allocation of the advised range, then on again.
+        assert fake.calls == [(mmap, 32 * 2**20), (trim, 2**30), (most, 0), (most, 65536)]  # the inner block changed nothing
         raise RuntimeError("a failed job")
     # glibc's adaptive ceiling again: blocks up to 32 MB from the heap, trimmed past 64 MB free.
-    assert fake.calls[2:] == [(mmap, 32 * 2**20), (trim, 64 * 2**20)]
+    assert fake.calls[4:] == [(mmap, 32 * 2**20), (trim, 64 * 2**20)]
     assert heap._kept_depth == 0
 
 
-def test_a_job_advises_huge_pages_over_the_heap_it_grows_and_frees_it(monkeypatch):
+def test_a_job_advises_huge_pages_over_one_heap_block_and_frees_it(monkeypatch):
     fake = _FakeLibc()
     monkeypatch.setattr(heap, "_glibc", lambda: fake)
     with kept_memory():
-        assert not fake.live  # every block handed back to the allocator (which keeps them)
+        assert not fake.live  # the block handed back to the allocator (which keeps it)
         with kept_memory():  # a nested job advises nothing more
             pass
     page = 2 * 2**20
-    blocks = heap.HUGE_HEAP_BYTES // (heap.HEAP_BLOCK_LIMIT_BYTES // 2)
-    assert len(fake.freed) == blocks
-    # The adjacent blocks as one range, cut to whole aligned huge pages inside them.
+    # One block, asked for while glibc maps no block on its own (so that the heap serves it: it is
+    # larger than the mmap threshold), with room for the range's whole aligned pages.
+    ((size, mapped_at_most),) = fake.mallocs
+    assert mapped_at_most == 0 and size == heap.HUGE_HEAP_BYTES + page
+    assert fake.mmap_max() == 65536  # glibc's default again
+    ((block,),) = [fake.freed]
     ((address, length, advice),) = fake.advised
-    first_block, block = min(fake.freed), heap.HEAP_BLOCK_LIMIT_BYTES // 2
-    end = max(fake.freed) + block
-    assert advice == 14 and address % page == 0 and length % page == 0
-    assert first_block <= address < first_block + page and end - page < address + length <= end
-    assert length >= heap.HUGE_HEAP_BYTES - 2 * page
+    assert advice == 14 and address % page == 0 and length == heap.HUGE_HEAP_BYTES
+    # Strictly inside the block: its header (16 bytes before it) and the next chunk's (just past
+    # its end) lie outside the advised pages, which the allocator thus never touched.
+    assert block < address and address + length <= block + size
+    assert heap._advised == (address, length)
 
 
-def test_a_refused_block_leaves_the_others_advised_and_freed(monkeypatch):
-    fake = _FakeLibc(refuse_after=3)
+def test_the_mmap_limit_is_put_back_as_the_environment_set_it(monkeypatch):
+    monkeypatch.setenv("GLIBC_TUNABLES", "glibc.malloc.check=0:glibc.malloc.mmap_max=12")
+    assert heap._mmap_max() == 12
+    monkeypatch.delenv("GLIBC_TUNABLES")
+    monkeypatch.setenv("MALLOC_MMAP_MAX_", "7")
+    assert heap._mmap_max() == 7
+    monkeypatch.setenv("MALLOC_MMAP_MAX_", "lots")
+    assert heap._mmap_max() == 65536
+    fake = _FakeLibc()
+    monkeypatch.setattr(heap, "_glibc", lambda: fake)
+    monkeypatch.setenv("MALLOC_MMAP_MAX_", "7")
+    with kept_memory():
+        pass
+    assert fake.mmap_max() == 7
+
+
+@pytest.mark.parametrize("refused", ["block", "advice"])
+def test_a_refused_block_or_advice_leaves_the_job_as_it_was(monkeypatch, refused):
+    fake = _FakeLibc(refuse_after=0 if refused == "block" else None, refuse_advice=refused == "advice")
     monkeypatch.setattr(heap, "_glibc", lambda: fake)
     heap.keep_memory_in_worker()  # a pool worker's initializer: tuned and advised for its life
     assert fake.calls[:2] == [(heap._M_MMAP_THRESHOLD, 32 * 2**20), (heap._M_TRIM_THRESHOLD, 2**30)]
-    assert len(fake.freed) == 3 and not fake.live
-    ((address, length, _),) = fake.advised
-    assert address + length <= min(fake.freed) + 3 * (heap.HEAP_BLOCK_LIMIT_BYTES // 2) + 32
+    assert fake.mmap_max() == 65536 and not fake.live  # mapped blocks on again, nothing held
+    assert len(fake.advised) == (refused == "advice") and heap._advised is None
 
 
 def _huge_advised_bytes() -> int:
@@ -182,6 +209,32 @@ def test_a_job_heap_is_advised_for_huge_pages_by_the_kernel():
     before, inside, size = map(int, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                                                    check=True).stdout.split())
     assert inside - before >= size - 4 * 2**20
+
+
+def _pages_in_memory(address: int, length: int) -> int:
+    """4 KB pages of this process's range ``[address, address + length)`` in memory or swapped
+    (``/proc/self/pagemap``: bits 63 and 62 of each page's entry, readable without privileges)."""
+    page = os.sysconf("SC_PAGE_SIZE")
+    with open("/proc/self/pagemap", "rb") as pagemap:
+        pagemap.seek(address // page * 8)
+        entries = np.frombuffer(pagemap.read(length // page * 8), dtype=np.uint64)
+    return int(np.count_nonzero(entries >> np.uint64(62)))
+
+
+@pytest.mark.skipif(heap._glibc() is None or not os.path.exists("/proc/self/pagemap"),
+                    reason="glibc's heap on Linux")
+def test_no_page_of_the_advised_range_is_touched_before_the_job_runs():
+    # The kernel gives a huge page only to a 2 MB range of which no page is in memory: a block
+    # header written inside the range (three blocks of 16 MB did that) costs that range's huge
+    # page, and 512 faults of 4 KB instead of one. In a process of its own: a fresh heap.
+    code = (
+        f"import sys; sys.path[:0] = {sys.path!r}; from tests.util.test_heap import _pages_in_memory as n\n"
+        "from roadscene2vec.util import heap\n"
+        "with heap.kept_memory(): advised = heap._advised; print(advised[1], n(*advised))"
+    )
+    length, touched = map(int, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                              check=True).stdout.split())
+    assert length == heap.HUGE_HEAP_BYTES and touched == 0
 
 
 @pytest.mark.skipif(heap._glibc() is None, reason="the allocator tuned is glibc's")

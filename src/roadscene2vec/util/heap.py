@@ -42,6 +42,9 @@ clips 277 → 241 ms (18,600 → 7,900 faults, 10 pairs); the re-extraction of 1
 (0.7-0.9 s, nine parts that reuse the first one's memory) no different beyond the noise (faster
 in 11 of 26 pairs). On this project's VM a huge page is sometimes slow to come (the
 first ingest's kernel time then rises instead of falling), so single runs spread more.
+The range is one heap block since the 7c4eee0 session: a block header inside it had cost a 2 MB
+range its huge page (the re-extraction's faults 1,650 → 580, its median 71.3 → 68.8 ms in 20
+alternated pairs; the first ingest's faults 7,600 → 6,200, its time no different beyond the noise).
 Where the kernel gives no huge pages (``never``), or gives them anyway (``always``), the
 advice changes nothing; where it is short of free 2 MB blocks it may compact memory at the
 fault or fall back to small pages (its ``defrag`` setting). At most the range itself is held
@@ -52,6 +55,7 @@ from __future__ import annotations
 
 import ctypes
 import gc
+import os
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -63,6 +67,8 @@ _lock = threading.Lock()
 _depth = 0
 _thresholds: tuple[int, ...] | None = None  # the collector's thresholds before the outermost job
 _kept_depth = 0
+#: The range the latest job advised for huge pages, ``(address, bytes)`` (``None``: none or refused).
+_advised: tuple[int, int] | None = None
 
 #: Least first-generation threshold of the collector inside :func:`frozen_heap` and in a
 #: command's process (allocations between collections of the young objects).
@@ -82,7 +88,8 @@ HUGE_HEAP_BYTES = 48 * 2**20
 #: on whole, aligned pages of this size.
 _HUGE_PAGE_BYTES = 2 * 2**20
 # mallopt(3) parameter numbers (malloc.h); madvise(2)'s MADV_HUGEPAGE (linux/mman.h).
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD, _M_MMAP_MAX = -1, -3, -4
+_DEFAULT_MMAP_MAX = 65536  # glibc's DEFAULT_MMAP_MAX
 _MADV_HUGEPAGE = 14
 
 
@@ -129,44 +136,60 @@ def _tune(lib: ctypes.CDLL, trim_threshold: int) -> None:
     lib.mallopt(_M_TRIM_THRESHOLD, trim_threshold)
 
 
-def _advise_huge_pages(lib: ctypes.CDLL) -> None:
-    """Grow the heap by :data:`HUGE_HEAP_BYTES` (untouched), advise huge pages over it and free it
-    (call with the trim threshold raised, so that the allocator keeps it; see the module docstring).
+def _mmap_max() -> int:
+    """glibc's limit on blocks mapped on their own (``M_MMAP_MAX``) as this process started with it:
+    its tunable or environment variable if set, else glibc's default (there is no call to read it)."""
+    for item in os.environ.get("GLIBC_TUNABLES", "").replace(":", " ").split():
+        name, _, value = item.partition("=")
+        if name == "glibc.malloc.mmap_max" and value.isdigit():
+            return int(value)
+    value = os.environ.get("MALLOC_MMAP_MAX_", "")
+    return int(value) if value.isdigit() else _DEFAULT_MMAP_MAX
 
-    The range is allocated in blocks the heap serves (below the mmap threshold); adjacent blocks
-    (they follow each other, a chunk header apart) are advised as one range, cut to whole,
-    aligned huge pages. A refused allocation or advice leaves the job as it would have run.
+
+def _advise_huge_pages(lib: ctypes.CDLL) -> tuple[int, int] | None:
+    """Grow the heap by :data:`HUGE_HEAP_BYTES` of whole huge pages (untouched), advise huge pages
+    over them and free them (call with the trim threshold raised, so that the allocator keeps them;
+    see the module docstring). Returns the advised ``(address, bytes)``, or ``None`` when the
+    allocation or the advice was refused (the job then runs as it would have).
+
+    One block, taken from the heap with mapped blocks switched off for that one call (it is larger
+    than the mmap threshold): blocks the heap serves carry their headers (written when they are
+    handed out), and with several blocks (3 of 16 MB before the 7c4eee0 session) each header inside the range
+    was a touched 4 KB page. A huge page is only given to a 2 MB range of which no page is in
+    memory yet, so each header cost its range's huge page: 500-1,000 of the re-extraction's
+    1,400-1,800 page faults (100 highway clips, depending on where the heap lay). With one block
+    its header lies below the advised range, and the next free chunk's above it.
     """
-    size = HEAP_BLOCK_LIMIT_BYTES // 2
-    blocks = [lib.malloc(size) for _ in range(HUGE_HEAP_BYTES // size)]
+    page = _HUGE_PAGE_BYTES
+    size = HUGE_HEAP_BYTES + page  # room to cut HUGE_HEAP_BYTES of aligned pages out of it
+    lib.mallopt(_M_MMAP_MAX, 0)
     try:
-        spans: list[list[int]] = []
-        for start in sorted(b for b in blocks if b):
-            if spans and start - spans[-1][1] <= 4096:
-                spans[-1][1] = start + size
-            else:
-                spans.append([start, start + size])
-        page = _HUGE_PAGE_BYTES
-        for start, end in spans:
-            first, last = -(-start // page) * page, end // page * page
-            if last > first:
-                lib.madvise(first, last - first, _MADV_HUGEPAGE)
+        block = lib.malloc(size)
     finally:
-        for block in blocks:
-            if block:
-                lib.free(block)
+        lib.mallopt(_M_MMAP_MAX, _mmap_max())
+    if not block:
+        return None
+    try:
+        first = -(-block // page) * page
+        last = (block + size) // page * page
+        if lib.madvise(first, last - first, _MADV_HUGEPAGE) != 0:
+            return None
+        return first, last - first
+    finally:
+        lib.free(block)
 
 
 @contextmanager
 def kept_memory() -> Iterator[None]:
     """Keep freed memory in the process for the duration of the block (see the module docstring;
     nested and concurrent blocks: the first to enter tunes, the last to leave lets the heap trim)."""
-    global _kept_depth
+    global _kept_depth, _advised
     lib = _glibc()
     with _lock:
         if _kept_depth == 0 and lib is not None:
             _tune(lib, _KEPT_BYTES)
-            _advise_huge_pages(lib)
+            _advised = _advise_huge_pages(lib)
         _kept_depth += 1
     try:
         yield
@@ -187,7 +210,8 @@ def job_heap() -> Iterator[None]:
 def keep_memory_in_worker() -> None:
     """:func:`kept_memory` for the rest of a worker process's life (a process pool's initializer:
     the workers of one ingest live as long as the job)."""
+    global _advised
     lib = _glibc()
     if lib is not None:
         _tune(lib, _KEPT_BYTES)
-        _advise_huge_pages(lib)
+        _advised = _advise_huge_pages(lib)
