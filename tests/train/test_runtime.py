@@ -26,7 +26,8 @@ def test_a_run_keeps_freed_memory_and_restores_threads_afterwards(monkeypatch):
     threads = torch.get_num_threads()
     with pytest.raises(RuntimeError), run_settings(config):
         assert heap._kept_depth == 1  # the steps' freed tensors stay in the heap for the next step
-        assert calls[-1] == (heap._M_TRIM_THRESHOLD, 2**30)
+        # (the mapped-block limit is switched off and on around the refused huge-page block)
+        assert [c for c in calls if c[0] != heap._M_MMAP_MAX][-1] == (heap._M_TRIM_THRESHOLD, 2**30)
         assert torch.get_num_threads() == 1
         raise RuntimeError("a failed run")
     assert heap._kept_depth == 0
