@@ -211,30 +211,39 @@ def test_a_job_heap_is_advised_for_huge_pages_by_the_kernel():
     assert inside - before >= size - 4 * 2**20
 
 
-def _pages_in_memory(address: int, length: int) -> int:
-    """4 KB pages of this process's range ``[address, address + length)`` in memory or swapped
-    (``/proc/self/pagemap``: bits 63 and 62 of each page's entry, readable without privileges)."""
+def _pages_in_memory(address: int, length: int) -> np.ndarray:
+    """int ``[regions]``: 4 KB pages in memory (or swapped) in each 2 MB region of this process's
+    range ``[address, address + length)`` (``/proc/self/pagemap``: bits 63 and 62 of each page's
+    entry, readable without privileges)."""
     page = os.sysconf("SC_PAGE_SIZE")
     with open("/proc/self/pagemap", "rb") as pagemap:
         pagemap.seek(address // page * 8)
         entries = np.frombuffer(pagemap.read(length // page * 8), dtype=np.uint64)
-    return int(np.count_nonzero(entries >> np.uint64(62)))
+    return np.count_nonzero((entries >> np.uint64(62)).reshape(-1, 2 * 2**20 // page), axis=1)
 
 
-@pytest.mark.skipif(heap._glibc() is None or not os.path.exists("/proc/self/pagemap"),
-                    reason="glibc's heap on Linux")
+@pytest.mark.skipif(heap._glibc() is None or not os.path.exists("/proc/self/pagemap")
+                    or os.sysconf("SC_PAGE_SIZE") != 4096, reason="glibc's heap on Linux with 4 KB pages")
 def test_no_page_of_the_advised_range_is_touched_before_the_job_runs():
     # The kernel gives a huge page only to a 2 MB range of which no page is in memory: a block
-    # header written inside the range (three blocks of 16 MB did that) costs that range's huge
-    # page, and 512 faults of 4 KB instead of one. In a process of its own: a fresh heap.
+    # header written inside the range (three blocks of 16 MB did that, 2 pages) costs that range
+    # its huge page, and 512 faults of 4 KB instead of one. In a process of its own (a fresh
+    # heap), the ranges wholly above the heap's top at entry (memory the process never had):
+    # each untouched, or wholly in memory where the kernel's background collapse made it a
+    # huge page already (it may, for a range next to pages in memory).
     code = (
         f"import sys; sys.path[:0] = {sys.path!r}; from tests.util.test_heap import _pages_in_memory as n\n"
-        "from roadscene2vec.util import heap\n"
-        "with heap.kept_memory(): advised = heap._advised; print(advised[1], n(*advised))"
+        "import ctypes; from roadscene2vec.util import heap\n"
+        "libc = ctypes.CDLL(None); libc.sbrk.restype = ctypes.c_void_p; libc.sbrk.argtypes = [ctypes.c_ssize_t]\n"
+        "top = libc.sbrk(0)\n"
+        "with heap.kept_memory():\n"
+        "    address, length = heap._advised; skip = -(-max(top - address, 0) // 2**21)\n"
+        "    print(length, *n(address, length)[skip:].tolist())"
     )
-    length, touched = map(int, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                                              check=True).stdout.split())
-    assert length == heap.HUGE_HEAP_BYTES and touched == 0
+    length, *pages = map(int, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                             check=True).stdout.split())
+    assert length == heap.HUGE_HEAP_BYTES and len(pages) >= length // 2**21 - 2
+    assert all(n in (0, 512) for n in pages), pages
 
 
 @pytest.mark.skipif(heap._glibc() is None, reason="the allocator tuned is glibc's")
