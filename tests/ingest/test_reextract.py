@@ -165,3 +165,90 @@ def test_whole_parts_share_their_raw_files_with_the_source(tmp_path, dataset, mo
     again = SceneGraphStore.open(out)
     assert again.verify() == []
     assert again.graphs(again.clip_ids[0]).num_frames > 0
+
+
+def _part_files(store: Path, table: str) -> list[Path]:
+    return sorted((store / table).glob("part-*.parquet"))
+
+
+_RELATIONS_ONLY = {"proximity": [{"relation": "Near_Collision", "max_distance": 5}, {"relation": "Super_Near", "max_distance": 8},
+                                 {"relation": "Very_Near", "max_distance": 12}, {"relation": "Near", "max_distance": 20},
+                                 {"relation": "Visible", "max_distance": 30}]}  # fmt: skip
+
+
+@pytest.mark.parametrize("target", [_RELATIONS_ONLY, {"frames_limit": 3}, {"actor_kinds": {"car": "truck", "truck": "truck"}}])
+def test_graph_tables_that_come_out_the_same_are_links_of_the_sources_files(tmp_path, dataset, target):
+    """A table is a link of the source part's file exactly when its content is the source's, bit
+    for bit; either way the store equals the one extracted from the clip folders with that config."""
+    import os
+
+    from roadscene2vec.store.arrow_arrays import identical_tables
+
+    config = tmp_path / "other.yaml"
+    config.write_text(yaml.safe_dump(target))
+    first, again, direct = tmp_path / "first", tmp_path / "again", tmp_path / "direct"
+    _extract("--input", dataset, "--output", first, "--chunk-clips", 4)
+    _extract("--from-store", first, "--output", again, "--config", config)
+    _extract("--input", dataset, "--output", direct, "--config", config)
+    shared = set()
+    for table in ("clips", "frames", "nodes", "edges"):
+        for source, own in zip(_part_files(first, table), _part_files(again, table), strict=True):
+            same = identical_tables(pq.read_table(source), pq.read_table(own))
+            assert os.path.samefile(source, own) == same, (table, source.name)
+            if same:
+                shared.add(table)
+    # Distance bins change the edges (and the frames' edge counts) only; fewer frames change
+    # every table; other node kinds change the nodes (the edges of a part may stay: kinds of one
+    # group relate alike).
+    if target is _RELATIONS_ONLY:
+        assert shared == {"clips", "nodes"}
+    elif "frames_limit" in target:
+        assert shared == set()
+    else:
+        assert "clips" in shared and "nodes" not in shared
+    for name, columns in _SAME.items():
+        assert _table(again, name, columns) == _table(direct, name, columns), name
+    new = SceneGraphStore.open(again)
+    assert new.verify() == []
+    for a, b in zip(SceneGraphStore.open(first).manifest.parts, new.manifest.parts, strict=True):
+        assert all(b.sha256[t] == a.sha256[t] for t in shared)  # the source's digests, as for raw tables
+
+
+def test_a_source_file_of_another_schema_version_is_not_linked(tmp_path, dataset, monkeypatch):
+    import os
+
+    from roadscene2vec.ingest import reextract
+
+    first, again = tmp_path / "first", tmp_path / "again"
+    _extract("--input", dataset, "--output", first)
+    monkeypatch.setattr(reextract, "SCHEMA_VERSION", reextract.SCHEMA_VERSION + 1)  # the source: an older version
+    config = tmp_path / "other.yaml"
+    config.write_text(yaml.safe_dump(_RELATIONS_ONLY))
+    _extract("--from-store", first, "--output", again, "--config", config)
+    for table in ("clips", "nodes"):
+        assert not any(os.path.samefile(a, b) for a, b in zip(_part_files(first, table), _part_files(again, table), strict=True))
+
+
+def test_the_writer_links_only_graph_tables_it_is_given(tmp_path, dataset):
+    from roadscene2vec.errors import ValidationError
+    from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.ingest.whole_part import extract_whole_part
+    from roadscene2vec.ingest.work import graph_extractor
+    from roadscene2vec.store.manifest import ExtractionInfo
+    from roadscene2vec.store.writer import StoreWriter
+
+    first = tmp_path / "first"
+    _extract("--input", dataset, "--output", first)
+    source = SceneGraphStore.open(first).manifest
+    part = source.parts[0]
+    config = load_extraction_config()
+    prepared = extract_whole_part(first, part.part, list(part.clip_ids), config, graph_extractor(config))
+    assert prepared is not None
+    with StoreWriter.open(tmp_path / "out", extraction=ExtractionInfo.from_config(config), feature_spec=source.feature_spec) as writer:
+        nodes = first / "nodes" / f"part-{part.part:06d}.parquet"
+        with pytest.raises(ValidationError, match="graph_files: expected graph tables"):
+            writer.write(prepared, graph_files={"raw_actors": (nodes, part.sha256["nodes"])})
+        assert not writer.manifest.parts  # nothing committed
+        record = writer.write(prepared, graph_files={"nodes": (nodes, "a digest")})
+    assert record is not None and record.sha256["nodes"] == "a digest"  # recorded as given, not read again
+    assert (tmp_path / "out" / "nodes" / f"part-{record.part:06d}.parquet").samefile(nodes)

@@ -15,9 +15,11 @@ already in the output, or that the one pass refuses, goes clip by clip.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from roadscene2vec.errors import ConfigError, RoadScene2VecError
@@ -31,12 +33,13 @@ from roadscene2vec.ingest.work import (
     extract_columnar_many,
     graph_extractor,
 )
+from roadscene2vec.store.arrow_arrays import identical_tables
 from roadscene2vec.store.feature_spec import FeatureSpec
 from roadscene2vec.store.manifest import ExtractionInfo, PartRecord, read_manifest
 from roadscene2vec.store.prepared import PreparedPart, prepare_part
 from roadscene2vec.store.raw import RAW_TABLES, columns_of_part
 from roadscene2vec.store.records import ClipRecord, SkipRecord
-from roadscene2vec.store.schema import part_file_name
+from roadscene2vec.store.schema import META_SCHEMA_VERSION, META_TABLE, SCHEMA_VERSION, TABLES, part_file_name
 from roadscene2vec.store.writer import StoreWriter
 from roadscene2vec.types.columns import ColumnarClip
 from roadscene2vec.util.heap import job_heap
@@ -148,13 +151,50 @@ def _reextract_part(source: Path, part: PartRecord, buffer: ClipBuffer, config: 
 
 def _write_with_copied_raw(buffer: ClipBuffer, source: Path, part: PartRecord, prepared: PreparedPart) -> None:
     """Write one output part of ``prepared`` graphs whose raw-frames tables are source part ``part``'s
-    (hard links where possible, with the digests the source's manifest records)."""
+    (hard links where possible, with the digests the source's manifest records), and so are
+    its graph tables that came out the same (:func:`unchanged_graph_tables`)."""
     buffer.flush()  # keep clip order
     name = part_file_name(part.part)
     known = {t: part.sha256[t] for t in RAW_TABLES if t in part.sha256}
-    record = buffer.writer.write(prepared, raw_files={t: source / t / name for t in RAW_TABLES}, raw_sha256=known)
+    record = buffer.writer.write(prepared, raw_files={t: source / t / name for t in RAW_TABLES}, raw_sha256=known,
+                                 graph_files=unchanged_graph_tables(source, part, prepared.tables))  # fmt: skip
     assert record is not None  # a whole part has clips
     buffer.count(record)
+
+
+def unchanged_graph_tables(source: Path, part: PartRecord, tables: Mapping[str, pa.Table]) -> dict[str, tuple[Path, str]]:
+    """The graph tables of an output part identical to those of the source part ``part`` it re-extracts.
+
+    A config that changes only relations (distance bins, sectors, units of the relation rules:
+    what an extraction sweep varies) gives the same nodes, and often the same clips, as the
+    source's: those tables are then links of the source's files, not encoded again (the nodes
+    table holds most of a part's graph bytes, so a sweep's stores share them on disk too).
+    Decided by content, never by config: each candidate file (one whose row count the source's
+    manifest gives as ours) is read and compared bit for bit
+    (:func:`~roadscene2vec.store.arrow_arrays.identical_tables`); a file of another schema
+    version, unreadable or different is written anew.
+
+    Returns:
+        Table name -> (the source's file, its digest as the source's manifest records it), for
+        :meth:`StoreWriter.write`'s ``graph_files``.
+    """
+    name = part_file_name(part.part)
+    rows = {"clips": len(part.clip_ids), "frames": part.num_frames, "nodes": part.num_nodes, "edges": part.num_edges}
+    out = {}
+    for table in TABLES:
+        known = part.sha256.get(table)
+        if known is None or tables[table].num_rows != rows[table]:
+            continue
+        path = source / table / name
+        try:
+            theirs = pq.ParquetFile(path).read(use_threads=False)
+        except (OSError, pa.ArrowException):
+            continue  # the general write makes the table; verify() of the source reports its file
+        meta = theirs.schema.metadata or {}
+        written_as = meta.get(META_TABLE) == table.encode() and meta.get(META_SCHEMA_VERSION) == str(SCHEMA_VERSION).encode()
+        if written_as and identical_tables(tables[table], theirs):
+            out[table] = (path, known)
+    return out
 
 
 def _part_clips(root: Path, part: int, clip_ids: list[str]) -> list[tuple[ColumnarClip, str]]:

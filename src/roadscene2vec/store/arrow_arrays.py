@@ -142,6 +142,32 @@ def to_numpy(array: pa.Array | pa.ChunkedArray) -> np.ndarray:
     return np.frombuffer(data, dtype=dtype, count=offset + n)[offset:]
 
 
+def identical_tables(a: pa.Table, b: pa.Table) -> bool:
+    """Whether two tables hold the same columns, types and values bit for bit (schema metadata aside).
+
+    Stricter than ``Table.equals`` where that one is loose: ``-0.0`` and ``0.0`` differ here, and
+    dictionary columns must share their dictionary and codes (the same strings coded otherwise
+    differ). NaN equals a NaN of the same bits, where ``Table.equals`` says no. A floating-point
+    column with nulls is never called identical (its values under the nulls are not compared;
+    the store writes none).
+    """
+    if a.num_rows != b.num_rows or not a.schema.remove_metadata().equals(b.schema.remove_metadata()):
+        return False
+    return all(_identical(one_chunk(x), one_chunk(y)) for x, y in zip(a.columns, b.columns, strict=True))
+
+
+def _identical(x: pa.Array, y: pa.Array) -> bool:
+    if isinstance(x, pa.DictionaryArray):
+        return (x.null_count == y.null_count == 0 and x.dictionary.equals(y.dictionary)
+                and _identical(x.indices, y.indices))  # fmt: skip
+    if x.null_count or y.null_count:
+        return not pa.types.is_floating(x.type) and x.equals(y)
+    if x.type == pa.bool_() or x.type in _NUMPY:
+        bits_x, bits_y = np.ascontiguousarray(to_numpy(x)), np.ascontiguousarray(to_numpy(y))
+        return np.array_equal(bits_x.view(np.uint8), bits_y.view(np.uint8))
+    return x.equals(y)  # strings: compared exactly
+
+
 def coded_strings(array: pa.Array | pa.ChunkedArray) -> StringCodes | None:
     """The strings of a dictionary array with their codes (``None`` for other arrays).
 

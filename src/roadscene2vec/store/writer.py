@@ -271,7 +271,8 @@ class StoreWriter:
 
     def write(self, clips: Sequence[ExtractedClip | PreparedClip] | PreparedPart, *,
               raw_files: Mapping[str, Path] | None = None,
-              raw_sha256: Mapping[str, str] | None = None) -> PartRecord | None:  # fmt: skip
+              raw_sha256: Mapping[str, str] | None = None,
+              graph_files: Mapping[str, tuple[Path, str]] | None = None) -> PartRecord | None:  # fmt: skip
         """Write ``clips`` as one new part and commit it.
 
         Extracted clips are converted in one build (:func:`.prepared.prepare_part`), clips
@@ -286,6 +287,12 @@ class StoreWriter:
         replaced, never changed in place, so two stores can share one. ``raw_sha256`` gives
         their digests as that store's manifest records them (then they are not read again;
         a damaged source file is thus reported by ``verify()`` of the new store too).
+
+        ``graph_files`` (graph table name -> (Parquet file of another store's part, its digest
+        as that store's manifest records it)) does the same for graph tables: each becomes a
+        link of that file instead of being encoded from ``clips``. The caller guarantees the file
+        holds exactly ``clips``' table (a re-extraction checks it with
+        :func:`.arrow_arrays.identical_tables`), written by this schema version.
 
         Returns:
             The committed part, or ``None`` when ``clips`` is empty.
@@ -306,10 +313,17 @@ class StoreWriter:
         prepared = clips if isinstance(clips, PreparedPart) else prepare_part(clips, info.node_kinds, info.relations)
         tables = prepared.tables
         names = TABLES + (RAW_TABLES if raw_files is None and prepared.has_raw else ())
+        linked = dict(graph_files or {})
+        if not set(linked) <= set(TABLES):
+            raise ValidationError(f"{self.root}: graph_files: expected graph tables {TABLES}, found {sorted(linked)}")
         part = self.manifest.next_part
         sha256 = {}
         for name in names:
             (self.root / name).mkdir(exist_ok=True)
+            if name in linked:
+                source, sha256[name] = linked[name]
+                _link_or_copy(Path(source), self._file(name, part, hidden=True))
+                continue
             meta = {META_SCHEMA_VERSION: str(SCHEMA_VERSION).encode(), META_TABLE: name.encode()}
             table = tables[name].replace_schema_metadata({**(tables[name].schema.metadata or {}), **meta})
             sha256[name] = _write_part_file(table, self._file(name, part, hidden=True))
