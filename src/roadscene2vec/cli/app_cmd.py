@@ -8,7 +8,6 @@ must then carry (the printed URL has it). Needs the extra ``roadscene2vec[web]``
 
 from __future__ import annotations
 
-import secrets
 from pathlib import Path
 from typing import Annotated
 
@@ -33,6 +32,8 @@ def serve_app(
     port: Annotated[int, typer.Option("--port", min=0, max=65535, help="TCP port.")] = 8765,
 ) -> None:
     """Serve the browser app: clips table, clip player, annotator, bird's-eye calibration, model view."""
+    import secrets  # here, not at the top: every command imports this module (1.3 ms of start-up)
+
     from rich.console import Console
 
     from roadscene2vec.app import AppConfig, create_app, is_loopback
