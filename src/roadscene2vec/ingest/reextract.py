@@ -7,7 +7,9 @@ a first ingest would, so the graphs equal those extracted from the clip folders 
 config. Resumable like :func:`.pipeline.extract_dataset`: clips already in the output are skipped.
 
 Output parts follow the source's parts, and the raw-frames tables of a part whose clips are all
-re-extracted are copied as they are (not decoded and encoded again). Such a whole part is
+re-extracted are copied as they are (not decoded and encoded again); so are its graph tables that
+come out bit for bit the source's (:func:`unchanged_graph_tables`: the nodes, when a config
+changes only relations). Such a whole part is
 extracted in one pass over its raw tables (:mod:`.whole_part`); a part of which some clips are
 already in the output, or that the one pass refuses, goes clip by clip.
 """
