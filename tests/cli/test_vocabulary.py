@@ -158,19 +158,22 @@ def test_every_help_has_examples_and_one_style_of_defaults():
     assert "--detector OUT" not in _help("train-detector")
 
 
-def test_extract_summary_names_the_store_once():
-    from types import SimpleNamespace
-
+def test_extract_summary_names_the_store_once_and_the_tables_taken_from_the_source():
     from rich.console import Console
 
     from roadscene2vec.cli.extract_cmd import _summary
+    from roadscene2vec.ingest import ExtractReport
 
     console = Console(record=True, width=100)
-    report = SimpleNamespace(store=Path("store"), folders=2, already_stored=0, written=2, frames=20, nodes=40,
-                             edges=60, skipped=[], seconds=1.0, store_counts={"clips": 2}, recovered=[])
+    report = ExtractReport(store=Path("store"), folders=2, written=2, frames=20, nodes=40, edges=60, seconds=1.0,
+                           store_counts={"clips": 2})  # fmt: skip
     _summary(console, report)
     text = console.export_text()
-    assert "store store" not in text and "extracted into store" in text
+    assert "store store" not in text and "extracted into store" in text and "from the source" not in text
+    report.unchanged_tables.update(nodes=3, clips=1)  # a re-extraction with a relations-only config
+    _summary(console, report)
+    text = console.export_text()
+    assert "unchanged, from the source" in text and "nodes (3 parts), clips (1 part)" in text
 
 
 @pytest.mark.parametrize(("name", "old", "new"), OLD_FORMS)

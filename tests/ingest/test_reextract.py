@@ -252,3 +252,18 @@ def test_the_writer_links_only_graph_tables_it_is_given(tmp_path, dataset):
         record = writer.write(prepared, graph_files={"nodes": (nodes, "a digest")})
     assert record is not None and record.sha256["nodes"] == "a digest"  # recorded as given, not read again
     assert (tmp_path / "out" / "nodes" / f"part-{record.part:06d}.parquet").samefile(nodes)
+
+
+def test_the_report_counts_the_tables_taken_from_the_source(tmp_path, dataset):
+    from roadscene2vec.extract import load_extraction_config
+    from roadscene2vec.ingest.reextract import reextract_store
+
+    first = tmp_path / "first"
+    _extract("--input", dataset, "--output", first, "--chunk-clips", 4)
+    config = tmp_path / "other.yaml"
+    config.write_text(yaml.safe_dump(_RELATIONS_ONLY))
+    report = reextract_store(first, tmp_path / "again", load_extraction_config(config))
+    parts = len(SceneGraphStore.open(first).manifest.parts)
+    assert parts == 2 and report.unchanged_tables == {"clips": parts, "nodes": parts}
+    # The original's rules make other nodes (its three relative lanes); the clips stay.
+    assert reextract_store(first, tmp_path / "other", load_extraction_config(preset="compat")).unchanged_tables == {"clips": parts}

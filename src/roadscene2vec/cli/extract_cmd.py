@@ -264,6 +264,9 @@ def _summary(console, report) -> None:
     ]
     for name, value in rows:
         table.add_row(name, str(value))
+    if report.unchanged_tables:  # re-extraction: tables the new config left as they were
+        taken = ", ".join(f"{name} ({n} part{'s' * (n > 1)})" for name, n in report.unchanged_tables.items())
+        table.add_row("unchanged, from the source", taken)
     counts = report.store_counts
     table.add_row("store total", f"{counts.get('clips', 0)} clips, {counts.get('frames', 0)} frames, {counts.get('parts', 0)} parts")
     console.print(table)

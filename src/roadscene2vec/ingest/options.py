@@ -99,6 +99,8 @@ class ExtractReport:
         seconds: Wall time of the run [s].
         store_counts: Totals of the whole store afterwards (``Manifest.counts()``).
         recovered: Crash-recovery actions taken when opening the store.
+        unchanged_tables: Re-extraction: graph table -> written parts whose table came out bit
+            for bit the source store's and was taken from it (a link of its file).
     """
 
     store: Path
@@ -112,3 +114,4 @@ class ExtractReport:
     seconds: float = 0.0
     store_counts: dict[str, int] = field(default_factory=dict)
     recovered: list[str] = field(default_factory=list)
+    unchanged_tables: dict[str, int] = field(default_factory=dict)

@@ -158,10 +158,13 @@ def _write_with_copied_raw(buffer: ClipBuffer, source: Path, part: PartRecord, p
     buffer.flush()  # keep clip order
     name = part_file_name(part.part)
     known = {t: part.sha256[t] for t in RAW_TABLES if t in part.sha256}
+    unchanged = unchanged_graph_tables(source, part, prepared.tables)
     record = buffer.writer.write(prepared, raw_files={t: source / t / name for t in RAW_TABLES}, raw_sha256=known,
-                                 graph_files=unchanged_graph_tables(source, part, prepared.tables))  # fmt: skip
+                                 graph_files=unchanged)  # fmt: skip
     assert record is not None  # a whole part has clips
     buffer.count(record)
+    for table in unchanged:
+        buffer.report.unchanged_tables[table] = buffer.report.unchanged_tables.get(table, 0) + 1
 
 
 def unchanged_graph_tables(source: Path, part: PartRecord, tables: Mapping[str, pa.Table]) -> dict[str, tuple[Path, str]]:
