@@ -155,11 +155,11 @@ def _advise_huge_pages(lib: ctypes.CDLL) -> tuple[int, int] | None:
 
     One block, taken from the heap with mapped blocks switched off for that one call (it is larger
     than the mmap threshold): blocks the heap serves carry their headers (written when they are
-    handed out), and with several blocks (3 of 16 MB before the 7c4eee0 session) each header inside the range
-    was a touched 4 KB page. A huge page is only given to a 2 MB range of which no page is in
-    memory yet, so each header cost its range's huge page: 500-1,000 of the re-extraction's
-    1,400-1,800 page faults (100 highway clips, depending on where the heap lay). With one block
-    its header lies below the advised range, and the next free chunk's above it.
+    handed out), and with several blocks (3 of 16 MB before the 7c4eee0 session) each header
+    inside the range was a touched 4 KB page. A huge page is only given to a 2 MB range of which
+    no page is in memory yet, so each header cost its range's huge page: 500-1,000 of the
+    re-extraction's 1,400-1,800 page faults (100 highway clips, depending on where the heap lay).
+    With one block its header lies below the advised range, and the next free chunk's above it.
     """
     page = _HUGE_PAGE_BYTES
     size = HUGE_HEAP_BYTES + page  # room to cut HUGE_HEAP_BYTES of aligned pages out of it
@@ -171,11 +171,10 @@ def _advise_huge_pages(lib: ctypes.CDLL) -> tuple[int, int] | None:
     if not block:
         return None
     try:
-        first = -(-block // page) * page
-        last = (block + size) // page * page
-        if lib.madvise(first, last - first, _MADV_HUGEPAGE) != 0:
+        first = -(-block // page) * page  # less than a page past the block's start
+        if lib.madvise(first, HUGE_HEAP_BYTES, _MADV_HUGEPAGE) != 0:
             return None
-        return first, last - first
+        return first, HUGE_HEAP_BYTES
     finally:
         lib.free(block)
 
