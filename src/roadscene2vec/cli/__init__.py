@@ -9,8 +9,9 @@ full collection): 40-60 ms of the 0.35-0.6 s that ``rs2v extract --from-store`` 
 highway clips, against one collection of 13-16 ms at 50,000 (2026-12-25, timed with
 ``gc.callbacks``). Medians of 10 runs alternated, the default threshold then this one:
 ``rs2v extract --from-store`` of 100 clips 0.625 then 0.565 s, ``rs2v extract`` of 100 clip
-folders 0.835 then 0.695 s. Cyclic garbage is still collected, 50,000 allocations apart; the library (``import roadscene2vec``)
-leaves the collector as it is outside its jobs (:func:`~roadscene2vec.util.heap.frozen_heap`).
+folders 0.835 then 0.695 s. Cyclic garbage is still collected, 50,000 allocations apart; the
+library (``import roadscene2vec``) leaves the collector as it is outside its jobs
+(:func:`~roadscene2vec.util.heap.frozen_heap`).
 """
 
 import gc

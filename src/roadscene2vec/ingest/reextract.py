@@ -175,9 +175,9 @@ def unchanged_graph_tables(source: Path, part: PartRecord, tables: Mapping[str, 
     source's: those tables are then links of the source's files, not encoded again (the nodes
     table holds most of a part's graph bytes, so a sweep's stores share them on disk too).
     Decided by content, never by config: each candidate file (one whose row count the source's
-    manifest gives as ours) is read and compared bit for bit
-    (:func:`~roadscene2vec.store.arrow_arrays.identical_tables`); a file of another schema
-    version, unreadable or different is written anew.
+    manifest gives as ours; for the frames, whose node and edge totals too) is read and compared
+    bit for bit (:func:`~roadscene2vec.store.arrow_arrays.identical_tables`); a file of another
+    schema version, unreadable or different is written anew.
 
     Returns:
         Table name -> (the source's file, its digest as the source's manifest records it), for
@@ -185,10 +185,13 @@ def unchanged_graph_tables(source: Path, part: PartRecord, tables: Mapping[str, 
     """
     name = part_file_name(part.part)
     rows = {"clips": len(part.clip_ids), "frames": part.num_frames, "nodes": part.num_nodes, "edges": part.num_edges}
+    same_counts = {table: tables[table].num_rows == rows[table] for table in TABLES}
+    # The frames table holds each frame's node and edge counts: other totals, another table.
+    same_counts["frames"] &= same_counts["nodes"] and same_counts["edges"]
     out = {}
     for table in TABLES:
         known = part.sha256.get(table)
-        if known is None or tables[table].num_rows != rows[table]:
+        if known is None or not same_counts[table]:
             continue
         path = source / table / name
         try:
